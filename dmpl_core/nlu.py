@@ -1,0 +1,208 @@
+"""The NLU hook (§7.1): text normalisation, the classifier interface, and the default classifier.
+
+The default :class:`ExampleClassifier` learns from a document's ``intents`` table (intent label →
+example utterances). An utterance equal to an example after :func:`normalize_text` gets that
+intent with confidence 1. Anything else is compared with every example by TF-IDF cosine
+similarity (character 2–4-grams within word boundaries, which tolerate typos, blended with whole
+words) and gets the intent of its nearest example when the similarity reaches the threshold.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from functools import lru_cache
+from typing import Any, Protocol, runtime_checkable
+
+from dmpl_core.errors import DmplError, Issue, ValidationError
+
+DEFAULT_THRESHOLD = 0.3
+"""Similarity (0..1) an utterance needs to be given its nearest example's intent."""
+
+CHAR_WEIGHT = 0.8
+"""Share of the character n-gram similarity in the blend; whole words have the rest."""
+
+NEAREST_WEIGHT = 0.5
+"""Share of the nearest example in an intent's score; the intent's centroid has the rest."""
+
+_TIE_DECIMALS = 12  # scores equal to this many decimals are ties, broken by label order
+
+
+def normalize_text(s: str) -> str:
+    """Trim, case-fold and collapse inner whitespace (§7.1): ``"  Hi\\tTHERE "`` → ``"hi there"``."""
+    return " ".join(s.split()).casefold()
+
+
+@runtime_checkable
+class Nlu(Protocol):
+    """Anything that can name the intent of an utterance; replaceable per session (§7.1)."""
+
+    def classify(self, text: str) -> tuple[str | None, float]:
+        """The intent of ``text`` (``None`` when not confident) and a confidence in 0..1."""
+        ...
+
+
+def _escape(token: str) -> str:
+    return token.replace("~", "~0").replace("/", "~1")
+
+
+def _type_name(value: object) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a true/false value"
+    if isinstance(value, int | float):
+        return "a number"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "an object"
+    return type(value).__name__
+
+
+def intent_issues(intents: object, pointer: str = "/intents") -> list[Issue]:
+    """Every problem with an ``intents`` table, located by JSON Pointer (errors and warnings).
+
+    Errors: not an object, an empty label, examples that are not a list of non-empty strings.
+    Warnings: the same example (after normalisation) under two intents — the label that sorts
+    first wins it.
+    """
+    if not isinstance(intents, Mapping):
+        return [Issue(pointer, f"The intents table must be an object mapping each intent to a list "
+                      f"of example sentences, but it is {_type_name(intents)}.",
+                      suggestion='{"answer.yes": ["yes", "sure"]}', code="type")]
+    issues: list[Issue] = []
+    seen: dict[str, str] = {}
+    for label in sorted(intents, key=str):
+        examples = intents[label]
+        where = f"{pointer}/{_escape(str(label))}"
+        if not isinstance(label, str) or not label.strip():
+            issues.append(Issue(where, f"An intent needs a name made of text, not {label!r}.",
+                                code="empty"))
+            continue
+        if not isinstance(examples, list):
+            issues.append(Issue(where, f'The examples of intent "{label}" must be a list of '
+                                f"sentences, but they are {_type_name(examples)}.",
+                                suggestion=f'"{label}": ["first example", "second example"]',
+                                code="type"))
+            continue
+        for i, example in enumerate(examples):
+            at = f"{where}/{i}"
+            if not isinstance(example, str):
+                issues.append(Issue(at, f'Example {i + 1} of intent "{label}" must be text, but it '
+                                    f"is {_type_name(example)}.",
+                                    suggestion=f'"{json.dumps(example, default=str)}"',
+                                    code="type"))
+                continue
+            norm = normalize_text(example)
+            if not norm:
+                issues.append(Issue(at, f'Example {i + 1} of intent "{label}" is empty.',
+                                    suggestion="Remove it or write a sentence a user might say.",
+                                    code="empty"))
+            elif seen.get(norm, label) != label:
+                issues.append(Issue(at, f'"{example}" is an example of both "{seen[norm]}" and '
+                                    f'"{label}"; it will be read as "{seen[norm]}".',
+                                    suggestion="Keep it under one intent only.",
+                                    code="duplicate_example", severity="warning"))
+            else:
+                seen.setdefault(norm, label)
+    return issues
+
+
+def intents_from_document(doc: object) -> dict[str, list[str]]:
+    """The ``intents`` table of a policy document (``{}`` for a bare statement or none).
+
+    Raises :class:`ValidationError` when the table is malformed.
+    """
+    if not isinstance(doc, Mapping) or "dmpl" not in doc or "intents" not in doc:
+        return {}
+    table = doc["intents"]
+    errors = [i for i in intent_issues(table) if i.severity == "error"]
+    if errors:
+        raise ValidationError(errors)
+    return {label: list(examples) for label, examples in table.items()}
+
+
+class ExampleClassifier:
+    """The default NLU: nearest example by TF-IDF similarity, exact matches first.
+
+    Deterministic and independent of the order of the table: labels are kept in sorted order,
+    and among equal scores the label that sorts first wins. Building needs scikit-learn
+    (imported only when there is at least one example); classifying does not call it.
+    """
+
+    def __init__(self, intents: Mapping[str, Sequence[str]],
+                 threshold: float = DEFAULT_THRESHOLD) -> None:
+        self.threshold = _checked(intents, threshold)
+        self.labels: tuple[str, ...] = tuple(sorted(intents))
+        self._exact: dict[str, str] = {}
+        texts: list[str] = []
+        owners: list[int] = []
+        for index, label in enumerate(self.labels):
+            for example in dict.fromkeys(normalize_text(e) for e in intents[label]):
+                self._exact.setdefault(example, label)
+                texts.append(example)
+                owners.append(index)
+        self._index: Any = None
+        if texts:
+            from dmpl_core._nlu_index import ExampleIndex
+
+            self._index = ExampleIndex(texts, owners, len(self.labels), CHAR_WEIGHT,
+                                       NEAREST_WEIGHT)
+
+    def scores(self, text: str) -> dict[str, float]:
+        """Every intent's similarity to ``text`` (its best example), for traces and tuning."""
+        norm = self._normalized(text)
+        if self._index is None or not norm:
+            return dict.fromkeys(self.labels, 0.0)
+        values = self._index.label_scores(norm)
+        return {label: round(float(v), _TIE_DECIMALS) for label, v in zip(self.labels, values,
+                                                                          strict=True)}
+
+    def classify(self, text: str) -> tuple[str | None, float]:
+        """``(intent, 1.0)`` for an exact example; else the nearest intent if it clears the
+        threshold, or ``(None, best score)``."""
+        norm = self._normalized(text)
+        exact = self._exact.get(norm)
+        if exact is not None:
+            return exact, 1.0
+        if self._index is None or not norm:
+            return None, 0.0
+        values = self._index.label_scores(norm).round(_TIE_DECIMALS)
+        best = int(values.argmax())  # first maximum: the label that sorts first
+        score = min(1.0, max(0.0, float(values[best])))
+        if score >= self.threshold and score > 0.0:
+            return self.labels[best], score
+        return None, score
+
+    @staticmethod
+    def _normalized(text: object) -> str:
+        if not isinstance(text, str):
+            raise DmplError(f"NLU input must be text, not {_type_name(text)}")
+        return normalize_text(text)
+
+
+def _checked(intents: object, threshold: object) -> float:
+    """The threshold as a float, after checking it and the table; raises on bad input."""
+    if (isinstance(threshold, bool) or not isinstance(threshold, int | float)
+            or not 0.0 <= threshold <= 1.0):
+        raise DmplError(f"NLU threshold must be a number from 0 to 1, not {threshold!r}")
+    errors = [i for i in intent_issues(intents, pointer="") if i.severity == "error"]
+    if errors:
+        raise ValidationError(errors)
+    return float(threshold)
+
+
+@lru_cache(maxsize=64)
+def _cached(frozen: str, threshold: float) -> ExampleClassifier:
+    return ExampleClassifier(json.loads(frozen), threshold)
+
+
+def classifier_for(intents: Mapping[str, Sequence[str]],
+                   threshold: float = DEFAULT_THRESHOLD) -> ExampleClassifier:
+    """A shared classifier for this table: sessions of the same program build it only once.
+
+    Safe to share because a built classifier never changes.
+    """
+    value = _checked(intents, threshold)
+    return _cached(json.dumps(intents, sort_keys=True), value)
