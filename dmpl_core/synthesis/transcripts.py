@@ -1,0 +1,277 @@
+"""Transcripts: JSON, JSON Lines and TSV files imported into one model.
+
+Bad input is collected over the whole set and raised as one ``TranscriptError``
+(file, line or JSON Pointer, reason); nothing is half-imported.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dmpl_core.errors import TranscriptError, TranscriptProblem
+
+SPEAKERS = ("system", "user", "event")
+SUFFIXES = (".json", ".jsonl", ".tsv")
+UNLABELLED = ("custom",)
+
+
+@dataclass(frozen=True)
+class Turn:
+    """One turn: who spoke, the dialogue-act label (or None) and the utterance (or None)."""
+
+    speaker: str
+    intent: str | None
+    text: str | None
+    topic: str | None = None
+
+    @property
+    def labelled(self) -> bool:
+        """True when the intent is a real label (not ``None`` and not ``custom``)."""
+        return self.intent is not None and self.intent not in UNLABELLED
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"speaker": self.speaker, "intent": self.intent, "text": self.text}
+        if self.topic is not None:
+            out["topic"] = self.topic
+        return out
+
+
+@dataclass(frozen=True)
+class Transcript:
+    """One recorded conversation."""
+
+    id: str
+    turns: tuple[Turn, ...]
+    meta: dict[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+    def to_json(self) -> dict[str, Any]:
+        return {"id": self.id, "meta": dict(self.meta), "turns": [t.to_json() for t in self.turns]}
+
+
+class _Problems:
+    def __init__(self) -> None:
+        self.items: list[TranscriptProblem] = []
+
+    def add(self, file: str, reason: str, line: int | None = None, pointer: str | None = None) -> None:
+        self.items.append(TranscriptProblem(file=file, reason=reason, line=line, pointer=pointer))
+
+
+def _opt_str(value: Any) -> str | None:
+    return value if isinstance(value, str) else None
+
+
+def _turn_from_json(
+    obj: Any, name: str, ptr: str, line: int | None, problems: _Problems
+) -> Turn | None:
+    if not isinstance(obj, dict):
+        problems.add(name, "a turn must be an object", line, ptr)
+        return None
+    speaker = obj.get("speaker")
+    if speaker not in SPEAKERS:
+        problems.add(name, f"unknown speaker {speaker!r} (expected system, user or event)", line,
+                     f"{ptr}/speaker")
+        return None
+    ok = True
+    for key in ("intent", "text", "topic"):
+        if obj.get(key) is not None and not isinstance(obj[key], str):
+            problems.add(name, f"{key} must be a string or null", line, f"{ptr}/{key}")
+            ok = False
+    intent, text = _opt_str(obj.get("intent")), _opt_str(obj.get("text"))
+    if ok and intent is None and text is None:
+        problems.add(name, "turn has neither intent nor text", line, ptr)
+        ok = False
+    if not ok:
+        return None
+    return Turn(speaker, intent or None, text, _opt_str(obj.get("topic")))
+
+
+def _transcript_from_json(
+    obj: Any, name: str, default_id: str, line: int | None, problems: _Problems
+) -> Transcript | None:
+    if not isinstance(obj, dict):
+        problems.add(name, "a transcript must be an object with \"turns\"", line, "")
+        return None
+    turns_raw = obj.get("turns")
+    if not isinstance(turns_raw, list):
+        problems.add(name, "\"turns\" must be a list", line, "/turns")
+        return None
+    if not turns_raw:
+        problems.add(name, "empty transcript (no turns)", line, "/turns")
+        return None
+    before = len(problems.items)
+    turns = [_turn_from_json(t, name, f"/turns/{i}", line, problems) for i, t in enumerate(turns_raw)]
+    tid = obj.get("id", default_id)
+    if not isinstance(tid, str) or not tid:
+        problems.add(name, "\"id\" must be a non-empty string", line, "/id")
+    meta = obj.get("meta", {})
+    if not isinstance(meta, dict):
+        problems.add(name, "\"meta\" must be an object", line, "/meta")
+    if len(problems.items) > before:
+        return None
+    return Transcript(str(tid), tuple(t for t in turns if t is not None), dict(meta), name)
+
+
+def _parse_json(text: str, name: str, stem: str, problems: _Problems) -> list[Transcript]:
+    try:
+        obj = json.loads(text)
+    except json.JSONDecodeError as exc:
+        problems.add(name, f"invalid JSON: {exc.msg} (column {exc.colno})", exc.lineno)
+        return []
+    if isinstance(obj, list):  # a JSON array of transcripts is accepted too
+        out = []
+        for i, item in enumerate(obj):
+            sub = _Problems()
+            t = _transcript_from_json(item, name, f"{stem}-{i + 1}", None, sub)
+            for p in sub.items:
+                problems.add(name, p.reason, None, f"/{i}{p.pointer or ''}")
+            if t is not None:
+                out.append(t)
+        if not obj:
+            problems.add(name, "empty list of transcripts", None, "")
+        return out
+    t = _transcript_from_json(obj, name, stem, None, problems)
+    return [t] if t is not None else []
+
+
+def _parse_jsonl(text: str, name: str, stem: str, problems: _Problems) -> list[Transcript]:
+    out = []
+    for lineno, raw in enumerate(text.splitlines(), start=1):
+        if not raw.strip():
+            continue
+        try:
+            obj = json.loads(raw)
+        except json.JSONDecodeError as exc:
+            problems.add(name, f"invalid JSON: {exc.msg} (column {exc.colno})", lineno)
+            continue
+        t = _transcript_from_json(obj, name, f"{stem}-{lineno}", lineno, problems)
+        if t is not None:
+            out.append(t)
+    if not out and not problems.items:
+        problems.add(name, "empty file (no transcripts)")
+    return out
+
+
+def _parse_tsv(text: str, name: str, stem: str, problems: _Problems) -> list[Transcript]:
+    lines = text.splitlines()
+    if not lines:
+        problems.add(name, "empty file (no header, no turns)", 1)
+        return []
+    header = [h.strip().lower() for h in lines[0].split("\t")]
+    if header not in (["agent", "intent", "utterance"], ["agent", "intent", "utterance", "topic"]):
+        problems.add(name, "header must be agent<TAB>intent<TAB>utterance[<TAB>topic]", 1)
+        return []
+    width = len(header)
+    turns: list[Turn] = []
+    before = len(problems.items)
+    for lineno, raw in enumerate(lines[1:], start=2):
+        if not raw.strip():
+            continue
+        cells = raw.split("\t")
+        if len(cells) != width:
+            problems.add(name, f"expected {width} tab-separated fields, found {len(cells)}", lineno)
+            continue
+        speaker = cells[0].strip()
+        if speaker not in SPEAKERS:
+            problems.add(name, f"unknown speaker {speaker!r} (expected system, user or event)",
+                         lineno)
+            continue
+        intent = cells[1].strip() or None
+        utterance = cells[2] if cells[2].strip() else None
+        if intent is None and utterance is None:
+            problems.add(name, "turn has neither intent nor text", lineno)
+            continue
+        topic = cells[3].strip() or None if width == 4 else None
+        turns.append(Turn(speaker, intent, utterance, topic))
+    if len(problems.items) > before:
+        return []
+    if not turns:
+        problems.add(name, "empty transcript (no turns)", 2)
+        return []
+    return [Transcript(stem, tuple(turns), {}, name)]
+
+
+def parse_transcript_bytes(data: bytes, name: str) -> list[Transcript]:
+    """Parse one file's content; the format follows the name's suffix (``.tsv``,
+    ``.jsonl``, else JSON). Raises ``TranscriptError`` on any problem."""
+    problems = _Problems()
+    out = _parse_one(data, name, problems)
+    if problems.items:
+        raise TranscriptError(problems.items)
+    return out
+
+
+def _parse_one(data: bytes, name: str, problems: _Problems) -> list[Transcript]:
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        problems.add(name, f"not valid UTF-8 (byte {exc.start})", line)
+        return []
+    text = text.removeprefix("\ufeff")
+    stem = Path(name).name.rsplit(".", 1)[0] or name
+    lower = name.lower()
+    if lower.endswith(".tsv"):
+        return _parse_tsv(text, name, stem, problems)
+    if lower.endswith(".jsonl"):
+        return _parse_jsonl(text, name, stem, problems)
+    return _parse_json(text, name, stem, problems)
+
+
+def load_files(files: Sequence[tuple[str, bytes]]) -> list[Transcript]:
+    """Import ``(name, content)`` pairs all-or-nothing: every problem of every file is
+    reported together, and duplicate transcript ids are an error."""
+    problems = _Problems()
+    out: list[Transcript] = []
+    for name, data in files:
+        out.extend(_parse_one(data, name, problems))
+    seen: dict[str, str] = {}
+    for t in out:
+        if t.id in seen:
+            problems.add(t.source, f"duplicate transcript id {t.id!r} (also in {seen[t.id]})",
+                         pointer="/id")
+        else:
+            seen[t.id] = t.source
+    if not files:
+        problems.add("<input>", "no transcript files given")
+    elif not out and not problems.items:
+        problems.add("<input>", "no transcripts found")
+    if problems.items:
+        raise TranscriptError(problems.items)
+    return out
+
+
+def _expand(paths: Iterable[str | Path], problems: _Problems) -> list[Path]:
+    files: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            found = sorted(f for f in p.rglob("*") if f.is_file() and f.suffix.lower() in SUFFIXES)
+            if not found:
+                problems.add(str(p), "folder holds no .json, .jsonl or .tsv files")
+            files.extend(found)
+        elif p.is_file():
+            files.append(p)
+        else:
+            problems.add(str(p), "no such file or folder")
+    return files
+
+
+def load_transcripts(paths: Iterable[str | Path]) -> list[Transcript]:
+    """Import files and folders (searched recursively for .json/.jsonl/.tsv)."""
+    problems = _Problems()
+    files = _expand(paths, problems)
+    if problems.items:
+        raise TranscriptError(problems.items)
+    contents: list[tuple[str, bytes]] = []
+    for f in files:
+        try:
+            contents.append((str(f), f.read_bytes()))
+        except OSError as exc:
+            problems.add(str(f), f"cannot read: {exc.strerror}")
+    if problems.items:
+        raise TranscriptError(problems.items)
+    return load_files(contents)
