@@ -1,0 +1,158 @@
+/** A small typed client for the DMPL server's public API. */
+import type {
+  Issue,
+  Json,
+  PolicyDetail,
+  PolicySummary,
+  SessionDetail,
+  SessionEvent,
+  TurnResult,
+  ValidationReport,
+  VersionDetail,
+  VersionSummary,
+} from "./types";
+
+/** An HTTP error from the server, with its status and (for 422) the issues it named. */
+export class ApiError extends Error {
+  readonly status: number;
+  readonly issues: Issue[];
+  readonly body: unknown;
+
+  constructor(status: number, message: string, issues: Issue[], body: unknown) {
+    super(message);
+    this.name = "ApiError";
+    this.status = status;
+    this.issues = issues;
+    this.body = body;
+  }
+}
+
+type Fetch = (input: string, init?: RequestInit) => Promise<Response>;
+
+export interface ClientOptions {
+  baseUrl?: string;
+  token?: string | null;
+  fetch?: Fetch;
+}
+
+function messageOf(status: number, body: unknown): { message: string; issues: Issue[] } {
+  if (body && typeof body === "object") {
+    const b = body as Record<string, unknown>;
+    if (Array.isArray(b.errors)) {
+      const issues = b.errors as Issue[];
+      return { message: issues.map((i) => i.message).join("; ") || `HTTP ${status}`, issues };
+    }
+    if (typeof b.detail === "string") return { message: b.detail, issues: [] };
+    if (Array.isArray(b.detail)) {
+      // FastAPI's own request validation: [{loc, msg}].
+      const issues = (b.detail as { loc?: unknown[]; msg?: string }[]).map((d) => ({
+        pointer: "/" + (d.loc ?? []).slice(1).join("/"),
+        message: d.msg ?? "invalid",
+      }));
+      return { message: issues.map((i) => i.message).join("; "), issues };
+    }
+    if (typeof b.message === "string") return { message: b.message, issues: [] };
+  }
+  const fallback: Record<number, string> = {
+    401: "The server did not accept the access token.",
+    404: "Not found.",
+    409: "That is not possible in the current state.",
+    413: "The document is too large for the server.",
+    429: "Too many requests; wait a moment.",
+  };
+  return { message: fallback[status] ?? `The server answered ${status}.`, issues: [] };
+}
+
+export class ApiClient {
+  readonly baseUrl: string;
+  token: string | null;
+  private readonly fetchFn: Fetch;
+
+  constructor(options: ClientOptions = {}) {
+    this.baseUrl = (options.baseUrl ?? "").replace(/\/$/, "");
+    this.token = options.token ?? null;
+    this.fetchFn = options.fetch ?? ((input, init) => fetch(input, init));
+  }
+
+  async request<T>(method: string, path: string, body?: unknown, signal?: AbortSignal): Promise<T> {
+    const headers: Record<string, string> = { Accept: "application/json" };
+    if (body !== undefined) headers["Content-Type"] = "application/json";
+    if (this.token) headers.Authorization = `Bearer ${this.token}`;
+    const response = await this.fetchFn(this.baseUrl + path, {
+      method,
+      headers,
+      body: body === undefined ? undefined : JSON.stringify(body),
+      signal,
+    });
+    const text = await response.text();
+    let parsed: unknown = null;
+    if (text) {
+      try {
+        parsed = JSON.parse(text);
+      } catch {
+        parsed = text;
+      }
+    }
+    if (!response.ok) {
+      const { message, issues } = messageOf(response.status, parsed);
+      throw new ApiError(response.status, message, issues, parsed);
+    }
+    return parsed as T;
+  }
+
+  listPolicies(): Promise<PolicySummary[]> {
+    return this.request<PolicySummary[] | { policies: PolicySummary[] }>("GET", "/api/policies").then(
+      (r) => (Array.isArray(r) ? r : r.policies),
+    );
+  }
+  getPolicy(id: PolicySummary["id"]): Promise<PolicyDetail> {
+    return this.request("GET", `/api/policies/${id}`);
+  }
+  createPolicy(name: string, document: Json): Promise<PolicySummary> {
+    return this.request("POST", "/api/policies", { name, document });
+  }
+  savePolicy(id: PolicySummary["id"], document: Json, message?: string): Promise<PolicySummary> {
+    const body: Record<string, Json> = { document };
+    if (message) body.message = message;
+    return this.request("PUT", `/api/policies/${id}`, body);
+  }
+  listVersions(id: PolicySummary["id"]): Promise<VersionSummary[]> {
+    return this.request<VersionSummary[] | { versions: VersionSummary[] }>(
+      "GET",
+      `/api/policies/${id}/versions`,
+    ).then((r) => (Array.isArray(r) ? r : r.versions));
+  }
+  getVersion(id: PolicySummary["id"], n: number): Promise<VersionDetail> {
+    return this.request("GET", `/api/policies/${id}/versions/${n}`);
+  }
+  validate(document: Json, signal?: AbortSignal): Promise<ValidationReport> {
+    return this.request("POST", "/api/validate", { document }, signal);
+  }
+
+  startSession(policyId: PolicySummary["id"], options: { version?: number; seed?: number; document?: Json } = {}): Promise<TurnResult & { id: string }> {
+    const body: Record<string, Json> = { policy_id: policyId };
+    if (options.version !== undefined) body.version = options.version;
+    if (options.seed !== undefined) body.seed = options.seed;
+    if (options.document !== undefined) body.document = options.document;
+    return this.request("POST", "/api/sessions", body);
+  }
+  sendInput(sessionId: string, input: { text?: string; intent?: string }): Promise<TurnResult> {
+    return this.request("POST", `/api/sessions/${sessionId}/input`, input);
+  }
+  getSession(sessionId: string): Promise<SessionDetail> {
+    return this.request("GET", `/api/sessions/${sessionId}`);
+  }
+  sessionEvents(sessionId: string, after?: number): Promise<SessionEvent[]> {
+    const q = after === undefined ? "" : `?after=${after}`;
+    return this.request<SessionEvent[] | { events: SessionEvent[] }>(
+      "GET",
+      `/api/sessions/${sessionId}/events${q}`,
+    ).then((r) => (Array.isArray(r) ? r : r.events));
+  }
+  ack(sessionId: string, seq: number): Promise<unknown> {
+    return this.request("POST", `/api/sessions/${sessionId}/ack`, { seq });
+  }
+  endSession(sessionId: string): Promise<unknown> {
+    return this.request("DELETE", `/api/sessions/${sessionId}`);
+  }
+}

@@ -1,0 +1,100 @@
+/** Shapes of the DMPL server's public API (issue 4), as the studio uses them. */
+
+export type Json = null | boolean | number | string | Json[] | { [key: string]: Json };
+export type JsonObject = { [key: string]: Json };
+
+export interface Issue {
+  pointer: string;
+  message: string;
+  suggestion?: string | null;
+  code?: string;
+  severity?: "error" | "warning";
+}
+
+export interface ValidationReport {
+  valid: boolean;
+  errors: Issue[];
+  warnings: Issue[];
+}
+
+export interface PolicySummary {
+  id: number | string;
+  name: string;
+  version: number;
+  updated_at?: string;
+  created_at?: string;
+}
+
+export interface PolicyDetail extends PolicySummary {
+  document: Json;
+}
+
+export interface VersionSummary {
+  version: number;
+  author?: string | null;
+  created_at?: string | null;
+  message?: string | null;
+  hash?: string | null;
+}
+
+export interface VersionDetail extends VersionSummary {
+  document: Json;
+}
+
+export type SessionStatus = "suspended" | "idle" | "ended" | "running" | string;
+
+export interface ActEvent {
+  type: "act";
+  seq: number;
+  payload: Json;
+  pointer?: string;
+}
+export interface CancelledEvent {
+  type: "cancelled";
+  seqs: number[];
+}
+export interface ErrorEvent {
+  type: "error";
+  code: string;
+  pointer?: string | null;
+  message: string;
+}
+export interface DiagnosticEvent {
+  type: "diagnostic";
+  code: string;
+  pointer?: string | null;
+  message?: string;
+  [key: string]: Json | undefined;
+}
+export interface EndEvent {
+  type: "end";
+  result: Json;
+}
+/** Any other event the server adds (input records, plan explanations, ...). */
+export interface OtherEvent {
+  type: string;
+  [key: string]: Json | undefined;
+}
+export type SessionEvent =
+  | ActEvent
+  | CancelledEvent
+  | ErrorEvent
+  | DiagnosticEvent
+  | EndEvent
+  | OtherEvent;
+
+export interface TurnResult {
+  id?: string;
+  status: SessionStatus;
+  events: SessionEvent[];
+}
+
+export interface SessionDetail {
+  id: string;
+  status: SessionStatus;
+  variables?: JsonObject;
+  policy_id?: number | string;
+  version?: number;
+  path?: string[];
+  trace?: Json[];
+}

@@ -1,0 +1,121 @@
+/** What a DMPL statement is (semantics §3) and the outline of a document's statements. */
+import type { Json, JsonObject } from "../api/types";
+import { childPointer, getAt } from "./pointer";
+
+export const EFFECTS = ["@act", "@set", "@def", "@run", "@use", "@pop", "@hop", "@do", "@fork"] as const;
+export type Effect = (typeof EFFECTS)[number];
+
+export function isObject(v: Json | undefined): v is JsonObject {
+  return v !== null && typeof v === "object" && !Array.isArray(v);
+}
+
+/** The effect key of a statement, or null when it has none (or is not an object). */
+export function effectOf(stmt: Json | undefined): Effect | null {
+  if (!isObject(stmt)) return null;
+  for (const e of EFFECTS) if (e in stmt) return e;
+  return null;
+}
+
+/** True when the value is a policy document rather than a bare statement (§1.1). */
+export function isPolicyDocument(doc: Json): doc is JsonObject {
+  return isObject(doc) && ("dmpl" in doc || "main" in doc);
+}
+
+/** Pointers of the lists of child statements a statement holds (its @do/@fork items; @def body). */
+export function childLists(stmt: Json | undefined, pointer: string): { list: string | null; items: string[] } {
+  const effect = effectOf(stmt);
+  if (!isObject(stmt)) return { list: null, items: [] };
+  if (effect === "@do" || effect === "@fork") {
+    const list = childPointer(pointer, effect);
+    const arr = stmt[effect];
+    return { list, items: Array.isArray(arr) ? arr.map((_, i) => childPointer(list, i)) : [] };
+  }
+  if (effect === "@def" && isObject(stmt.val)) {
+    return { list: null, items: [childPointer(pointer, "val")] };
+  }
+  return { list: null, items: [] };
+}
+
+export interface Root {
+  /** "main" or the component name. */
+  label: string;
+  pointer: string;
+}
+
+/** The statement roots of a document: main, then each component. A bare statement is its own root. */
+export function rootsOf(doc: Json): Root[] {
+  if (!isPolicyDocument(doc)) return [{ label: "main", pointer: "" }];
+  const roots: Root[] = [];
+  if ("main" in doc) roots.push({ label: "main", pointer: "/main" });
+  if (isObject(doc.components)) {
+    for (const name of Object.keys(doc.components)) {
+      roots.push({ label: name, pointer: childPointer("/components", name) });
+    }
+  }
+  return roots;
+}
+
+export interface OutlineRow {
+  pointer: string;
+  depth: number;
+  root: string;
+  /** Pointer of the list holding this statement, when it is an item of a @do/@fork. */
+  parentList: string | null;
+  index: number;
+  effect: Effect | null;
+  hasChildren: boolean;
+  /** A branch of a fork (shown as "option"). */
+  inFork: boolean;
+}
+
+/** The document's statements in reading order, skipping the children of collapsed statements. */
+export function outlineRows(doc: Json, collapsed: ReadonlySet<string> = new Set()): OutlineRow[] {
+  const rows: OutlineRow[] = [];
+  const visit = (pointer: string, depth: number, root: string, parentList: string | null, index: number, inFork: boolean): void => {
+    const stmt = getAt(doc, pointer);
+    const { list, items } = childLists(stmt, pointer);
+    rows.push({ pointer, depth, root, parentList, index, effect: effectOf(stmt), hasChildren: items.length > 0, inFork });
+    if (collapsed.has(pointer)) return;
+    const forkChildren = effectOf(stmt) === "@fork";
+    items.forEach((p, i) => visit(p, depth + 1, root, list, i, forkChildren));
+  };
+  for (const r of rootsOf(doc)) visit(r.pointer, 0, r.label, null, 0, false);
+  return rows;
+}
+
+/** Starting statements for each kind, as a writer adds them. */
+export function newStatement(effect: Effect): JsonObject {
+  switch (effect) {
+    case "@act":
+      return { "@act": "`Hello!`" };
+    case "@set":
+      return { "@set": "`name`", val: "`value`" };
+    case "@def":
+      return { "@def": ["", "`double`", "`x`"], val: { "@pop": ["*", 2, "x"] } };
+    case "@run":
+      return { "@run": "`Component`" };
+    case "@use":
+      return { "@use": "`Component`" };
+    case "@pop":
+      return { "@pop": null };
+    case "@hop":
+      return { "@hop": 1 };
+    case "@do":
+      return { "@do": [{ "@act": "`Hello!`" }] };
+    case "@fork":
+      return { "@fork": [{ if: ["input", "`yes`"], "@act": "`Great.`" }] };
+  }
+}
+
+/** A bare statement's plain words label for the kind picker. */
+export const EFFECT_LABELS: Record<Effect, string> = {
+  "@act": "Say something",
+  "@set": "Remember a value",
+  "@def": "Define an operator",
+  "@run": "Run a component",
+  "@use": "Use a component's definitions",
+  "@pop": "Finish / return a value",
+  "@hop": "Go back to an enclosing step",
+  "@do": "Do steps in order",
+  "@fork": "Choose one of several options",
+};

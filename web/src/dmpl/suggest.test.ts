@@ -1,0 +1,25 @@
+import type { Json } from "../api/types";
+import { applySuggestion } from "./suggest";
+
+describe("applying suggestions", () => {
+  it("renames a misspelt statement key, keeping its value and order", () => {
+    const doc: Json = { "@fork": [{ if: true, "@akt": "`x`" }] };
+    const fixed = applySuggestion(doc, { pointer: "/@fork/0", message: 'unknown key "@akt"', suggestion: "@act" });
+    expect(fixed).toEqual({ "@fork": [{ if: true, "@act": "`x`" }] });
+    expect(Object.keys((fixed as any)["@fork"][0])).toEqual(["if", "@act"]);
+  });
+  it("understands a suggestion written as a sentence", () => {
+    const doc: Json = { "@akt": "`x`" };
+    expect(applySuggestion(doc, { pointer: "", message: "m", suggestion: 'did you mean "@act"?' })).toEqual({ "@act": "`x`" });
+  });
+  it("replaces a misspelt component name and keeps it a literal", () => {
+    const doc: Json = { dmpl: "1.0", main: { "@run": "`Questoin`" }, components: { Question: { "@act": "`q`" } } };
+    const fixed = applySuggestion(doc, { pointer: "/main/@run", message: "no component", suggestion: "Question" });
+    expect((fixed as any).main["@run"]).toBe("`Question`");
+  });
+  it("gives up on advice that is not an edit", () => {
+    const doc: Json = { "@set": "`a`" };
+    expect(applySuggestion(doc, { pointer: "", message: "needs val", suggestion: "add a val" })).toBeNull();
+    expect(applySuggestion(doc, { pointer: "", message: "m" })).toBeNull();
+  });
+});

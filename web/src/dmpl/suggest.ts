@@ -1,0 +1,59 @@
+/** Turning a validator's suggestion into an edit of the document, when it can be done safely. */
+import type { Issue, Json } from "../api/types";
+import { getAt, setAt } from "./pointer";
+import { EFFECTS, isObject } from "./statements";
+import { isLiteral, toLiteral } from "./words";
+
+const STATEMENT_KEYS = new Set<string>([...EFFECTS, "if", "await", "once", "val", "args", "import", "scheme", "id", "note"]);
+const DOCUMENT_KEYS = new Set(["dmpl", "name", "description", "fluents", "utility", "preferences", "intents", "components", "main"]);
+
+function distance(a: string, b: string): number {
+  const d = Array.from({ length: a.length + 1 }, (_, i) => [i, ...Array<number>(b.length).fill(0)]);
+  for (let j = 1; j <= b.length; j++) d[0][j] = j;
+  for (let i = 1; i <= a.length; i++) {
+    for (let j = 1; j <= b.length; j++) {
+      d[i][j] = Math.min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] === b[j - 1] ? 0 : 1));
+    }
+  }
+  return d[a.length][b.length];
+}
+
+/** The bare suggested word: validators often write `"@act"` or did you mean "@act"?. */
+function suggestedWord(suggestion: string): string {
+  const quoted = /["“'`]([^"”'`]+)["”'`]/.exec(suggestion);
+  const word = quoted ? quoted[1] : suggestion;
+  return word.replace(/^(did you mean|use|try)\s+/i, "").replace(/[?.!]$/, "").trim();
+}
+
+/** Rename `key` to `to` keeping the object's key order. */
+function renameKey(obj: { [k: string]: Json }, key: string, to: string): { [k: string]: Json } {
+  const out: { [k: string]: Json } = {};
+  for (const [k, v] of Object.entries(obj)) out[k === key ? to : k] = v;
+  return out;
+}
+
+/** The document with the issue's suggestion applied, or null when it is advice for a person. */
+export function applySuggestion(doc: Json, issue: Issue): Json | null {
+  if (!issue.suggestion) return null;
+  const target = getAt(doc, issue.pointer);
+  if (target === undefined) return null;
+  const word = suggestedWord(issue.suggestion);
+  if (isObject(target)) {
+    const allowed = issue.pointer === "" && "main" in target ? DOCUMENT_KEYS : STATEMENT_KEYS;
+    if (!allowed.has(word) || word in target) return null;
+    const unknown = Object.keys(target).filter((k) => !allowed.has(k) && !DOCUMENT_KEYS.has(k));
+    const near = unknown
+      .map((k) => ({ k, d: distance(k, word) }))
+      .filter((c) => c.d <= Math.max(2, Math.floor(word.length / 2)))
+      .sort((a, b) => a.d - b.d);
+    if (near.length === 0) return null;
+    return setAt(doc, issue.pointer, renameKey(target, near[0].k, word));
+  }
+  // A misspelt name in a value: keep the writer's form (a literal stays a literal).
+  if (isLiteral(target)) return setAt(doc, issue.pointer, toLiteral(word));
+  try {
+    return setAt(doc, issue.pointer, JSON.parse(issue.suggestion) as Json);
+  } catch {
+    return typeof target === "string" ? setAt(doc, issue.pointer, word) : null;
+  }
+}

@@ -1,0 +1,29 @@
+import { statementWords, wordsToString } from "./words";
+
+const say = (s: unknown) => wordsToString(statementWords(s as never));
+
+describe("plain words", () => {
+  it("reads acts, conditions and waits", () => {
+    expect(say({ "@act": "`Hello`" })).toBe("say “Hello”");
+    expect(say({ if: ["input", "`yes`"], "@act": "`great`" })).toBe("if the user says “yes”: say “great”");
+    expect(say({ await: ["input"], "@set": "`flavor`", val: ["get", "`text`", "_input"] })).toBe(
+      "wait for the user’s answer, then remember flavor = the user’s words",
+    );
+  });
+  it("reads fork schemes", () => {
+    expect(say({ scheme: { depth: 3 }, "@fork": [] })).toBe("choose the best of these (look 3 steps ahead)");
+    expect(say({ "@fork": [] })).toBe("do the first of these that applies");
+    expect(say({ scheme: { random: true }, "@fork": [] })).toBe("pick one of these at random");
+  });
+  it("reads logic, comparisons and definitions", () => {
+    expect(say({ if: ["&&", "greeted", ["!", "known_flavor"]], "@pop": null, once: true })).toBe(
+      "if greeted and not known_flavor: finish here (only once)",
+    );
+    expect(say({ "@def": ["", "`double`", "`x`"], val: { "@pop": ["*", 2, "x"] } })).toBe("define double(x)");
+    expect(say({ "@set": "`n`", val: ["+", "n", 1] })).toBe("remember n = n + 1");
+    expect(say({ "@run": "`Question`", args: ["", 1] })).toBe("run Question with the list (1)");
+  });
+  it("says when a statement has no effect", () => {
+    expect(say({ if: true })).toMatch(/nothing to do/);
+  });
+});
