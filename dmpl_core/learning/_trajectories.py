@@ -14,14 +14,14 @@ def trajectory_pairs(
     trajectories: Any, dense: bool = False, prefix: str = ""
 ) -> tuple[list[tuple[Situation, Situation]], list[tuple[str, str]]]:
     """The pairs and, for each, the pointers of its two situations (``prefix/t/i``)."""
-    if not isinstance(trajectories, list):
+    if not _is_list(trajectories):
         raise ValidationError(
             [Issue(prefix, "trajectories must be a list of trajectories (lists of situations)")]
         )
     pairs: list[tuple[Situation, Situation]] = []
     where: list[tuple[str, str]] = []
     for t, trajectory in enumerate(trajectories):
-        if not isinstance(trajectory, list):
+        if not _is_list(trajectory):
             raise ValidationError(
                 [Issue(f"{prefix}/{t}", "a trajectory must be a list of situations in time order")]
             )
@@ -44,6 +44,8 @@ def preferences_from_trajectories(
     trajectories: Sequence[Sequence[Situation]], dense: bool = False
 ) -> list[tuple[Situation, Situation]]:
     """(preferred, other) pairs: sparse = last over first, dense = every later over every earlier."""
-    return trajectory_pairs(
-        trajectories if isinstance(trajectories, list) else list(trajectories), dense
-    )[0]
+    return trajectory_pairs(trajectories, dense)[0]
+
+
+def _is_list(value: Any) -> bool:
+    return isinstance(value, Sequence) and not isinstance(value, str | bytes)
