@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from dmpl_core.errors import Issue, ValidationError
+from dmpl_core.errors import DmplError, Issue, ValidationError
 
 from ._diagnostics import cycles, describe, indistinguishable
 from ._dictionary import Dictionary, Pair, build_dictionary, check_pairs
@@ -63,8 +63,7 @@ def learn_utility(
         )
         pairs = [pairs[int(p)] for p in keep]
         locations = [locations[int(p)] for p in keep]
-    base = np.array([base_utility(a) - base_utility(b) for a, b in pairs]) if base_utility else None
-    base_diff = base if base is not None else np.zeros(len(pairs))
+    base_diff = _base_diff(pairs, locations, base_utility)
 
     dictionary = build_dictionary(pairs, locations, candidate_fluents)
     warnings += dictionary.warnings
@@ -104,6 +103,26 @@ def learn_utility(
             )
         )
     return LearnedUtility(rules, chosen, curve, warnings, len(pairs), settings)
+
+
+def _base_diff(
+    pairs: Sequence[Pair],
+    locations: Sequence[tuple[str, str]],
+    base_utility: Callable[[Mapping[str, Any]], float] | None,
+) -> NDArray[np.float64]:
+    if base_utility is None:
+        return np.zeros(len(pairs))
+    out = np.zeros(len(pairs))
+    for p, (a, b) in enumerate(pairs):
+        for side, s in ((0, a), (1, b)):
+            try:
+                value = float(base_utility(s))
+            except DmplError as exc:
+                raise ValidationError(
+                    [Issue(locations[p][side], f"the base utility fails here: {exc}")]
+                ) from exc
+            out[p] += value if side == 0 else -value
+    return out
 
 
 def _pursue(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import random
 from collections.abc import Mapping
@@ -9,6 +10,7 @@ from typing import Any
 
 import pytest
 
+from dmpl_core.cli.learn_utility import register
 from dmpl_core.errors import DmplError, DmplRuntimeError, ValidationError
 from dmpl_core.learning import (
     LearnedUtility,
@@ -333,3 +335,108 @@ def test_plot_writes_a_png_or_says_matplotlib_is_missing(tmp_path: Any) -> None:
         return
     learned.plot(str(target))
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --- the CLI ----------------------------------------------------------------------------------
+
+
+def _cli(*argv: str) -> int:
+    parser = argparse.ArgumentParser(prog="dmpl")
+    register(parser.add_subparsers())
+    args = parser.parse_args(["learn-utility", *argv])
+    code: int = args.func(args)
+    return code
+
+
+DOC: dict[str, Any] = {
+    "dmpl": "1.0",
+    "fluents": {"known_flavor": False, "questions": 0},
+    "utility": [{"fluent": "questions", "points": [[0, 0], [5, -1]]}],
+    "preferences": [
+        {
+            "prefer": {"known_flavor": True, "questions": 1},
+            "over": {"known_flavor": False, "questions": 0},
+        },
+        {
+            "prefer": {"known_flavor": True, "questions": 3},
+            "over": {"known_flavor": False, "questions": 1},
+        },
+    ],
+    "main": {"@act": "`hello`"},
+}
+
+
+def test_cli_appends_learned_rules_and_reports(tmp_path: Any, capsys: Any) -> None:
+    doc, out, report = tmp_path / "doc.json", tmp_path / "out.json", tmp_path / "report.json"
+    doc.write_text(json.dumps(DOC))
+    code = _cli(str(doc), "-o", str(out), "--report", str(report))
+    assert code == 0
+    written = json.loads(out.read_text())
+    assert written["utility"][0] == DOC["utility"][0]
+    learned = written["utility"][1:]
+    assert [r["fluent"] for r in learned] == ["known_flavor"]
+    assert {k: v for k, v in written.items() if k != "utility"} == {
+        k: v for k, v in DOC.items() if k != "utility"
+    }
+    # The learned rules add to the document's own: together they order every preference.
+    for pref in DOC["preferences"]:
+        assert utility_of_rules(written["utility"], pref["prefer"]) > utility_of_rules(
+            written["utility"], pref["over"]
+        )
+    assert json.loads(report.read_text())["pursuit_order"] == ["known_flavor"]
+    printed = capsys.readouterr().out
+    assert "pursuit order: known_flavor" in printed and "violated" in printed
+
+
+def test_cli_learns_from_trajectories(tmp_path: Any, capsys: Any) -> None:
+    doc, traj, out = tmp_path / "doc.json", tmp_path / "traj.json", tmp_path / "out.json"
+    doc.write_text(json.dumps({"dmpl": "1.0", "main": {"@act": "`hi`"}}))
+    rng = random.Random(4)
+    traj.write_text(json.dumps(trajectories(rng, 12)))
+    assert _cli(str(doc), "--trajectories", str(traj), "--dense", "-o", str(out)) == 0
+    rules = json.loads(out.read_text())["utility"]
+    assert rules and rules[0]["fluent"] in RELEVANT
+    assert "pursuit order: " + rules[0]["fluent"] in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("{not json", "doc.json:1:2: not JSON"),
+        ('{"main": {"@act": "`x`"}}', "not a policy document"),
+        ('{"dmpl": "1.0", "main": {"@act": "`x`"}}', "nothing to learn from"),
+        (
+            '{"dmpl": "1.0", "preferences": [{"prefer": {}}], "main": {"@act": "`x`"}}',
+            "/preferences/0",
+        ),
+    ],
+)
+def test_cli_bad_documents_are_clear_errors(
+    tmp_path: Any, capsys: Any, content: str, message: str
+) -> None:
+    doc, out = tmp_path / "doc.json", tmp_path / "out.json"
+    doc.write_text(content)
+    assert _cli(str(doc), "-o", str(out)) == 1
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_cli_bad_trajectories_point_into_the_file(tmp_path: Any, capsys: Any) -> None:
+    doc, traj, out = tmp_path / "doc.json", tmp_path / "traj.json", tmp_path / "out.json"
+    doc.write_text(json.dumps({"dmpl": "1.0", "main": {"@act": "`hi`"}}))
+    traj.write_text(json.dumps([[{"x": 1}, {"x": 2}], [{"x": 1}, "oops"]]))
+    assert _cli(str(doc), "--trajectories", str(traj), "-o", str(out)) == 1
+    assert "traj.json#/1/1" in capsys.readouterr().err
+
+
+def test_cli_warnings_go_to_stderr(tmp_path: Any, capsys: Any) -> None:
+    doc, out = tmp_path / "doc.json", tmp_path / "out.json"
+    prefs = [
+        {"prefer": {"x": 2, "name": "a"}, "over": {"x": 1, "name": "b"}},
+        {"prefer": {"x": 1, "name": "b"}, "over": {"x": 2, "name": "a"}},
+    ]
+    doc.write_text(json.dumps({"dmpl": "1.0", "preferences": prefs, "main": {"@act": "`hi`"}}))
+    assert _cli(str(doc), "-o", str(out)) == 0
+    err = capsys.readouterr().err
+    assert "warning: /preferences/0/prefer/name:" in err
+    assert "prefer two situations over each other" in err

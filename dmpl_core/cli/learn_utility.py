@@ -1,0 +1,205 @@
+"""`dmpl learn-utility`: learn utility rules from a document's preferences and trajectories."""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import os
+import sys
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from dmpl_core.errors import DmplError, Issue, ValidationError
+from dmpl_core.learning import LearnedUtility, learn_utility, trajectory_pairs, utility_of_rules
+from dmpl_core.learning._format import dumps_readable
+
+Situation = Mapping[str, Any]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "learn-utility",
+        help="learn utility rules from preferences (ranking pursuit, §6.4)",
+        description="Learn {fluent, points} utility rules from DOC's preferences and/or "
+        "trajectories (later situations preferred) and write DOC with them added to its utility.",
+    )
+    p.add_argument("doc", metavar="DOC", help="policy document (JSON)")
+    p.add_argument("-o", "--output", metavar="DOC2", required=True, help="where to write DOC2")
+    p.add_argument(
+        "--trajectories",
+        metavar="FILE",
+        help="JSON list of trajectories, each a list of situations in time order",
+    )
+    p.add_argument(
+        "--dense",
+        action="store_true",
+        help="every later situation over every earlier one (default: last over first)",
+    )
+    p.add_argument("--plot", metavar="PNG", help="write the violations curve (needs matplotlib)")
+    p.add_argument("--report", metavar="FILE", help="write the learned utility report (JSON)")
+    p.add_argument("--max-fluents", type=int, default=None, metavar="N")
+    p.add_argument("--knots", type=int, default=6, metavar="K", help="knots per potential")
+    p.add_argument("--smoothness", type=float, default=1.0, metavar="S")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--ignore-existing",
+        action="store_true",
+        help="learn as if DOC had no utility rules (by default the rules learned add to them)",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Learn, write DOC2 (and the report and plot); 0 on success, 1 on bad input."""
+    try:
+        learned = _learn(args)
+    except DmplError as exc:
+        _print_error(exc)
+        return 1
+    _print_summary(learned)
+    return 0
+
+
+def _learn(args: argparse.Namespace) -> LearnedUtility:
+    doc = _read_json(args.doc)
+    if not isinstance(doc, dict) or doc.get("dmpl") != "1.0":
+        raise ValidationError(
+            [Issue("", f'{args.doc} is not a policy document (an object with "dmpl": "1.0")')]
+        )
+    _validate(doc)
+    pairs, where = _document_pairs(doc)
+    if args.trajectories:
+        more, more_where = trajectory_pairs(
+            _read_json(args.trajectories),
+            dense=args.dense,
+            prefix=f"{os.path.basename(args.trajectories)}#",
+        )
+        pairs += more
+        where += more_where
+    if not pairs:
+        raise ValidationError(
+            [
+                Issue(
+                    "/preferences",
+                    f"nothing to learn from: {args.doc} has no preferences"
+                    + ("" if args.trajectories else " and no --trajectories were given")
+                    + ("" if not args.trajectories else " and the trajectories have no pairs"),
+                    suggestion='add {"prefer": situation, "over": situation} pairs or '
+                    "--trajectories FILE",
+                    code="no_preferences",
+                )
+            ]
+        )
+    existing = doc.get("utility") or []
+    base = None if args.ignore_existing or not existing else _base_utility(doc)
+    learned = learn_utility(
+        pairs,
+        locations=where,
+        max_fluents=args.max_fluents,
+        knots=args.knots,
+        smoothness=args.smoothness,
+        base_utility=base,
+        seed=args.seed,
+    )
+    out = copy.deepcopy(doc)
+    if existing or learned.rules:
+        out["utility"] = [*existing, *learned.rules]
+    _write(args.output, dumps_readable(out) + "\n")
+    if args.report:
+        _write(args.report, dumps_readable(learned.to_json()) + "\n")
+    if args.plot:
+        learned.plot(args.plot)
+    return learned
+
+
+def _document_pairs(
+    doc: dict[str, Any],
+) -> tuple[list[tuple[Situation, Situation]], list[tuple[str, str]]]:
+    prefs = doc.get("preferences", [])
+    if not isinstance(prefs, list):
+        raise ValidationError([Issue("/preferences", "preferences must be a list")])
+    pairs: list[tuple[Situation, Situation]] = []
+    where: list[tuple[str, str]] = []
+    for i, pref in enumerate(prefs):
+        ptr = f"/preferences/{i}"
+        if not isinstance(pref, dict) or set(pref) != {"prefer", "over"}:
+            raise ValidationError(
+                [Issue(ptr, 'a preference is {"prefer": situation, "over": situation}')]
+            )
+        pairs.append((pref["prefer"], pref["over"]))
+        where.append((f"{ptr}/prefer", f"{ptr}/over"))
+    return pairs, where
+
+
+def _base_utility(doc: dict[str, Any]) -> Callable[[Situation], float]:
+    """The document's own rules, so that the learned rules add to them."""
+    rules = doc["utility"]
+    if all(isinstance(r, dict) and "fluent" in r for r in rules):
+        return lambda s: utility_of_rules(rules, s)
+    try:
+        from dmpl_core import load_program, utility_of
+    except ImportError as exc:  # the interpreter is what evaluates conditions
+        raise DmplError(
+            "DOC has condition rules and the interpreter is unavailable; use --ignore-existing"
+        ) from exc
+    program = load_program({**doc, "preferences": []})
+
+    def base(situation: Situation) -> float:
+        value = utility_of(program, dict(situation))
+        return 0.0 if value is None else float(value)
+
+    return base
+
+
+def _validate(doc: dict[str, Any]) -> None:
+    try:
+        from dmpl_core import validate
+    except ImportError:
+        return
+    report = validate(doc)
+    if not report.valid:
+        raise ValidationError(report.errors)
+
+
+def _read_json(path: str) -> Any:
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except OSError as exc:
+        raise DmplError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise DmplError(f"{path}:{exc.lineno}:{exc.colno}: not JSON: {exc.msg}") from exc
+
+
+def _write(path: str, text: str) -> None:
+    try:
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+    except OSError as exc:
+        raise DmplError(f"cannot write {path}: {exc.strerror or exc}") from exc
+
+
+def _print_summary(learned: LearnedUtility) -> None:
+    order = ", ".join(learned.pursuit_order) or "(none)"
+    print(f"pursuit order: {order}")
+    print("step  added                 violated  of pairs")
+    for v in learned.violations:
+        added = v["added"] or "-"
+        print(
+            f"{v['fluents']:>4}  {added:<20}  {v['violated']:>8}  {v['pairs']:>8}"
+            f"  ({100 * v['fraction']:.1f}%)"
+        )
+    for w in learned.warnings:
+        print(f"warning: {w.pointer or '/'}: {w.message}", file=sys.stderr)
+
+
+def _print_error(exc: DmplError) -> None:
+    if isinstance(exc, ValidationError):
+        for issue in exc.issues:
+            hint = f" ({issue.suggestion})" if issue.suggestion else ""
+            print(f"error: {issue.pointer or '/'}: {issue.message}{hint}", file=sys.stderr)
+    else:
+        print(f"error: {exc}", file=sys.stderr)
