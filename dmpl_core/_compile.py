@@ -1,0 +1,189 @@
+"""Expressions (§2.2–§2.4) compiled once into Python closures over the running machine."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from .errors import DmplError, DmplRuntimeError
+from .operators import BUILTINS, CONTEXTUAL, BuiltinOp, check_arity
+from .values import truthy
+
+if TYPE_CHECKING:
+    from .machine import Machine
+
+Expr = Callable[["Machine"], Any]
+_FOLD_LIMIT = 1000
+
+
+class _FoldContext:
+    """A stand-in context for evaluating constant sub-expressions at compile time."""
+
+    env: dict[str, Any] = {}  # noqa: RUF012 - never written
+    max_collection = 100_000
+
+    def apply(self, op: Any, args: list[Any]) -> Any:
+        raise DmplError("not constant")
+
+    def rand_below(self, n: int) -> int:
+        raise DmplError("not constant")
+
+    def input_matches(self, with_arg: bool, x: Any) -> bool:
+        raise DmplError("not constant")
+
+    def return_matches(self, with_arg: bool, x: Any) -> bool:
+        raise DmplError("not constant")
+
+
+_FOLD = _FoldContext()
+
+
+def is_literal(s: str) -> bool:
+    return len(s) >= 2 and s[0] == "`" and s[-1] == "`"
+
+
+class Compiled:
+    """A compiled expression: the closure and, when known at compile time, its constant value."""
+
+    __slots__ = ("const", "fn", "is_const")
+
+    def __init__(self, fn: Expr, is_const: bool = False, const: Any = None) -> None:
+        self.fn = fn
+        self.is_const = is_const
+        self.const = const
+
+
+def _constant(v: Any) -> Compiled:
+    return Compiled(lambda m: v, True, v)
+
+
+def compile_expr(node: Any) -> Compiled:
+    t = type(node)
+    if t is str:
+        return _compile_string(node)
+    if node is None or t is bool or t is int or t is float:
+        return _constant(node)
+    if t is dict:
+        return _compile_dict(node)
+    if t is list:
+        if not node:
+            raise DmplError("empty call")
+        return _compile_call(node)
+    raise DmplError(f"not a JSON value: {node!r}")
+
+
+def _compile_string(s: str) -> Compiled:
+    if is_literal(s):
+        return _constant(s[1:-1])
+    op = BUILTINS.get(s)
+    if op is not None:
+        return _constant(op)
+    if s == "_args":
+        return Compiled(lambda m: m.frames[-1].args)
+    if s == "_input":
+        return Compiled(lambda m: m.input_view())
+    if s == "_return":
+        return Compiled(lambda m: m.ret_value if m.ret_visible else None)
+    name = s
+
+    def symbol(m: Machine) -> Any:
+        try:
+            return m.env[name]
+        except KeyError:
+            return m.unbound(name)
+
+    return Compiled(symbol)
+
+
+def _compile_dict(node: dict[str, Any]) -> Compiled:
+    items: list[tuple[bool, str, Compiled, Compiled]] = []
+    for k, v in node.items():
+        if is_literal(k):
+            items.append((True, k[1:-1], _constant(k[1:-1]), compile_expr(v)))
+        else:
+            items.append((False, k, _compile_string(k), compile_expr(v)))
+    if all(lit and val.is_const for lit, _, _, val in items):
+        return _constant({key: val.const for _, key, _, val in items})
+    parts = [(lit, key, kf.fn, val.fn) for lit, key, kf, val in items]
+
+    def build(m: Machine) -> Any:
+        out: dict[str, Any] = {}
+        for lit, key, kf, vf in parts:
+            if not lit:
+                key = kf(m)
+                if type(key) is not str:
+                    raise DmplRuntimeError("type_error", "a dictionary key must be a string")
+            out[key] = vf(m)
+        return out
+
+    return Compiled(build)
+
+
+def _static_op(head: Any) -> BuiltinOp | None:
+    if type(head) is str:
+        name = head[1:-1] if is_literal(head) else head
+        return BUILTINS.get(name)
+    return None
+
+
+def _compile_call(node: list[Any]) -> Compiled:
+    head = node[0]
+    args = [compile_expr(a) for a in node[1:]]
+    op = _static_op(head)
+    if op is None:
+        return _compile_dynamic_call(head, args)
+    n = len(args)
+    try:
+        check_arity(op, n)
+    except DmplRuntimeError as e:
+        err = e
+
+        def bad_arity(m: Machine) -> Any:
+            raise DmplRuntimeError(err.code, err.message)
+
+        return Compiled(bad_arity)
+    if op.name == "&&":
+        fs = [a.fn for a in args]
+        return Compiled(lambda m: all(truthy(f(m)) for f in fs))
+    if op.name == "||":
+        fs = [a.fn for a in args]
+        return Compiled(lambda m: any(truthy(f(m)) for f in fs))
+    if op.name not in CONTEXTUAL and all(a.is_const for a in args):
+        try:
+            v = op.fn(_FOLD, [a.const for a in args])
+        except DmplError:
+            pass
+        else:
+            if type(v) not in (list, str, dict) or len(v) <= _FOLD_LIMIT:
+                return _constant(v)
+    fn = op.fn
+    if n == 0:
+        return Compiled(lambda m: fn(m, []))
+    if n == 1:
+        a0 = args[0].fn
+        return Compiled(lambda m: fn(m, [a0(m)]))
+    if n == 2:
+        a0, a1 = args[0].fn, args[1].fn
+        return Compiled(lambda m: fn(m, [a0(m), a1(m)]))
+    if n == 3:
+        a0, a1, a2 = args[0].fn, args[1].fn, args[2].fn
+        return Compiled(lambda m: fn(m, [a0(m), a1(m), a2(m)]))
+    fs = [a.fn for a in args]
+    return Compiled(lambda m: fn(m, [f(m) for f in fs]))
+
+
+def _compile_dynamic_call(head: Any, args: list[Compiled]) -> Compiled:
+    if type(head) is str:
+        name = head[1:-1] if is_literal(head) else head
+
+        def head_fn(m: Machine) -> Any:
+            try:
+                return m.env[name]
+            except KeyError:
+                raise DmplRuntimeError(
+                    "name_error", f"{name!r} is not an operator: nothing by that name is defined"
+                ) from None
+    else:
+        head_fn = compile_expr(head).fn
+    fs = [a.fn for a in args]
+    return Compiled(lambda m: m.apply(head_fn(m), [f(m) for f in fs]))

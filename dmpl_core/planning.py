@@ -1,0 +1,421 @@
+"""Planning forks (§6.2–§6.3) and re-planning on input (§5.4), over simulated copies of the machine."""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from .errors import DmplRuntimeError
+from .machine import (
+    FORK_C,
+    IDLE,
+    NEG_INF,
+    RUNNING,
+    SUSPENDED,
+    Interrupted,
+    Machine,
+    SimBudget,
+)
+from .program import GREEDY, RANDOM, Stmt
+from .values import freeze
+
+HANDLED = -1  # a nested decision already settled the simulated path
+
+
+@dataclass
+class Outcome:
+    """What simulating one branch found (for choosing, and for the plan trace)."""
+
+    index: int
+    pointer: str
+    handler: bool
+    utility: float  # best utility at a simulated pass end (−∞: none, or an error)
+    passes: float  # simulated passes to reach it
+    kind: str  # how the path ended: horizon, idle, pop, end, error, budget
+    error: str | None = None
+    acts: list[Any] = field(default_factory=list)
+    value: float = NEG_INF  # utility − the current utility
+
+    def rank(self) -> tuple[float, float, bool, int]:
+        """§6.3 order: highest value, fewest passes, input handler, document order."""
+        return (-self.value, self.passes, not self.handler, self.index)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "index": self.index,
+            "pointer": self.pointer,
+            "handler": self.handler,
+            "value": _num(self.value),
+            "utility": _num(self.utility),
+            "passes": None if math.isinf(self.passes) else int(self.passes),
+            "outcome": self.kind,
+            "error": self.error,
+            "acts": self.acts[:10],
+        }
+
+
+def _num(x: float) -> float | str:
+    if math.isinf(x):
+        return "-inf" if x < 0 else "inf"
+    return x
+
+
+def spawn(m: Machine, budget: SimBudget, horizon: int, depth: int, passes: int) -> Machine:
+    """A simulation copy of ``m`` (§6.3): cheap, because values are never mutated in place."""
+    c = copy.copy(m)
+    c.vars = dict(m.vars)
+    c.env = c.vars
+    c.frames = [f.copy() for f in m.frames]
+    c.once = set(m.once)
+    c.sim = True
+    c.sim_budget = budget
+    c.sim_horizon = horizon
+    c.sim_passes = passes
+    c.sim_best = NEG_INF
+    c.sim_best_passes = math.inf
+    c.sim_depth = depth
+    c.sim_kind = ""
+    c.sim_error = None
+    c.sim_pop = None
+    c.sim_pop_u = NEG_INF
+    c.sim_acts = []
+    c.status = RUNNING
+    return c
+
+
+def _enter(c: Machine, s: Stmt, index: int) -> None:
+    c.frames[-1].stack.append([FORK_C, s, index])
+    c.pending = s.children[index]
+    c.pending_skip = True
+
+
+def _total(c: Machine) -> tuple[float, float]:
+    """The value of a finished path: its best pass end, the valued pop, −∞ for an error."""
+    if c.sim_kind == "error":
+        return NEG_INF, math.inf
+    best, passes = c.sim_best, c.sim_best_passes
+    if c.sim_kind in ("pop", "end") and c.sim_pop_u > best:
+        best, passes = c.sim_pop_u, c.sim_passes + 1
+    return best, passes
+
+
+def _outcome(c: Machine, index: int, b: Stmt, handler: bool, u0: float) -> Outcome:
+    best, passes = _total(c)
+    o = Outcome(index, b.pointer, handler, best, passes, c.sim_kind, c.sim_error, list(c.sim_acts))
+    o.value = best - u0 if best > NEG_INF else NEG_INF
+    return o
+
+
+def _safe_utility(m: Machine) -> float:
+    if not m.program.has_utility:
+        return 0.0
+    try:
+        return m.utility()
+    except DmplRuntimeError:
+        return NEG_INF
+
+
+def candidates(m: Machine, s: Stmt) -> list[tuple[int, Stmt, bool]]:
+    out = []
+    for i, b in enumerate(s.children):
+        ok, handler = m.eligible(b)
+        if ok:
+            out.append((i, b, handler))
+    m.cur = s
+    return out
+
+
+def _evaluate(
+    m: Machine,
+    s: Stmt,
+    cands: list[tuple[int, Stmt, bool]],
+    budget: SimBudget,
+    horizon: int,
+    passes: int,
+) -> tuple[list[Outcome], list[Machine]]:
+    u0 = _safe_utility(m)
+    has_utility = m.program.has_utility
+    # Without utility every finished path is worth 0 at its first pass end, so the first branch
+    # in tie-break order that does not fail is the choice (§6.3): stop there.
+    order = cands if has_utility else sorted(cands, key=lambda c: (not c[2], c[0]))
+    outcomes: list[Outcome] = []
+    children: list[Machine] = []
+    for i, b, handler in order:
+        child = spawn(m, budget, horizon, len(m.frames), passes)
+        _enter(child, s, i)
+        child._drive()
+        o = _outcome(child, i, b, handler, u0)
+        outcomes.append(o)
+        children.append(child)
+        if not has_utility and o.utility > NEG_INF:
+            break
+    return outcomes, children
+
+
+def _choose(m: Machine, outcomes: list[Outcome]) -> Outcome | None:
+    best = min(outcomes, key=Outcome.rank)
+    if m.program.has_utility and not best.value > 0:
+        return None  # nothing worth doing
+    return best
+
+
+def decide(m: Machine, s: Stmt) -> int | None:
+    """Choose a branch of a planning fork (a fresh choice, §6.3)."""
+    cands = candidates(m, s)
+    if not cands:
+        return None
+    if m.sim:
+        return _decide_in_simulation(m, s, cands)
+    budget = SimBudget(m.limits.max_sim_steps)
+    once_marked = s.once and s.ident in m.once
+    try:
+        outcomes, _ = _evaluate(m, s, cands, budget, s.depth, 0)
+    except Interrupted:
+        # Barge-in while planning: the fork has not run; it is where the session now stands.
+        m.pending = s
+        m.pending_skip = False
+        if once_marked:
+            m.once.discard(s.ident)
+        raise
+    chosen = _choose(m, outcomes)
+    m.trace.append(_plan_trace(m, s, "choose", outcomes, chosen, budget, None))
+    return None if chosen is None else chosen.index
+
+
+def _state_key(m: Machine) -> Any:
+    frames = tuple(
+        (
+            f.component,
+            None if f.saved is None else freeze(f.saved),
+            tuple((c[0], c[1].sid, c[2] if len(c) > 2 else -1) for c in f.stack),
+            f.in_pass,
+            f.progress,
+            freeze(f.args),
+        )
+        for f in m.frames
+    )
+    inp = m.inp
+    input_key = None if inp is None else freeze(inp)
+    return (
+        freeze(m.vars),
+        frames,
+        frozenset(m.once),
+        input_key,
+        m.input_consumed,
+        m.ret_visible,
+        freeze(m.ret_value),
+        m.rng if m.program.uses_random else 0,
+        m.force_pass,
+    )
+
+
+def _decide_in_simulation(m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool]]) -> int | None:
+    """A planning fork met inside a simulation: choose over the remaining horizon (§6.3).
+
+    Identical situations at the same remaining horizon are merged (a transposition table): the
+    chosen branch's finished simulation stands in for re-running it.
+    """
+    budget = m.sim_budget
+    assert budget is not None
+    key = (s.sid, m.sim_horizon - m.sim_passes, _state_key(m))
+    entry = budget.memo.get(key)
+    if entry is None:
+        outcomes, children = _evaluate(m, s, cands, budget, m.sim_horizon, m.sim_passes)
+        chosen = _choose(m, outcomes)
+        child = None if chosen is None else children[outcomes.index(chosen)]
+        entry = (child, m.sim_passes)
+        if not budget.spent:
+            budget.memo[key] = entry
+    child, start = entry
+    if child is None:
+        return None
+    shift = m.sim_passes - start
+    if child.sim_kind == "pop" and child.sim_depth > m.sim_depth:
+        # The nested decision's frame popped, but this path goes on in the caller: carry on from
+        # the simulated state just before that pop.
+        _adopt(m, child, shift)
+        assert child.sim_pop is not None
+        m._do_pop(child.sim_pop[1])
+        return HANDLED
+    best, passes = _total(child)
+    if child.sim_kind == "error":
+        m.sim_error = child.sim_error
+        m.sim_best, m.sim_best_passes = NEG_INF, math.inf
+        m._sim_finish("error")
+        return HANDLED
+    _merge_best(m, best, passes + shift)
+    m.sim_acts.extend(child.sim_acts)
+    m._sim_finish("budget" if child.sim_kind == "budget" else "nested")
+    return HANDLED
+
+
+def _merge_best(m: Machine, best: float, passes: float) -> None:
+    if best > m.sim_best:
+        m.sim_best, m.sim_best_passes = best, passes
+
+
+def _adopt(m: Machine, child: Machine, shift: int) -> None:
+    m.vars = dict(child.vars)
+    m.env = m.vars
+    m.frames = [f.copy() for f in child.frames]
+    m.once = set(child.once)
+    m.inp = child.inp
+    m.input_norm = child.input_norm
+    m.input_consumed = child.input_consumed
+    m.ret_visible = child.ret_visible
+    m.ret_value = child.ret_value
+    m.rng = child.rng
+    m.pending = child.pending
+    m.pending_skip = child.pending_skip
+    m.force_pass = child.force_pass
+    m.sim_passes = child.sim_passes + shift
+    m.sim_acts.extend(child.sim_acts)
+    _merge_best(m, child.sim_best, child.sim_best_passes + shift)
+
+
+# -- re-planning on input (§5.4) ----------------------------------------------------------------
+
+
+def switch(m: Machine, k: int, j: int, index: int) -> None:
+    """Make the fork at ``frames[k].stack[j]`` run branch ``index``, abandoning what is below."""
+    frames = m.frames
+    if k + 1 < len(frames):
+        saved = frames[k + 1].saved
+        assert saved is not None
+        m.vars = saved
+        del frames[k + 1 :]
+    m.env = m.vars
+    frame = frames[k]
+    del frame.stack[j + 1 :]
+    cursor = frame.stack[j]
+    cursor[2] = index
+    s: Stmt = cursor[1]
+    m.pending = s.children[index]
+    m.pending_skip = True
+    m.input_consumed = True
+    frame.in_pass = True
+    frame.progress = True
+    m.status = RUNNING
+
+
+def replan(m: Machine, previous: str) -> bool:
+    """Walk the recorded path from the outermost root; switch at the first fork that preempts."""
+    frames = m.frames
+    for k in range(len(frames)):
+        env_k = frames[k + 1].saved if k + 1 < len(frames) else m.vars
+        assert env_k is not None
+        for j, cursor in enumerate(frames[k].stack):
+            if cursor[0] != FORK_C:
+                continue
+            s: Stmt = cursor[1]
+            new = _reconsider(m, k, j, s, cursor[2], env_k, previous)
+            if new is not None:
+                switch(m, k, j, new)
+                return True
+    return False
+
+
+def _reconsider(
+    m: Machine, k: int, j: int, s: Stmt, recorded: int, env: dict[str, Any], previous: str
+) -> int | None:
+    saved_env = m.env
+    m.env = env
+    try:
+        if s.scheme == GREEDY:
+            new = m._first_eligible(s, before=recorded)
+            if new is not None:
+                m.trace.append(_switch_trace(s, recorded, new, "an earlier branch of a greedy fork "
+                                             "became eligible"))
+            return new
+        alts = [c for c in candidates(m, s) if c[0] != recorded]
+    finally:
+        m.env = saved_env
+    handlers = [c for c in alts if c[2]]
+    if s.scheme == RANDOM:
+        if handlers:
+            m.trace.append(_switch_trace(s, recorded, handlers[0][0], "an input handler"))
+            return handlers[0][0]
+        return None
+    if not alts:
+        return None
+    budget = SimBudget(m.limits.max_sim_steps)
+    if handlers:
+        if len(handlers) == 1:
+            m.trace.append(_switch_trace(s, recorded, handlers[0][0], "an input handler preempts "
+                                         "the recorded branch"))
+            return handlers[0][0]
+        outcomes = [_simulate_switch(m, k, j, s, c, budget) for c in handlers]
+        best = min(outcomes, key=Outcome.rank)
+        m.trace.append(_plan_trace(m, s, "replan", outcomes, best, budget, None))
+        return best.index
+    cont = _simulate_continue(m, k, s, recorded, budget, previous)
+    outcomes = [_simulate_switch(m, k, j, s, c, budget) for c in alts]
+    better = [o for o in outcomes if o.value > cont.value]
+    chosen = min(better, key=Outcome.rank) if better else None
+    m.trace.append(_plan_trace(m, s, "replan", outcomes, chosen, budget, cont))
+    return None if chosen is None else chosen.index
+
+
+def _simulate_switch(
+    m: Machine, k: int, j: int, s: Stmt, cand: tuple[int, Stmt, bool], budget: SimBudget
+) -> Outcome:
+    i, b, handler = cand
+    child = spawn(m, budget, s.depth, k + 1, 0)
+    switch(child, k, j, i)
+    child._drive()
+    return _outcome(child, i, b, handler, _safe_utility(m))
+
+
+def _simulate_continue(
+    m: Machine, k: int, s: Stmt, recorded: int, budget: SimBudget, previous: str
+) -> Outcome:
+    child = spawn(m, budget, s.depth, k + 1, 0)
+    if previous == IDLE:
+        child._start_pass_with_input()
+    elif previous == SUSPENDED:
+        child.status = RUNNING
+    child._drive()
+    return _outcome(child, recorded, s.children[recorded], False, _safe_utility(m))
+
+
+# -- the plan trace ---------------------------------------------------------------------------
+
+
+def _switch_trace(s: Stmt, recorded: int, new: int, why: str) -> dict[str, Any]:
+    return {
+        "type": "replan",
+        "pointer": s.pointer,
+        "recorded": recorded,
+        "chosen": new,
+        "reason": why,
+    }
+
+
+def _plan_trace(
+    m: Machine,
+    s: Stmt,
+    mode: str,
+    outcomes: list[Outcome],
+    chosen: Outcome | None,
+    budget: SimBudget,
+    continuing: Outcome | None,
+) -> dict[str, Any]:
+    from .explain import explain
+
+    entry: dict[str, Any] = {
+        "type": "plan" if mode == "choose" else "replan",
+        "pointer": s.pointer,
+        "horizon": s.depth,
+        "utility_now": _num(_safe_utility(m)),
+        "branches": [o.to_json() for o in sorted(outcomes, key=lambda o: o.index)],
+        "chosen": None if chosen is None else chosen.index,
+        "sim_steps": m.limits.max_sim_steps - max(budget.remaining, 0),
+        "budget_spent": budget.spent,
+    }
+    if continuing is not None:
+        entry["recorded"] = continuing.index
+        entry["continuing"] = continuing.to_json()
+    entry["reason"] = explain(entry, m.program)
+    return entry

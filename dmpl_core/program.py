@@ -1,0 +1,229 @@
+"""Programs (§1): a bare statement or a policy document, normalised into immutable statements."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+from ._compile import Compiled, Expr, compile_expr, is_literal
+from .errors import DmplError, Issue, ValidationError
+from .operators import BUILTINS
+
+EFFECTS = ("@act", "@set", "@def", "@run", "@use", "@pop", "@hop", "@do", "@fork")
+ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK = range(9)
+GREEDY, DEPTH, MCTS, RANDOM = range(4)
+KIND_NAMES = dict(enumerate(EFFECTS))
+
+
+def escape_pointer_token(token: str) -> str:
+    return token.replace("~", "~0").replace("/", "~1")
+
+
+class Stmt:
+    """One compiled statement; ``pointer`` is its JSON Pointer, ``ident`` its identity (§1.2)."""
+
+    __slots__ = (
+        "args",
+        "await_",
+        "body",
+        "children",
+        "component",
+        "depth",
+        "expr",
+        "hop",
+        "ident",
+        "if_",
+        "imports",
+        "kind",
+        "mcts",
+        "once",
+        "pointer",
+        "scheme",
+        "sid",
+        "source",
+        "val",
+    )
+
+    def __init__(self, sid: int, pointer: str, source: dict[str, Any]) -> None:
+        self.sid = sid
+        self.pointer = pointer
+        self.source = source
+        self.ident: str = source["id"] if isinstance(source.get("id"), str) else pointer
+        self.kind = -1
+        self.if_: Expr | None = None
+        self.await_: Expr | None = None
+        self.once = source.get("once") is True
+        self.expr: Expr = _null
+        self.val: Expr = _null
+        self.args: Expr | None = None
+        self.imports: Expr | None = None
+        self.body: Stmt | None = None
+        self.children: list[Stmt] = []
+        self.hop = 0
+        self.scheme = GREEDY
+        self.depth = 1
+        self.mcts: dict[str, Any] = {}
+        self.component: str | None = None  # a literal @run/@use target
+
+    def __repr__(self) -> str:
+        return f"<{KIND_NAMES.get(self.kind, '?')} at {self.pointer or '/'}>"
+
+
+def _null(m: Any) -> Any:
+    return None
+
+
+class UtilityRule:
+    """A rule of §6.1: a conditional reward or a piecewise-linear fluent potential."""
+
+    __slots__ = ("cond", "fluent", "pointer", "points", "reward")
+
+    def __init__(self, pointer: str, source: dict[str, Any]) -> None:
+        self.pointer = pointer
+        self.cond: Expr | None = compile_expr(source["if"]).fn if "if" in source else None
+        self.reward: Expr | None = compile_expr(source["reward"]).fn if "reward" in source else None
+        self.fluent: str | None = source.get("fluent")
+        self.points: list[tuple[float, float]] = [
+            (float(x), float(u)) for x, u in source.get("points", [])
+        ]
+
+
+class Program:
+    """An immutable, compiled DMPL program."""
+
+    def __init__(self, document: dict[str, Any], bare: bool) -> None:
+        self.document = document
+        self.bare = bare
+        self.stmts: list[Stmt] = []
+        self.by_pointer: dict[str, Stmt] = {}
+        self.fluents: dict[str, Any] = dict(document.get("fluents") or {})
+        self.intents: dict[str, list[str]] = dict(document.get("intents") or {})
+        self.components: dict[str, Stmt] = {}
+        for name, body in (document.get("components") or {}).items():
+            self.components[name] = self._stmt(body, "/components/" + escape_pointer_token(name))
+        self.main = self._stmt(document["main"], "" if bare else "/main")
+        self.utility = [
+            UtilityRule(f"/utility/{i}", r) for i, r in enumerate(document.get("utility") or [])
+        ]
+        self.has_utility = bool(self.utility)
+        self.uses_random = self._uses_random(document)
+        self._classifier: Any = None
+
+    @staticmethod
+    def _uses_random(doc: Any) -> bool:
+        stack = [doc]
+        while stack:
+            v = stack.pop()
+            if isinstance(v, str):
+                if v in ("pick", "shuffle", "`pick`", "`shuffle`"):
+                    return True
+            elif isinstance(v, dict):
+                if "random" in v or "mcts" in v:
+                    return True
+                stack.extend(v.values())
+                stack.extend(v.keys())
+            elif isinstance(v, list):
+                stack.extend(v)
+        return False
+
+    # -- compilation ---------------------------------------------------------------------------
+
+    def _stmt(self, src: Any, pointer: str) -> Stmt:
+        if not isinstance(src, dict):
+            raise DmplError(f"not a statement at {pointer}")
+        s = Stmt(len(self.stmts), pointer, src)
+        self.stmts.append(s)
+        self.by_pointer[pointer] = s
+        if s.ident != pointer:
+            self.by_pointer.setdefault(s.ident, s)
+        if "if" in src:
+            s.if_ = compile_expr(src["if"]).fn
+        if "await" in src:
+            s.await_ = compile_expr(src["await"]).fn
+        effect = next(k for k in EFFECTS if k in src)
+        s.kind = EFFECTS.index(effect)
+        value = src[effect]
+        here = f"{pointer}/{effect}"
+        if s.kind in (ACT, POP):
+            s.expr = compile_expr(value).fn
+        elif s.kind == SET:
+            s.expr = compile_expr(value).fn
+            s.val = compile_expr(src["val"]).fn
+        elif s.kind == DEF:
+            s.expr = compile_expr(value).fn
+            s.body = self._stmt(src["val"], f"{pointer}/val")
+        elif s.kind in (RUN, USE):
+            target: Compiled = compile_expr(value)
+            s.expr = target.fn
+            if isinstance(value, str) and is_literal(value):
+                s.component = value[1:-1]
+            if s.kind == RUN and "args" in src:
+                s.args = compile_expr(src["args"]).fn
+            if s.kind == USE and "import" in src:
+                s.imports = compile_expr(src["import"]).fn
+        elif s.kind == HOP:
+            s.hop = int(value)
+        elif s.kind in (DO, FORK):
+            s.children = [self._stmt(c, f"{here}/{i}") for i, c in enumerate(value)]
+            if s.kind == FORK:
+                self._scheme(s, src.get("scheme"))
+        return s
+
+    @staticmethod
+    def _scheme(s: Stmt, scheme: Any) -> None:
+        if not scheme or scheme.get("greedy"):
+            s.scheme = GREEDY
+        elif "depth" in scheme:
+            s.scheme = DEPTH
+            s.depth = int(scheme["depth"])
+        elif "mcts" in scheme:
+            s.scheme = MCTS
+            s.mcts = dict(scheme["mcts"])
+            s.depth = int(s.mcts.get("depth", 3))
+        elif scheme.get("random"):
+            s.scheme = RANDOM
+
+    # -- lookups -------------------------------------------------------------------------------
+
+    def stmt_at(self, pointer: str) -> Stmt:
+        try:
+            return self.by_pointer[pointer]
+        except KeyError:
+            raise DmplError(f"no statement at {pointer!r} in this program") from None
+
+    @property
+    def classifier(self) -> Any:
+        """The default NLU (§7), built on first use from the document's ``intents``."""
+        if self._classifier is None:
+            from .nlu import ExampleClassifier
+
+            self._classifier = ExampleClassifier(self.intents)
+        return self._classifier
+
+
+def _check(doc: Any) -> list[Issue]:
+    try:
+        from .validation import validate
+    except ImportError:  # pragma: no cover - only while the validator is being written
+        return []
+    return list(validate(doc).errors)
+
+
+def load_program(doc: Any) -> Program:
+    """Validate and compile a bare statement or a policy document; raises ``ValidationError``."""
+    errors = _check(doc)
+    if errors:
+        raise ValidationError(errors)
+    if isinstance(doc, dict) and "dmpl" in doc:
+        document = copy.deepcopy(doc)
+        bare = False
+    else:
+        document = {"dmpl": "1.0", "main": copy.deepcopy(doc)}
+        bare = True
+    try:
+        return Program(document, bare)
+    except (DmplError, KeyError, TypeError, ValueError, StopIteration, RecursionError) as e:
+        raise ValidationError([Issue("", f"This program cannot be compiled: {e}")]) from e
+
+
+BUILTIN_NAMES = frozenset(BUILTINS)

@@ -1,0 +1,289 @@
+"""The public face of the machine: start, input, barge-in, persistence (§5, §9)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ._text import normalize_text
+from .errors import DmplError, DmplRuntimeError
+from .limits import Limits
+from .machine import (
+    AWAIT_C,
+    CURSOR_NAMES,
+    ENDED,
+    IDLE,
+    NEW,
+    RUNNING,
+    SUSPENDED,
+    BudgetSpent,
+    Frame,
+    Interrupted,
+    Machine,
+    SimBudgetSpent,
+)
+from .operators import BUILTINS
+from .program import Program
+from .values import decode, encode, public_json
+
+STATE_FORMAT = "dmpl-session/1"
+
+
+class SessionEnded(DmplError):
+    """The session has ended (``@pop`` in main); it takes no more input."""
+
+
+@dataclass
+class Turn:
+    """What one start, input or resume produced."""
+
+    events: list[dict[str, Any]]
+    status: str
+    trace: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def acts(self) -> list[Any]:
+        return [e["payload"] for e in self.events if e["type"] == "act"]
+
+    @property
+    def interrupted(self) -> bool:
+        return self.status == RUNNING
+
+
+class Session(Machine):
+    """One conversation with a program. Not thread-safe: drive it from one thread at a time."""
+
+    def __init__(
+        self, program: Program, seed: int = 0, limits: Limits | None = None, nlu: Any = None
+    ) -> None:
+        super().__init__(program, seed, limits)
+        self.seed = seed
+        self._nlu = nlu
+        self.replan_from = IDLE
+
+    # -- entry points ----------------------------------------------------------------------
+
+    def start(self, should_stop: Callable[[], bool] | None = None) -> Turn:
+        """Bind the fluents and run until the session suspends, idles or ends."""
+        if self.status != NEW:
+            raise DmplError("this session has already started")
+        self._begin_turn(should_stop)
+        self.vars.update(self.program.fluents)
+        main = Frame(None, self.program.main, None, None)
+        main.in_pass = True
+        self.frames = [main]
+        self.pending = self.program.main
+        self.status = RUNNING
+        return self._run_turn()
+
+    def input(
+        self,
+        text: str | None = None,
+        intent: str | None = None,
+        entities: dict[str, Any] | None = None,
+        *,
+        should_stop: Callable[[], bool] | None = None,
+        cancelled: Iterable[int] = (),
+    ) -> Turn:
+        """Deliver one input (§5.1) and run until the session suspends, idles or ends.
+
+        On a session whose last turn was stopped early (status ``running``) this is a barge-in
+        (§5.5): ``cancelled`` names the acts the client never delivered, and the re-plan uses the
+        current position as the path.
+        """
+        if self.status == NEW:
+            raise DmplError("start the session before sending input")
+        if self.status == ENDED:
+            raise SessionEnded("this session has ended")
+        if text is not None and not isinstance(text, str):
+            raise DmplError("an input's text must be a string")
+        if intent is not None and not isinstance(intent, str):
+            raise DmplError("an input's intent must be a string")
+        if text is None and intent is None:
+            raise DmplError("an input needs a text or an intent")
+        self._begin_turn(should_stop)
+        seqs = sorted({int(s) for s in cancelled})
+        if seqs:
+            self.events.append({"type": "cancelled", "seqs": seqs})
+        if intent is None and text is not None:
+            intent = self.classify(text)
+        self.inp = {"text": text, "intent": intent, "entities": dict(entities or {})}
+        self.input_norm = normalize_text(text) if text is not None else None
+        self.input_consumed = False
+        self.replan_from = self.status
+        self.replan_needed = True
+        self.status = RUNNING
+        return self._run_turn()
+
+    def resume(self, should_stop: Callable[[], bool] | None = None) -> Turn:
+        """Continue a turn that ``should_stop`` interrupted."""
+        if self.status != RUNNING:
+            raise DmplError(f"nothing to resume: the session is {self.status}")
+        self._begin_turn(should_stop, keep_counters=True)
+        return self._run_turn()
+
+    def classify(self, text: str) -> str | None:
+        nlu = self._nlu if self._nlu is not None else self.program.classifier
+        intent, _confidence = nlu.classify(text)
+        return intent  # type: ignore[no-any-return]
+
+    # -- the turn ---------------------------------------------------------------------------
+
+    def _begin_turn(self, should_stop: Callable[[], bool] | None, keep_counters: bool = False) -> None:
+        self.events = []
+        self.trace = []
+        self.warned = set()
+        self.should_stop = should_stop
+        if not keep_counters:
+            self.steps = 0
+            self.turn_acts = 0
+            self.hot = {}
+            self.turn_started = time.perf_counter()
+        started = getattr(self, "turn_started", time.perf_counter())
+        self.deadline = started + self.limits.max_ms / 1000 if math.isfinite(self.limits.max_ms) else math.inf
+
+    def _run_turn(self) -> Turn:
+        try:
+            if self.replan_needed:
+                self._replan_step()
+            self._drive()
+        except Interrupted:
+            self.status = RUNNING
+        finally:
+            self.should_stop = None
+        return Turn(self.events, self.status, self.trace)
+
+    def _replan_step(self) -> None:
+        from .planning import replan
+
+        try:
+            switched = replan(self, self.replan_from)
+        except DmplRuntimeError as e:
+            self.replan_needed = False
+            self._runtime_error(e)
+            return
+        except BudgetSpent as b:
+            self.replan_needed = False
+            self._exhausted(b.which)
+            return
+        except SimBudgetSpent:  # pragma: no cover - real decisions catch it in their paths
+            switched = False
+        self.replan_needed = False
+        if switched:
+            return
+        if self.replan_from == IDLE:
+            self._start_pass_with_input()
+        # suspended: the loop resumes at the awaiting statement; running: at the current position
+
+    # -- views ------------------------------------------------------------------------------
+
+    @property
+    def variables(self) -> dict[str, Any]:
+        """The current frame's variables, as JSON."""
+        return public_json(self.vars)  # type: ignore[no-any-return]
+
+    @property
+    def path(self) -> list[str]:
+        """Pointers of the statements on the current path, outermost first (§5.3)."""
+        out: list[str] = []
+        for f in self.frames:
+            for c in f.stack:
+                out.append(c[1].pointer)
+        if self.pending is not None:
+            out.append(self.pending.pointer)
+        return out
+
+    @property
+    def waiting_at(self) -> str | None:
+        if self.status == SUSPENDED and self.frames and self.frames[-1].stack:
+            top = self.frames[-1].stack[-1]
+            if top[0] == AWAIT_C:
+                return top[1].pointer  # type: ignore[no-any-return]
+        return None
+
+    # -- persistence (§9.2) -----------------------------------------------------------------
+
+    def to_state(self) -> dict[str, Any]:
+        """The whole session state as plain JSON."""
+        return {
+            "format": STATE_FORMAT,
+            "status": self.status,
+            "seed": self.seed,
+            "rng": self.rng,
+            "vars": encode(self.vars),
+            "frames": [
+                {
+                    "component": f.component,
+                    "saved": None if f.saved is None else encode(f.saved),
+                    "args": encode(f.args),
+                    "stack": [[CURSOR_NAMES[c[0]], c[1].pointer, *c[2:]] for c in f.stack],
+                    "in_pass": f.in_pass,
+                    "progress": f.progress,
+                }
+                for f in self.frames
+            ],
+            "pending": None if self.pending is None else self.pending.pointer,
+            "pending_skip_if": self.pending_skip,
+            "force_pass": self.force_pass,
+            "once": sorted(self.once),
+            "input": self.inp,
+            "input_consumed": self.input_consumed,
+            "return": {"visible": self.ret_visible, "value": encode(self.ret_value)},
+            "result": encode(self.result),
+            "act_seq": self.act_seq,
+            "replan": {"needed": self.replan_needed, "from": self.replan_from},
+        }
+
+    @classmethod
+    def from_state(
+        cls, program: Program, state: dict[str, Any], limits: Limits | None = None, nlu: Any = None
+    ) -> Session:
+        """Resume a session persisted by ``to_state`` (in this or another process)."""
+        if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
+            raise DmplError("not a DMPL session state")
+        try:
+            return cls._restore(program, state, limits, nlu)
+        except DmplError:
+            raise
+        except (KeyError, TypeError, ValueError, IndexError) as e:
+            raise DmplError(f"this session state does not fit the program: {e}") from e
+
+    @classmethod
+    def _restore(
+        cls, program: Program, state: dict[str, Any], limits: Limits | None, nlu: Any
+    ) -> Session:
+        s = cls(program, int(state["seed"]), limits, nlu)
+        stmt = program.stmt_at
+        s.status = state["status"]
+        s.rng = int(state["rng"])
+        s.vars = decode(state["vars"], stmt, BUILTINS)
+        s.env = s.vars
+        frames = []
+        for fs in state["frames"]:
+            comp = fs["component"]
+            root = program.main if comp is None else program.components[comp]
+            saved = None if fs["saved"] is None else decode(fs["saved"], stmt, BUILTINS)
+            f = Frame(comp, root, saved, decode(fs["args"], stmt, BUILTINS))
+            f.stack = [[CURSOR_NAMES.index(c[0]), stmt(c[1]), *c[2:]] for c in fs["stack"]]
+            f.in_pass = bool(fs["in_pass"])
+            f.progress = bool(fs["progress"])
+            frames.append(f)
+        s.frames = frames
+        s.pending = None if state["pending"] is None else stmt(state["pending"])
+        s.pending_skip = bool(state["pending_skip_if"])
+        s.force_pass = bool(state["force_pass"])
+        s.once = set(state["once"])
+        s.inp = state["input"]
+        text = s.inp.get("text") if s.inp else None
+        s.input_norm = normalize_text(text) if isinstance(text, str) else None
+        s.input_consumed = bool(state["input_consumed"])
+        s.ret_visible = bool(state["return"]["visible"])
+        s.ret_value = decode(state["return"]["value"], stmt, BUILTINS)
+        s.result = decode(state["result"], stmt, BUILTINS)
+        s.act_seq = int(state["act_seq"])
+        s.replan_needed = bool(state["replan"]["needed"])
+        s.replan_from = state["replan"]["from"]
+        return s
