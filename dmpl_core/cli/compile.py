@@ -1,0 +1,70 @@
+"""``dmpl compile FILE.dmpl [-o FILE.json]``: appendix A text to a policy document.
+
+``--to-text`` goes the other way: a JSON document written back as text syntax.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from dmpl_core.errors import DmplError, TextSyntaxError, ValidationError
+from dmpl_core.textsyntax import compile_text, format_document
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``compile`` subcommand."""
+    p = subparsers.add_parser("compile", help="compile a .dmpl text file to a JSON document",
+                              description=__doc__)
+    p.add_argument("file", help="the .dmpl text file (a .json document with --to-text)")
+    p.add_argument("-o", "--output", help="where to write the result (default: stdout)")
+    p.add_argument("--to-text", action="store_true",
+                   help="write a JSON policy document back as text syntax")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compile (or format) one file; errors go to stderr as FILE:LINE:COL: message."""
+    path = Path(args.file)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        print(f"{path}: cannot read: {exc}", file=sys.stderr)
+        return 1
+    try:
+        out = _format(text, str(path)) if args.to_text else _compile(text, str(path))
+    except TextSyntaxError as exc:
+        shown = f" (near {exc.text!r})" if exc.text else ""
+        print(f"{path}:{exc.line}:{exc.column}: {exc.message}{shown}", file=sys.stderr)
+        return 1
+    except ValidationError as exc:
+        for issue in exc.issues:
+            print(f"{path}#{issue.pointer}: {issue.message}", file=sys.stderr)
+        return 1
+    except DmplError as exc:
+        print(f"{path}: {exc}", file=sys.stderr)
+        return 1
+    if args.output:
+        try:
+            Path(args.output).write_text(out, encoding="utf-8")
+        except OSError as exc:
+            print(f"{args.output}: cannot write: {exc}", file=sys.stderr)
+            return 1
+    else:
+        sys.stdout.write(out)
+    return 0
+
+
+def _compile(text: str, source: str) -> str:
+    doc = compile_text(text, source)
+    return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
+
+
+def _format(text: str, source: str) -> str:
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise TextSyntaxError(f"not JSON: {exc.msg}", exc.lineno, exc.colno, "", source) from None
+    return format_document(doc)

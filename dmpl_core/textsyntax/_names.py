@@ -1,0 +1,24 @@
+"""Reserved words and built-in names of the text syntax."""
+
+from __future__ import annotations
+
+from dmpl_core.textsyntax._lexer import NAME_RE
+
+BLOCKS = ("Initialize", "Utility", "Action", "Function", "Plan")
+STATEMENT_WORDS = ("say", "sense", "if", "then", "else", "end", "return", "reward")
+VALUE_WORDS = ("true", "false", "null")
+OPERATOR_WORDS = ("and", "or", "not", "in")
+RESERVED = frozenset(BLOCKS + STATEMENT_WORDS + VALUE_WORDS + OPERATOR_WORDS)
+
+# Built-in operators whose names are identifiers (semantics §2.6) and read-only symbols (§2.7).
+BUILTIN_OPERATORS = frozenset((
+    "to_str", "to_num", "len", "floor", "range", "enumFromTo", "map", "foldl", "sort",
+    "reverse", "shuffle", "in", "input", "return", "exists", "get", "pick", "patch", "edit",
+    "from_list",
+))
+READ_ONLY = frozenset(("_args", "_input", "_return"))
+
+
+def is_plain_name(text: str) -> bool:
+    """``text`` can be written as a bare name (lexes as one NAME, not a reserved word)."""
+    return NAME_RE.fullmatch(text) is not None and text not in RESERVED
