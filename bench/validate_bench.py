@@ -1,0 +1,91 @@
+"""Benchmark: validating a ~1 MB policy document (many components and statements).
+
+Prints the document size, the number of statements and the median validation time.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import time
+from typing import Any
+
+from dmpl_core.validation import validate
+
+
+def _component(i: int) -> dict[str, Any]:
+    """One realistic component: a question, a fork over answers, counters, an operator."""
+    name = f"Topic-{i}"
+    return {
+        "@do": [
+            {"@def": ["", f"`score{i}`", "`x`"],
+             "val": {"@pop": ["+", ["*", "x", 2], ["len", "history"]]}},
+            {"once": True, "@set": f"`{name}-asked`", "val": False},
+            {"@act": {"`object`": "`tutor`", "`say`": f"`Question number {i}?`"}},
+            {
+                "await": ["input"],
+                "@fork": [
+                    {"if": ["input", f"`answer.{i}`"], "@do": [
+                        {"@act": f"`Right, {i} it is.`"},
+                        {"@set": "`score`", "val": [f"`score{i}`", "score"]},
+                        {"@set": ["", "`last`", "`history`"],
+                         "val": ["", i, ["++", "history", ["", i]]]},
+                    ]},
+                    {"if": ["&&", ["input"], ["<", "wrong", 3]], "@do": [
+                        {"@act": ["+", "`Not quite: `", ["get", "`text`", "_input"]]},
+                        {"@set": "`wrong`", "val": ["+", 1, "wrong"]},
+                        {"@hop": 2},
+                    ]},
+                    {"@pop": ["edit", {"`topic`": f"`{name}`"}, "score", "`score`"]},
+                ],
+            },
+        ]
+    }
+
+
+def build(target_bytes: int = 1_000_000) -> dict[str, Any]:
+    components: dict[str, Any] = {}
+    doc: dict[str, Any] = {
+        "dmpl": "1.0",
+        "name": "validation benchmark",
+        "fluents": {"score": 0, "wrong": 0, "history": [], "last": None},
+        "utility": [{"if": [">", "score", 10], "reward": 1}],
+        "components": components,
+        "main": {"@do": []},
+    }
+    i = 0
+    while len(json.dumps(doc)) < target_bytes:
+        for _ in range(50):
+            components[f"Topic-{i}"] = _component(i)
+            doc["main"]["@do"].append({"@run": f"`Topic-{i}`", "args": ["", i]})
+            i += 1
+    return doc
+
+
+def _count_statements(node: Any) -> int:
+    if isinstance(node, dict):
+        return sum(_count_statements(v) for v in node.values()) + (
+            1 if any(k.startswith("@") for k in node) else 0)
+    if isinstance(node, list):
+        return sum(_count_statements(v) for v in node)
+    return 0
+
+
+def main() -> None:
+    doc = build()
+    size = len(json.dumps(doc))
+    report = validate(doc)
+    assert report.valid, report.errors[:3]
+    runs = []
+    for _ in range(15):
+        t0 = time.perf_counter()
+        validate(doc)
+        runs.append(time.perf_counter() - t0)
+    print(f"validate: {size / 1e6:.2f} MB document, {len(doc['components'])} components, "
+          f"{_count_statements(doc)} statements, {len(report.warnings)} warnings")
+    print(f"validate: median {statistics.median(runs) * 1000:.1f} ms, "
+          f"min {min(runs) * 1000:.1f} ms over {len(runs)} runs")
+
+
+if __name__ == "__main__":
+    main()

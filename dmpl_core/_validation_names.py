@@ -1,0 +1,57 @@
+"""Names the validator knows: statement keys (§3.1), built-in operators (§2.6) and symbols (§2.7)."""
+
+from __future__ import annotations
+
+EFFECTS: frozenset[str] = frozenset(
+    ["@act", "@set", "@def", "@run", "@use", "@pop", "@hop", "@do", "@fork"]
+)
+EFFECT_ORDER: tuple[str, ...] = ("@act", "@set", "@def", "@run", "@use", "@pop", "@hop", "@do", "@fork")
+FLAGS: frozenset[str] = frozenset(["if", "await", "once"])
+META: frozenset[str] = frozenset(["id", "note"])
+# modifier -> the effects it belongs to
+MODIFIERS: dict[str, tuple[str, ...]] = {
+    "val": ("@set", "@def"),
+    "args": ("@run",),
+    "import": ("@use",),
+    "scheme": ("@fork",),
+}
+# effect -> the modifier it cannot do without
+REQUIRED_MODIFIER: dict[str, str] = {"@set": "val", "@def": "val"}
+STATEMENT_KEYS: frozenset[str] = EFFECTS | FLAGS | META | frozenset(MODIFIERS)
+
+DOCUMENT_KEYS: tuple[str, ...] = (
+    "dmpl", "name", "description", "fluents", "utility", "preferences", "intents",
+    "components", "main",
+)
+DMPL_VERSION = "1.0"
+
+SCHEME_KEYS: tuple[str, ...] = ("greedy", "depth", "mcts", "random")
+MCTS_KEYS: tuple[str, ...] = ("iterations", "depth", "time_ms", "exploration")
+
+BUILTIN_OPERATORS: frozenset[str] = frozenset(
+    [
+        "to_str", "+", "-", "*", "/", "//", "%", "to_num", "len", "floor", "", "++",
+        "range", "enumFromTo", "map", "foldl", "sort", "reverse", "shuffle",
+        "==", "!=", ">", ">=", "<", "<=", "&&", "||", "!", "in", "input", "return",
+        "?", "exists", "get", "pick", "patch", "edit", "from_list", "|",
+    ]
+)
+BUILTIN_SYMBOLS: frozenset[str] = frozenset(["_args", "_input", "_return"])
+# plain strings that never need a binding in expression position
+PREDEFINED: frozenset[str] = BUILTIN_OPERATORS | BUILTIN_SYMBOLS
+
+MAX_LEVEL = 100
+MAX_DOCUMENT_CHARS = 20 * 1024 * 1024
+MAX_ISSUES = 500
+
+
+def is_literal(s: str) -> bool:
+    """A backticked string literal (§2.2)."""
+    return len(s) >= 2 and s[0] == "`" and s[-1] == "`"
+
+
+def esc(key: str) -> str:
+    """Escape one JSON Pointer reference token (RFC 6901)."""
+    if "~" in key or "/" in key:
+        return key.replace("~", "~0").replace("/", "~1")
+    return key
