@@ -1,0 +1,1 @@
+"""DMPL Studio's service: policies, sessions and chat over HTTP (FastAPI)."""

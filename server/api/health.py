@@ -1,0 +1,30 @@
+"""Liveness and readiness."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from fastapi.responses import JSONResponse
+from sqlalchemy import text
+
+from server.deps import Services, Svc
+
+router = APIRouter(tags=["health"])
+
+
+def _db_ok(svc: Services) -> bool:
+    try:
+        with svc.db.read() as s:
+            s.execute(text("SELECT 1"))
+        return True
+    except Exception:
+        return False
+
+
+@router.get("/healthz")
+async def healthz(svc: Svc) -> Any:
+    ok = await svc.runtime.io(_db_ok, svc)
+    body = {"status": "ok" if ok else "unavailable", "database": "ok" if ok else "unreachable",
+            "live_sessions": svc.runtime.live}
+    return JSONResponse(body, status_code=200 if ok else 503)

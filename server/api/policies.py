@@ -1,0 +1,148 @@
+"""Authoring API: policies with immutable versions, and validation."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter, Depends
+from pydantic import BaseModel, ConfigDict, Field
+from sqlalchemy import select
+
+from server._core import canonical_json, validate
+from server.db import policies as repo
+from server.db.models import Policy
+from server.deps import Svc, require_token
+from server.errors import ApiError, not_found
+
+router = APIRouter(prefix="/api", tags=["policies"], dependencies=[Depends(require_token)])
+
+
+class PolicyCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str = Field(min_length=1, max_length=200)
+    document: Any
+    public: bool = False
+    message: str | None = None
+    author: str = Field(default="api", max_length=200)
+
+
+class PolicyUpdate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    document: Any
+    message: str | None = None
+    public: bool | None = None
+    author: str = Field(default="api", max_length=200)
+
+
+class PolicyPatch(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    public: bool | None = None
+    name: str | None = Field(default=None, min_length=1, max_length=200)
+
+
+class ValidateBody(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    document: Any
+
+
+def _checked(svc: Svc, document: Any) -> None:
+    """Raise 413 for an oversized document and 422 for an invalid one."""
+    size = len(canonical_json(document).encode())
+    if size > svc.settings.max_document_bytes:
+        raise ApiError(
+            413,
+            f"document is {size} bytes, over the limit of {svc.settings.max_document_bytes}",
+            code="too_large",
+            pointer="/document",
+        )
+    report = validate(document)
+    if not report["valid"]:
+        raise ApiError(422, "invalid document", errors=report["errors"])
+
+
+def _get(svc: Svc, s: Any, policy_id: int) -> Policy:
+    policy: Policy | None = s.get(Policy, policy_id)
+    if policy is None:
+        raise not_found("policy", policy_id)
+    return policy
+
+
+@router.post("/policies", status_code=201)
+def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
+    _checked(svc, body.document)
+    with svc.db.write() as s, s.begin():
+        if repo.by_name(s, body.name) is not None:
+            raise ApiError(409, f"a policy named {body.name!r} exists", code="conflict",
+                           pointer="/name")
+        policy = repo.create(s, body.name, body.document, public=body.public,
+                             author=body.author, message=body.message)
+        s.flush()
+        return repo.summary(policy)
+
+
+@router.put("/policies/{policy_id}")
+def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc) -> dict[str, Any]:
+    _checked(svc, body.document)
+    with svc.db.write() as s, s.begin():
+        policy = _get(svc, s, policy_id)
+        version, created = repo.add_version(
+            s, policy, body.document, author=body.author, message=body.message
+        )
+        if body.public is not None:
+            policy.public = body.public
+        s.flush()
+        return {**repo.summary(policy), "version": version.number, "created": created}
+
+
+@router.patch("/policies/{policy_id}")
+def patch_policy(policy_id: int, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
+    with svc.db.write() as s, s.begin():
+        policy = _get(svc, s, policy_id)
+        if body.name is not None and body.name != policy.name:
+            if repo.by_name(s, body.name) is not None:
+                raise ApiError(409, f"a policy named {body.name!r} exists", code="conflict",
+                               pointer="/name")
+            policy.name = body.name
+        if body.public is not None:
+            policy.public = body.public
+        s.flush()
+        return repo.summary(policy)
+
+
+@router.get("/policies")
+def list_policies(svc: Svc) -> list[dict[str, Any]]:
+    with svc.db.read() as s:
+        return [repo.summary(p) for p in s.scalars(select(Policy).order_by(Policy.id))]
+
+
+@router.get("/policies/{policy_id}")
+def get_policy(policy_id: int, svc: Svc) -> dict[str, Any]:
+    with svc.db.read() as s:
+        policy = _get(svc, s, policy_id)
+        return {**repo.summary(policy), "document": repo.latest(s, policy).document}
+
+
+@router.get("/policies/{policy_id}/versions")
+def list_versions(policy_id: int, svc: Svc) -> list[dict[str, Any]]:
+    with svc.db.read() as s:
+        _get(svc, s, policy_id)
+        return [repo.version_json(v, False) for v in repo.versions(s, policy_id)]
+
+
+@router.get("/policies/{policy_id}/versions/{number}")
+def get_version(policy_id: int, number: int, svc: Svc) -> dict[str, Any]:
+    with svc.db.read() as s:
+        _get(svc, s, policy_id)
+        version = repo.get_version(s, policy_id, number)
+        if version is None:
+            raise not_found(f"version of policy {policy_id}", number)
+        return repo.version_json(version, True)
+
+
+@router.post("/validate")
+def validate_document(body: ValidateBody, svc: Svc) -> dict[str, Any]:
+    size = len(canonical_json(body.document).encode())
+    if size > svc.settings.max_document_bytes:
+        raise ApiError(413, f"document is {size} bytes, over the limit", code="too_large",
+                       pointer="/document")
+    return validate(body.document)

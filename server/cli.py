@@ -1,0 +1,84 @@
+"""``dmpl serve``: run the service (registered through the ``dmpl.commands`` entry point)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from server.settings import Settings
+
+
+def bundled_examples() -> list[str]:
+    """The example policies shipped with dmpl_core (``dmpl_core/examples``)."""
+    try:
+        folder = resources.files("dmpl_core") / "examples"
+    except ModuleNotFoundError:
+        return []
+    if not folder.is_dir():
+        return []
+    return sorted(str(p) for p in folder.iterdir() if p.name.endswith((".json", ".dmpl")))
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    p.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    p.add_argument("--db", metavar="URL", help="database URL (default: DATABASE_URL or a "
+                   "SQLite file dmpl-studio.db in the current folder)")
+    p.add_argument("--load", metavar="FILE", nargs="+", default=[],
+                   help="policy files to create or update on start")
+    p.add_argument("--examples", action="store_true", help="load the bundled example policies")
+    p.add_argument("--log-level", default="info", choices=["debug", "info", "warning", "error"])
+
+
+def settings_from(args: argparse.Namespace) -> Settings:
+    overrides: dict[str, Any] = {}
+    if args.db:
+        overrides["database_url"] = args.db
+    files = list(args.load) + (bundled_examples() if args.examples else [])
+    if files:
+        overrides["load"] = files
+    return Settings(**overrides)
+
+
+def run(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from server._loader import LoadError
+    from server.app import create_app
+
+    for f in args.load:
+        if not Path(f).is_file():
+            print(f"dmpl serve: {f}: no such file", file=sys.stderr)
+            return 2
+    settings = settings_from(args)
+    app = create_app(settings)
+    where = f"http://{args.host}:{args.port}"
+    print(f"dmpl serve: {where}/ (API docs at {where}/docs, health at {where}/healthz)",
+          file=sys.stderr, flush=True)
+    try:
+        uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
+    except LoadError as exc:
+        print(f"dmpl serve: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("serve", help="run the HTTP service (API, chat channel, studio)")
+    add_arguments(p)
+    p.set_defaults(func=run)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m server")
+    sub = parser.add_subparsers(dest="command")
+    register(sub)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] not in ("serve", "-h", "--help"):
+        argv = ["serve", *argv]
+    args = parser.parse_args(argv)
+    code: int = args.func(args)
+    return code

@@ -1,0 +1,113 @@
+"""Policies and their immutable versions (synchronous; run in worker threads)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy import func, select
+from sqlalchemy.orm import Session
+
+from server._core import content_hash
+from server.db.models import Policy, PolicyVersion, iso, utcnow
+
+
+def summary(p: Policy) -> dict[str, Any]:
+    return {
+        "id": p.id,
+        "name": p.name,
+        "version": p.latest_version,
+        "public": p.public,
+        "created_at": iso(p.created_at),
+        "updated_at": iso(p.updated_at),
+    }
+
+
+def version_json(v: PolicyVersion, with_document: bool) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "number": v.number,
+        "content_hash": v.content_hash,
+        "author": v.author,
+        "message": v.message,
+        "created_at": iso(v.created_at),
+    }
+    if with_document:
+        out["document"] = v.document
+    return out
+
+
+def by_name(s: Session, name: str) -> Policy | None:
+    return s.scalars(select(Policy).where(Policy.name == name)).first()
+
+
+def find(s: Session, ref: str | int) -> Policy | None:
+    """A policy by id, or by name when ``ref`` is not a number."""
+    if isinstance(ref, int) or (isinstance(ref, str) and ref.isdigit()):
+        return s.get(Policy, int(ref))
+    return by_name(s, ref)
+
+
+def create(
+    s: Session, name: str, document: Any, *, public: bool, author: str, message: str | None
+) -> Policy:
+    policy = Policy(name=name, public=public, latest_version=1)
+    s.add(policy)
+    s.flush()
+    s.add(
+        PolicyVersion(
+            policy_id=policy.id,
+            number=1,
+            document=document,
+            content_hash=content_hash(document),
+            author=author,
+            message=message,
+        )
+    )
+    return policy
+
+
+def latest(s: Session, policy: Policy) -> PolicyVersion:
+    return get_version(s, policy.id, policy.latest_version)  # type: ignore[return-value]
+
+
+def get_version(s: Session, policy_id: int, number: int) -> PolicyVersion | None:
+    return s.scalars(
+        select(PolicyVersion).where(
+            PolicyVersion.policy_id == policy_id, PolicyVersion.number == number
+        )
+    ).first()
+
+
+def add_version(
+    s: Session, policy: Policy, document: Any, *, author: str, message: str | None
+) -> tuple[PolicyVersion, bool]:
+    """A new version unless the document equals the latest one; ``(version, created)``."""
+    digest = content_hash(document)
+    current = latest(s, policy)
+    if current.content_hash == digest:
+        return current, False
+    number = (
+        s.scalar(select(func.max(PolicyVersion.number)).where(PolicyVersion.policy_id == policy.id))
+        or 0
+    ) + 1
+    version = PolicyVersion(
+        policy_id=policy.id,
+        number=number,
+        document=document,
+        content_hash=digest,
+        author=author,
+        message=message,
+    )
+    s.add(version)
+    policy.latest_version = number
+    policy.updated_at = utcnow()
+    return version, True
+
+
+def versions(s: Session, policy_id: int) -> list[PolicyVersion]:
+    return list(
+        s.scalars(
+            select(PolicyVersion)
+            .where(PolicyVersion.policy_id == policy_id)
+            .order_by(PolicyVersion.number)
+        )
+    )

@@ -1,0 +1,114 @@
+"""The one error shape of the API: ``{"errors": [{"pointer", "message", "code", ...}]}``."""
+
+from __future__ import annotations
+
+import json
+import logging
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from sqlalchemy.exc import IntegrityError
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+log = logging.getLogger("server")
+
+
+class ApiError(Exception):
+    """An expected failure, answered with ``status`` and a list of located errors."""
+
+    def __init__(
+        self,
+        status: int,
+        message: str,
+        *,
+        code: str = "error",
+        pointer: str = "",
+        errors: list[dict[str, Any]] | None = None,
+        headers: dict[str, str] | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.status = status
+        self.errors = errors or [{"pointer": pointer, "message": message, "code": code}]
+        self.headers = headers
+
+
+def not_found(what: str, ident: object) -> ApiError:
+    return ApiError(404, f"no {what} with id {ident!r}", code="not_found")
+
+
+def _line_col(body: bytes, pos: int) -> tuple[int, int]:
+    head = body[:pos].decode("utf-8", "replace")
+    line = head.count("\n") + 1
+    return line, pos - (head.rfind("\n") + 1) + 1
+
+
+def _pointer(loc: tuple[Any, ...]) -> str:
+    parts = [str(p).replace("~", "~0").replace("/", "~1") for p in loc[1:]]
+    return "/" + "/".join(parts) if parts else ""
+
+
+async def _validation_errors(request: Request, exc: RequestValidationError) -> JSONResponse:
+    errors: list[dict[str, Any]] = []
+    for err in exc.errors():
+        loc = tuple(err.get("loc", ()))
+        if err.get("type") == "json_invalid":
+            pos = loc[1] if len(loc) > 1 and isinstance(loc[1], int) else 0
+            line, col = _line_col(await request.body(), pos)
+            reason = (err.get("ctx") or {}).get("error", "invalid JSON")
+            errors.append(
+                {
+                    "pointer": "",
+                    "message": f"malformed JSON at line {line} column {col}: {reason}",
+                    "code": "malformed_json",
+                }
+            )
+            continue
+        where = loc[0] if loc else "body"
+        item = {"pointer": _pointer(loc), "message": err.get("msg", "invalid"), "code": "invalid"}
+        if where != "body":
+            item["in"] = str(where)
+            item["pointer"] = "/" + "/".join(str(p) for p in loc[1:])
+        errors.append(item)
+    return JSONResponse({"errors": errors}, status_code=422)
+
+
+async def _api_error(_request: Request, exc: ApiError) -> JSONResponse:
+    return JSONResponse({"errors": exc.errors}, status_code=exc.status, headers=exc.headers)
+
+
+async def _http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:
+    detail = exc.detail if isinstance(exc.detail, str) else json.dumps(exc.detail)
+    code = {404: "not_found", 405: "method_not_allowed", 401: "unauthorized"}.get(
+        exc.status_code, "error"
+    )
+    return JSONResponse(
+        {"errors": [{"pointer": "", "message": detail, "code": code}]},
+        status_code=exc.status_code,
+        headers=getattr(exc, "headers", None),
+    )
+
+
+async def _integrity(_request: Request, _exc: IntegrityError) -> JSONResponse:
+    # A concurrent request won a uniqueness race; nothing of this request was written.
+    msg = "conflicts with a record written concurrently; retry"
+    return JSONResponse(
+        {"errors": [{"pointer": "", "message": msg, "code": "conflict"}]}, status_code=409
+    )
+
+
+async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
+    log.exception("unexpected error on %s %s", request.method, request.url.path, exc_info=exc)
+    return JSONResponse(
+        {"errors": [{"pointer": "", "message": "internal error", "code": "internal"}]},
+        status_code=500,
+    )
+
+
+def install(app: FastAPI) -> None:
+    app.add_exception_handler(RequestValidationError, _validation_errors)  # type: ignore[arg-type]
+    app.add_exception_handler(ApiError, _api_error)  # type: ignore[arg-type]
+    app.add_exception_handler(StarletteHTTPException, _http_error)  # type: ignore[arg-type]
+    app.add_exception_handler(IntegrityError, _integrity)  # type: ignore[arg-type]
+    app.add_exception_handler(Exception, _unexpected)

@@ -1,0 +1,1 @@
+"""Session actors: one asyncio task per live session driving the interpreter."""

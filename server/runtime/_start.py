@@ -1,0 +1,84 @@
+"""Creating a session: run its start turn and store row and log in one transaction."""
+
+from __future__ import annotations
+
+import secrets
+from dataclasses import dataclass
+from typing import Any
+
+import dmpl_core
+from dmpl_core.errors import DmplError
+from server._core import ProgramCache
+from server.db import policies as repo
+from server.db.engine import Database
+from server.db.models import SessionRow
+from server.runtime._store import Entry, append_entries
+from server.runtime._turn import RESPONSE_TYPES, Loaded, core_error
+
+
+class PolicyMissing(Exception):
+    def __init__(self, what: str) -> None:
+        super().__init__(what)
+        self.what = what
+
+
+@dataclass
+class Started:
+    row: dict[str, Any]
+    entries: list[Entry]
+    loaded: Loaded
+
+    @property
+    def events(self) -> list[Entry]:
+        return [e for e in self.entries if e["type"] in RESPONSE_TYPES]
+
+
+def start_session(
+    db: Database,
+    programs: ProgramCache,
+    policy_id: int,
+    version: int | None,
+    seed: int | None,
+    *,
+    ack_mode: bool = False,
+    sender: str | None = None,
+) -> Started:
+    with db.read() as s:
+        policy = repo.find(s, policy_id)
+        if policy is None:
+            raise PolicyMissing(f"no policy with id {policy_id!r}")
+        number = version if version is not None else policy.latest_version
+        pv = repo.get_version(s, policy.id, number)
+        if pv is None:
+            raise PolicyMissing(f"policy {policy.id} has no version {number}")
+        digest, document = pv.content_hash, pv.document
+        pid = policy.id
+    program = programs.get(digest, document)
+    seed = seed if seed is not None else secrets.randbelow(2**31)
+    session = dmpl_core.Session(program, seed=seed)
+    entries: list[Entry] = [{"type": "start", "policy_id": pid, "version": number, "seed": seed}]
+    try:
+        turn = session.start()
+        while turn.status == "running":  # nothing can barge in before the id is known
+            entries.extend(dict(e) for e in turn.events)
+            turn = session.resume()
+        entries.extend(dict(e) for e in turn.events)
+    except DmplError as exc:
+        entries.append(core_error(exc))
+    status = str(session.status)
+    entries.append({"type": "turn", "input_id": None, "status": status, "outcome": "done"})
+    acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
+    last_act = max(acts, default=0)
+    sid = secrets.token_urlsafe(18)
+    with db.write() as s, s.begin():
+        row = SessionRow(
+            id=sid, policy_id=pid, version=number, seed=seed, state=session.to_state(),
+            status=status, sender=sender, ack_mode=ack_mode, acked_seq=0,
+            settled_seq=0 if ack_mode else last_act, last_act_seq=last_act, turns=1,
+            last_event=0,
+        )
+        s.add(row)
+        s.flush()
+        append_entries(s, row, entries, None)
+        out = {"id": sid, "status": status, "policy_id": pid, "version": number, "seed": seed}
+    return Started(out, entries, Loaded(session, 1))

@@ -1,0 +1,141 @@
+"""Synchronous storage steps of the runtime (called in worker threads)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sqlalchemy import delete, select, update
+from sqlalchemy.orm import Session
+
+from server.db.engine import Database
+from server.db.models import EventRow, InputRow, SessionRow, utcnow
+
+Entry = dict[str, Any]
+
+
+class SessionGone(Exception):
+    """The session does not exist (never did, or was deleted meanwhile)."""
+
+
+class SessionEnded(Exception):
+    """The session has ended; it takes no more input."""
+
+
+def entry_json(e: EventRow) -> Entry:
+    return {"id": e.id, "type": e.type, **e.data}
+
+
+def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: int | None) -> None:
+    """Number ``entries`` after the row's last event and add them to the log."""
+    n = row.last_event
+    for entry in entries:
+        n += 1
+        entry["id"] = n
+        data = {k: v for k, v in entry.items() if k not in ("id", "type")}
+        seq = entry.get("seq") if entry["type"] == "act" else None
+        s.add(EventRow(session_id=row.id, id=n, input_id=input_id, type=entry["type"],
+                       seq=seq, data=data))
+    row.last_event = n
+
+
+def insert_input(db: Database, session_id: str, text: str | None, intent: str | None) -> int:
+    """Record an input as received (before processing) and return its id."""
+    with db.write() as s, s.begin():
+        status = s.scalar(select(SessionRow.status).where(SessionRow.id == session_id))
+        if status is None:
+            raise SessionGone(session_id)
+        if status == "ended":
+            raise SessionEnded(session_id)
+        row = InputRow(session_id=session_id, text=text, intent=intent, status="pending")
+        s.add(row)
+        s.flush()
+        return row.id
+
+
+def oldest_pending(s: Session, session_id: str, upto: int) -> InputRow | None:
+    return s.scalars(
+        select(InputRow)
+        .where(InputRow.session_id == session_id, InputRow.status == "pending",
+               InputRow.id <= upto)
+        .order_by(InputRow.id)
+        .limit(1)
+    ).first()
+
+
+def pending_seqs(s: Session, session_id: str, settled: int) -> list[int]:
+    """Seqs of acts after ``settled``: emitted but not acknowledged, cancelled or delivered."""
+    rows = s.scalars(
+        select(EventRow.seq)
+        .where(EventRow.session_id == session_id, EventRow.type == "act",
+               EventRow.seq > settled)
+        .order_by(EventRow.seq)
+    )
+    return [int(x) for x in rows if x is not None]
+
+
+def events_of_input(db: Database, session_id: str, input_id: int) -> tuple[InputRow, list[Entry]]:
+    with db.read() as s:
+        inp = s.get(InputRow, input_id)
+        if inp is None or inp.session_id != session_id:
+            raise SessionGone(session_id)
+        rows = s.scalars(
+            select(EventRow)
+            .where(EventRow.session_id == session_id, EventRow.input_id == input_id)
+            .order_by(EventRow.id)
+        )
+        return inp, [entry_json(e) for e in rows]
+
+
+def mark_done(inp: InputRow, outcome: str, entries: list[Entry]) -> None:
+    inp.status = "done"
+    inp.outcome = outcome
+    inp.done_at = utcnow()
+    if entries:
+        inp.first_event = entries[0]["id"]
+        inp.last_event = entries[-1]["id"]
+
+
+def pending_sessions(db: Database) -> dict[str, list[int]]:
+    """Session id → ids of its inputs that were received and never processed."""
+    with db.read() as s:
+        rows = s.execute(
+            select(InputRow.session_id, InputRow.id)
+            .where(InputRow.status == "pending")
+            .order_by(InputRow.id)
+        )
+        out: dict[str, list[int]] = {}
+        for sid, iid in rows:
+            out.setdefault(sid, []).append(iid)
+        return out
+
+
+def acknowledge(db: Database, session_id: str, seq: int) -> tuple[Entry | None, int]:
+    """Record that the client realised acts up to ``seq``; ``(log entry or None, acked)``."""
+    with db.write() as s, s.begin():
+        row = s.scalars(
+            select(SessionRow).where(SessionRow.id == session_id).with_for_update()
+        ).first()
+        if row is None:
+            raise SessionGone(session_id)
+        if seq > row.last_act_seq:
+            raise ValueError(f"no act with seq {seq} yet (the last is {row.last_act_seq})")
+        if seq <= row.acked_seq:
+            return None, row.acked_seq
+        row.ack_mode = True
+        row.acked_seq = seq
+        row.settled_seq = max(row.settled_seq, seq)
+        entry: Entry = {"type": "ack", "seq": seq}
+        append_entries(s, row, [entry], None)
+        return entry, seq
+
+
+def delete_session(db: Database, session_id: str) -> bool:
+    with db.write() as s, s.begin():
+        s.execute(delete(EventRow).where(EventRow.session_id == session_id))
+        s.execute(delete(InputRow).where(InputRow.session_id == session_id))
+        gone = s.execute(delete(SessionRow).where(SessionRow.id == session_id))
+        return bool(getattr(gone, "rowcount", 0))
+
+
+def touch(s: Session, session_id: str) -> None:
+    s.execute(update(SessionRow).where(SessionRow.id == session_id).values(updated_at=utcnow()))

@@ -1,0 +1,244 @@
+"""One input's turn, in three steps run in a worker thread: begin, slices, commit.
+
+The steps of one turn run one after another (never concurrently) and may run on
+different threads. On PostgreSQL the turn holds its session's row lock
+(``FOR NO KEY UPDATE``) from ``begin`` to ``commit``, so a turn for the same session
+in another process waits behind it. On SQLite (one process) the state is read
+without a lock and written in one short ``BEGIN IMMEDIATE`` transaction.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+import dmpl_core
+from dmpl_core.errors import DmplError
+from server._core import ProgramCache
+from server.db.engine import Database
+from server.db.models import InputRow, PolicyVersion, SessionRow, utcnow
+from server.runtime._store import (
+    Entry,
+    SessionGone,
+    append_entries,
+    events_of_input,
+    mark_done,
+    oldest_pending,
+    pending_seqs,
+)
+
+RESPONSE_TYPES = frozenset({"act", "cancelled", "error", "diagnostic", "end"})
+
+
+@dataclass
+class Loaded:
+    """An interpreter session in memory and the row version it reflects."""
+
+    session: Any
+    turns: int
+
+
+@dataclass(frozen=True)
+class Arrived:
+    """The input being processed (copied out of its row)."""
+
+    id: int
+    text: str | None
+    intent: str | None
+
+
+@dataclass
+class TurnResult:
+    input_id: int
+    status: str
+    outcome: str  # "done" | "interrupted" | "rejected"
+    entries: list[Entry]  # everything appended to the log, numbered
+
+    @property
+    def events(self) -> list[Entry]:
+        return [e for e in self.entries if e["type"] in RESPONSE_TYPES]
+
+
+def core_error(exc: DmplError) -> Entry:
+    return {
+        "type": "error",
+        "code": getattr(exc, "code", "internal"),
+        "pointer": getattr(exc, "pointer", None),
+        "message": getattr(exc, "message", str(exc)),
+    }
+
+
+def load_program(s: Session, programs: ProgramCache, row: SessionRow) -> Any:
+    version = s.scalars(
+        select(PolicyVersion).where(
+            PolicyVersion.policy_id == row.policy_id, PolicyVersion.number == row.version
+        )
+    ).first()
+    if version is None:
+        raise SessionGone(row.id)
+    return programs.get(version.content_hash, version.document)
+
+
+@dataclass
+class TurnWork:
+    """Processes the oldest pending input of a session up to ``target``."""
+
+    db: Database
+    programs: ProgramCache
+    session_id: str
+    target: int
+    cache: Loaded | None
+    recovered: set[int] = field(default_factory=set)
+    slice_ms: float = 20.0
+
+    result: TurnResult | None = None
+    _s: Session | None = None
+    _input: Arrived | None = None
+    _entries: list[Entry] = field(default_factory=list)
+    _cancelled: list[int] = field(default_factory=list)
+    _started = False
+    _rejected = False
+    _turn_status = ""
+
+    # -- step 1 -------------------------------------------------------------
+    def begin(self) -> bool:
+        """Lock and load; ``True`` when the result is already known (nothing to run)."""
+        s = self.db.write() if self.db.postgres else self.db.read()
+        try:
+            query = select(SessionRow).where(SessionRow.id == self.session_id)
+            if self.db.postgres:
+                s.begin()
+                query = query.with_for_update(key_share=True)
+            row = s.scalars(query).first()
+            if row is None:
+                raise SessionGone(self.session_id)
+            inp = oldest_pending(s, self.session_id, self.target)
+            if inp is None:
+                # Processed meanwhile (by another server process): report it from the log.
+                self._close(s)
+                done, entries = events_of_input(self.db, self.session_id, self.target)
+                self.result = TurnResult(done.id, row.status, done.outcome or "done", entries)
+                return True
+            self._input = Arrived(inp.id, inp.text, inp.intent)
+            if self.cache is None or self.cache.turns != row.turns:
+                program = load_program(s, self.programs, row)
+                self.cache = Loaded(dmpl_core.Session.from_state(program, row.state), row.turns)
+            if inp.id in self.recovered:
+                self._entries.append({
+                    "type": "recovered",
+                    "input_id": inp.id,
+                    "message": "the server stopped before this input's turn completed; "
+                    "it was run again from the last completed turn",
+                })
+            self._entries.append(
+                {"type": "input", "input_id": inp.id, "text": inp.text, "intent": inp.intent}
+            )
+            if row.status == "ended":
+                self._entries.append({"type": "error", "code": "session_ended", "pointer": None,
+                                      "message": "the session has ended; input ignored"})
+                self._turn_status = "ended"
+                self._rejected = True
+            else:
+                self._cancelled = pending_seqs(s, self.session_id, row.settled_seq)
+        except BaseException:
+            self._close(s)
+            raise
+        if self.db.postgres:
+            self._s = s
+        else:
+            self._close(s)
+        return False
+
+    # -- step 2 -------------------------------------------------------------
+    def run_slice(self, stop: Callable[[], bool]) -> str:
+        """Drive the machine for about ``slice_ms``; the session's status afterwards."""
+        assert self.cache is not None and self._input is not None
+        if self._rejected:
+            return self._turn_status
+        deadline = time.monotonic() + self.slice_ms / 1000.0
+
+        def should_stop() -> bool:
+            return stop() or time.monotonic() > deadline
+
+        session = self.cache.session
+        try:
+            if self._started:
+                turn = session.resume(should_stop=should_stop)
+            else:
+                self._started = True
+                turn = self._first_call(session, should_stop)
+            self._entries.extend(dict(e) for e in turn.events)
+            self._turn_status = str(turn.status)
+        except DmplError as exc:
+            self._entries.append(core_error(exc))
+            self._turn_status = str(session.status)
+        return self._turn_status
+
+    def _first_call(self, session: Any, should_stop: Callable[[], bool]) -> Any:
+        inp = self._input
+        assert inp is not None
+        # Undelivered acts are cancelled by the machine, which then re-plans (§5.5).
+        return session.input(text=inp.text, intent=inp.intent, cancelled=self._cancelled,
+                             should_stop=should_stop)
+
+    # -- step 3 -------------------------------------------------------------
+    def commit(self, outcome: str) -> TurnResult:
+        assert self._input is not None and self.cache is not None
+        outcome = "rejected" if self._rejected else outcome
+        closing = {"type": "turn", "input_id": self._input.id, "status": self._turn_status,
+                   "outcome": outcome}
+        entries = [*self._entries, closing]
+        s = self._s if self._s is not None else self.db.write()
+        try:
+            if self._s is None:
+                s.begin()
+            row = s.get(SessionRow, self.session_id, populate_existing=True)
+            if row is None:
+                raise SessionGone(self.session_id)
+            append_entries(s, row, entries, self._input.id)
+            cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
+            acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
+            if outcome != "rejected":
+                session = self.cache.session
+                row.state = session.to_state()
+                row.status = str(session.status)
+                row.turns += 1
+            if acts:
+                row.last_act_seq = max(row.last_act_seq, *acts)
+            if cancelled:
+                row.settled_seq = max(row.settled_seq, *cancelled)
+            if not row.ack_mode and row.status != "running":
+                row.settled_seq = max(row.settled_seq, row.last_act_seq)
+            row.updated_at = utcnow()
+            inp = s.get(InputRow, self._input.id)
+            assert inp is not None
+            mark_done(inp, outcome, entries)
+            s.commit()
+            self.cache.turns = row.turns
+            status = row.status
+        except BaseException:
+            self.cache = None  # memory may be ahead of the database now
+            s.rollback()
+            raise
+        finally:
+            s.close()
+            self._s = None
+        self.result = TurnResult(self._input.id, status, outcome, entries)
+        return self.result
+
+    def abort(self) -> None:
+        """Give up the turn without writing (memory is discarded)."""
+        self.cache = None
+        if self._s is not None:
+            self._close(self._s)
+            self._s = None
+
+    @staticmethod
+    def _close(s: Session) -> None:
+        s.rollback()
+        s.close()

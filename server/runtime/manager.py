@@ -1,0 +1,109 @@
+"""The live sessions of this process and the thread pool their turns run on."""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from functools import partial
+from typing import Any, TypeVar
+
+from starlette.concurrency import run_in_threadpool
+
+from server._core import ProgramCache
+from server.db.engine import Database
+from server.runtime import _store
+from server.runtime._start import Started, start_session
+from server.runtime._turn import TurnResult
+from server.runtime.actor import Actor
+from server.runtime.bus import EventBus
+from server.settings import Settings
+
+T = TypeVar("T")
+log = logging.getLogger("server.runtime")
+
+
+class SessionManager:
+    def __init__(self, settings: Settings, db: Database, programs: ProgramCache) -> None:
+        self.settings = settings
+        self.db = db
+        self.programs = programs
+        self.bus = EventBus()
+        self.actors: dict[str, Actor] = {}
+        self.recovering: set[int] = set()
+        self.executor = ThreadPoolExecutor(
+            max_workers=max(1, settings.turn_workers), thread_name_prefix="dmpl-turn"
+        )
+
+    async def call(self, fn: Callable[..., T], *args: Any) -> T:
+        """Run a turn's blocking step on the turn pool."""
+        loop = asyncio.get_running_loop()
+        return await loop.run_in_executor(self.executor, fn, *args)
+
+    async def io(self, fn: Callable[..., T], *args: Any) -> T:
+        """Run short blocking database work on the shared thread pool (not behind turns)."""
+        return await run_in_threadpool(fn, *args)
+
+    def actor(self, session_id: str) -> Actor:
+        actor = self.actors.get(session_id)
+        if actor is None or actor.closed:
+            actor = Actor(self, session_id, None)
+            self.actors[session_id] = actor
+        return actor
+
+    def forget(self, actor: Actor) -> None:
+        if self.actors.get(actor.session_id) is actor:
+            del self.actors[actor.session_id]
+
+    @property
+    def live(self) -> int:
+        return len(self.actors)
+
+    async def start(
+        self, policy_id: int, version: int | None, seed: int | None, *, ack_mode: bool = False,
+        sender: str | None = None,
+    ) -> Started:
+        started = await self.call(
+            partial(start_session, ack_mode=ack_mode, sender=sender),
+            self.db, self.programs, policy_id, version, seed,
+        )
+        sid = started.row["id"]
+        self.actors[sid] = Actor(self, sid, started.loaded)
+        return started
+
+    async def submit(self, session_id: str, text: str | None, intent: str | None) -> TurnResult:
+        return await self.actor(session_id).submit(text, intent)
+
+    async def ack(self, session_id: str, seq: int) -> int:
+        entry, acked = await self.io(_store.acknowledge, self.db, session_id, seq)
+        if entry is not None:
+            self.bus.publish(session_id, [entry])
+        return acked
+
+    async def delete(self, session_id: str) -> bool:
+        actor = self.actors.get(session_id)
+        if actor is not None:
+            actor.close()
+        gone = await self.io(_store.delete_session, self.db, session_id)
+        self.bus.end(session_id)
+        return gone
+
+    async def recover(self) -> int:
+        """Queue every input that was stored but never processed (e.g. after SIGKILL)."""
+        pending = await self.io(_store.pending_sessions, self.db)
+        for sid, ids in pending.items():
+            self.recovering.update(ids)
+            self.actor(sid).enqueue(ids[-1])
+        if pending:
+            log.info("recovering %d input(s) in %d session(s)",
+                     sum(map(len, pending.values())), len(pending))
+        return sum(map(len, pending.values()))
+
+    async def shutdown(self, timeout: float = 10.0) -> None:
+        actors = list(self.actors.values())
+        for actor in actors:
+            actor.close()
+        if actors:
+            await asyncio.wait([a.task for a in actors], timeout=timeout)
+        self.executor.shutdown(wait=False, cancel_futures=True)

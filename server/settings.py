@@ -1,0 +1,37 @@
+"""The service's configuration, read from environment variables."""
+
+from __future__ import annotations
+
+from pydantic import AliasChoices, Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Every knob of the service; environment variables are ``DMPL_<NAME>``."""
+
+    model_config = SettingsConfigDict(env_prefix="DMPL_", extra="ignore", populate_by_name=True)
+
+    database_url: str = Field(
+        default="sqlite:///dmpl-studio.db",
+        validation_alias=AliasChoices("DATABASE_URL", "DMPL_DATABASE_URL"),
+        description="SQLAlchemy URL; a SQLite file is created on first start.",
+    )
+    api_token: str | None = Field(
+        default=None, description="Bearer token; generated and stored hashed when unset."
+    )
+    cors_origins: list[str] = Field(default_factory=list)
+    default_policy: str | None = Field(
+        default=None, description="Policy (id or name) of the chat channel when ?policy= is absent."
+    )
+    max_body_bytes: int = 2_000_000
+    max_document_bytes: int = 1_000_000
+    inputs_per_second: float = 20.0
+    input_burst: int = 40
+    idle_unload_seconds: float = 300.0
+    slice_ms: float = 20.0
+    turn_workers: int = 4
+    web_dir: str | None = Field(default=None, description="Built studio served at / when set.")
+    print_token: bool = True
+    load: list[str] = Field(
+        default_factory=list, description="Policy files loaded (created or updated) on start."
+    )
