@@ -11,6 +11,7 @@ substitution. Unlabelled system turns neither score nor move the stream.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from dmpl_core.synthesis.evaluate import Prediction
@@ -38,6 +39,28 @@ def _input_kwargs(turn: Turn) -> dict[str, Any]:
     return kw
 
 
+def teacher_force(
+    t: Transcript, first: list[str | None], feed: Callable[[Turn], list[str | None]]
+) -> list[Prediction]:
+    """The procedure above, given the acts of the start and a function that feeds one
+    input turn and returns the acts it produced."""
+    pending, k = first, 0
+    out: list[Prediction] = []
+    for i, turn in enumerate(t.turns):
+        if turn.speaker != "system":
+            pending, k = feed(turn), 0
+            continue
+        if not (turn.labelled and turn.intent):
+            continue
+        actual = turn.intent
+        out.append((i, pending[k] if k < len(pending) else None, actual))
+        if actual in pending[k:]:
+            k = pending.index(actual, k) + 1
+        elif k < len(pending):
+            k += 1
+    return out
+
+
 class PolicyReplayer:
     """A DMPL program replayed with a fresh seeded session per transcript."""
 
@@ -61,22 +84,7 @@ class PolicyReplayer:
 
     def teacher_forced(self, t: Transcript) -> list[Prediction]:
         session = self._session()
-        pending = _acts(session.start())
-        k = 0
-        out: list[Prediction] = []
-        for i, turn in enumerate(t.turns):
-            if turn.speaker != "system":
-                pending, k = self._feed(session, turn), 0
-                continue
-            if not (turn.labelled and turn.intent):
-                continue
-            actual = turn.intent
-            out.append((i, pending[k] if k < len(pending) else None, actual))
-            if actual in pending[k:]:
-                k = pending.index(actual, k) + 1
-            elif k < len(pending):
-                k += 1
-        return out
+        return teacher_force(t, _acts(session.start()), lambda turn: self._feed(session, turn))
 
     def free_run(self, t: Transcript) -> list[str | None]:
         session = self._session()

@@ -1,0 +1,122 @@
+"""The program M_Θ as bit masks, and its executor.
+
+A rule is an action pattern guarded by a conjunction of atomic conditions (θ). The
+executor is the exact semantics of the emitted DMPL document (see ``emit``): one
+greedy fork per pass; a pass sees the input that arrived before it (sensing sets
+``heard`` fluents); a fired rule emits its acts and sets ``done``/``at`` fluents;
+passes repeat while they make progress, at most ``MAX_BURST`` rule firings per input.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph
+
+MAX_BURST = 8
+START = "at:start"
+ANY = "input:any"
+NONE = "input:none"
+
+
+@dataclass(frozen=True)
+class Rule:
+    """Pattern ``pattern`` fires when every key of ``must`` holds and none of ``mustnot``."""
+
+    pattern: int
+    must: frozenset[str]
+    mustnot: frozenset[str] = frozenset()
+
+    def size(self) -> int:
+        return len(self.must) + len(self.mustnot)
+
+
+def prefixes(label: str) -> list[str]:
+    """Proper dot-segment prefixes of a label, longest first."""
+    parts = label.split(".")
+    return [".".join(parts[:k]) for k in range(len(parts) - 1, 0, -1)]
+
+
+def matches_prefix(label: str, prefix: str) -> bool:
+    """The containment test used by prefix conditions (mirrored in the DMPL output)."""
+    return f".{prefix}." in f".{label}."
+
+
+class Compiled:
+    """Bit layout of every condition key of a graph, plus the per-label masks."""
+
+    def __init__(self, graph: AndOrGraph) -> None:
+        labels = [x for x in graph.labels() if x != ANY_INPUT]
+        prefs = sorted({p for x in labels for p in prefixes(x)})
+        n = len(graph.patterns)
+        keys = [START, ANY, NONE]
+        keys += [f"done:{i}" for i in range(n)] + [f"at:{i}" for i in range(n)]
+        keys += [f"in:{x}" for x in labels] + [f"inp:{p}" for p in prefs]
+        keys += [f"heard:{x}" for x in labels] + [f"heardp:{p}" for p in prefs]
+        self.keys = keys
+        self.bit = {k: 1 << i for i, k in enumerate(keys)}
+        self.at_all = sum(self.bit[f"at:{i}"] for i in range(n)) | self.bit[START]
+        self.in_mask: dict[str, int] = {ANY_INPUT: self.bit[ANY]}
+        self.heard_mask: dict[str, int] = {ANY_INPUT: 0}
+        for x in labels:
+            ps = [p for p in prefs if matches_prefix(x, p)]
+            self.in_mask[x] = self.bit[ANY] | self.bit[f"in:{x}"] | sum(self.bit[f"inp:{p}"] for p in ps)
+            self.heard_mask[x] = self.bit[f"heard:{x}"] | sum(self.bit[f"heardp:{p}"] for p in ps)
+        self.fire_mask = [self.bit[f"done:{i}"] | self.bit[f"at:{i}"] for i in range(n)]
+        self.labels = labels
+        self.prefixes = prefs
+
+    def mask(self, keys: frozenset[str]) -> int:
+        return sum(self.bit[k] for k in keys)
+
+    def input_masks(self, label: str) -> tuple[int, int]:
+        """(visible-input bits, heard bits) for an input label unseen or seen in training."""
+        if label in self.in_mask:
+            return self.in_mask[label], self.heard_mask[label]
+        ps = [p for p in self.prefixes if matches_prefix(label, p)]
+        vis = self.bit[ANY] | sum(self.bit[f"inp:{p}"] for p in ps)
+        return vis, sum(self.bit[f"heardp:{p}"] for p in ps)
+
+
+def run(
+    compiled: Compiled, rules: Sequence[tuple[int, int, int]], inputs: Sequence[str]
+) -> list[int]:
+    """Free run: the patterns fired at the start and after each input, in order.
+    ``rules`` are ``(pattern, must_mask, mustnot_mask)``."""
+    return [pid for group in run_groups(compiled, rules, inputs) for pid in group]
+
+
+def run_groups(
+    compiled: Compiled, rules: Sequence[tuple[int, int, int]], inputs: Sequence[str]
+) -> list[list[int]]:
+    """The patterns fired at the start (group 0) and after each input (group k)."""
+    groups: list[list[int]] = []
+    state = compiled.bit[START]
+    none_bit, at_all, fire_mask = compiled.bit[NONE], compiled.at_all, compiled.fire_mask
+    burst = 0
+    for label in [None, *inputs]:
+        fired: list[int] = []
+        groups.append(fired)
+        vis = 0
+        sensed = False  # did the input's first pass make progress (DMPL §4.2)?
+        if label is not None:
+            vis, heard = compiled.input_masks(label)
+            sensed = True  # the input counter always changes: a second pass follows
+            state |= heard
+            burst = 0
+        first = True
+        while burst < MAX_BURST:
+            s = state | (vis if vis else none_bit)
+            vis = 0
+            for pid, must, mustnot in rules:
+                if s & must == must and not s & mustnot:
+                    fired.append(pid)
+                    state = (state & ~at_all) | fire_mask[pid]
+                    burst += 1
+                    break
+            else:
+                if not (first and sensed):
+                    break  # a pass without progress: the session is idle
+            first = False
+    return groups

@@ -1,0 +1,146 @@
+"""Parse graphs (one linear graph per transcript and topic) merged into an And-Or graph.
+
+A system run (consecutive labelled system turns) is cut into action patterns of at
+most three atomic acts (AND nodes); every user or event turn is an OR selection
+labelled by its intent. Unlabelled user turns get a pseudo-intent named after the
+system act that answered them (``user.<act>``) when ``pseudo_intents`` is on, so that
+the policy's NLU can learn which utterances lead where; otherwise they stay unlabelled.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from dmpl_core.synthesis.transcripts import Transcript, Turn
+
+MAX_PATTERN = 3
+ANY_INPUT = "*"  # the OR label of an input without intent
+
+
+@dataclass(frozen=True)
+class Pattern:
+    """An AND node: up to three acts always performed together."""
+
+    acts: tuple[str, ...]
+    texts: tuple[str | None, ...]
+    topic: str
+
+
+@dataclass
+class ParseGraph:
+    """One transcript (or one topic of it) as a linear sequence of OR selections
+    (inputs) and AND nodes (patterns, by index into the graph's patterns)."""
+
+    transcript: str
+    steps: list[tuple[str, str | int]] = field(default_factory=list)  # ("input", label)|("act", i)
+
+
+@dataclass
+class AndOrGraph:
+    """Parse graphs glued by their shared patterns and input labels."""
+
+    patterns: list[Pattern]
+    graphs: list[ParseGraph]
+    examples: dict[str, list[str]]  # input label -> user utterances
+    sources: dict[int, list[str]]  # pattern index -> transcript ids
+    edges: Counter[tuple[int | None, str | None, int]]  # (previous pattern, input, pattern)
+
+    def labels(self) -> list[str]:
+        """Every input label seen, in first-seen order."""
+        seen: dict[str, None] = {}
+        for g in self.graphs:
+            for kind, value in g.steps:
+                if kind == "input" and isinstance(value, str):
+                    seen.setdefault(value, None)
+        return list(seen)
+
+
+def _topic(turn: Turn, acts: Sequence[str]) -> str:
+    if turn.topic:
+        return turn.topic
+    return acts[0].split(".")[0].split("_")[0] or "dialogue"
+
+
+def _label(turns: Sequence[Turn], i: int, pseudo: bool) -> str:
+    turn = turns[i]
+    if turn.intent and turn.intent != "custom":
+        return turn.intent
+    if turn.speaker == "user" and pseudo:
+        for nxt in turns[i + 1 :]:
+            if nxt.speaker != "system":
+                break
+            if nxt.labelled and nxt.intent:
+                return f"user.{nxt.intent}"
+    return ANY_INPUT
+
+
+def _runs(t: Transcript, pseudo: bool) -> list[tuple[str, object]]:
+    """The transcript as inputs and system runs (lists of labelled turns)."""
+    out: list[tuple[str, object]] = []
+    run: list[Turn] = []
+    for i, turn in enumerate(t.turns):
+        if turn.speaker == "system":
+            if turn.labelled:
+                run.append(turn)
+            continue
+        if run:
+            out.append(("run", run))
+            run = []
+        out.append(("input", _label(t.turns, i, pseudo)))
+    if run:
+        out.append(("run", run))
+    return out
+
+
+def _chunks(run: Sequence[Turn]) -> list[Sequence[Turn]]:
+    # balanced cuts (5 -> 3+2, 4 -> 2+2) keep patterns comparable across transcripts
+    n = len(run)
+    parts = -(-n // MAX_PATTERN)
+    size, extra = divmod(n, parts)
+    out, start = [], 0
+    for k in range(parts):
+        end = start + size + (1 if k < extra else 0)
+        out.append(run[start:end])
+        start = end
+    return out
+
+
+def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) -> AndOrGraph:
+    """Parse every transcript and merge the parse graphs."""
+    index: dict[tuple[str, ...], int] = {}
+    patterns: list[Pattern] = []
+    graphs: list[ParseGraph] = []
+    examples: dict[str, list[str]] = defaultdict(list)
+    sources: dict[int, list[str]] = defaultdict(list)
+    edges: Counter[tuple[int | None, str | None, int]] = Counter()
+    for t in transcripts:
+        for i, turn in enumerate(t.turns):
+            if turn.speaker == "user" and turn.text:
+                label = _label(t.turns, i, pseudo_intents)
+                if label != ANY_INPUT and turn.text not in examples[label]:
+                    examples[label].append(turn.text)
+        g = ParseGraph(t.id)
+        prev: int | None = None
+        pending_input: str | None = None
+        for kind, value in _runs(t, pseudo_intents):
+            if kind == "input":
+                assert isinstance(value, str)
+                g.steps.append(("input", value))
+                pending_input = value
+                continue
+            assert isinstance(value, list)
+            for chunk in _chunks(value):
+                acts = tuple(x.intent or "" for x in chunk)
+                if acts not in index:
+                    index[acts] = len(patterns)
+                    patterns.append(Pattern(acts, tuple(x.text for x in chunk), _topic(chunk[0], acts)))
+                pid = index[acts]
+                if t.id not in sources[pid]:
+                    sources[pid].append(t.id)
+                edges[(prev, pending_input, pid)] += 1
+                g.steps.append(("act", pid))
+                prev, pending_input = pid, None
+        graphs.append(g)
+    return AndOrGraph(patterns, graphs, dict(examples), dict(sources), edges)

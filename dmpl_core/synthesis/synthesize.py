@@ -1,0 +1,122 @@
+"""Transcripts in, policy document out: parse graphs → And-Or graph → Plan-MCMC → DMPL."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from dmpl_core.errors import TranscriptError, TranscriptProblem
+from dmpl_core.synthesis._model import Compiled, Rule, run
+from dmpl_core.synthesis.alignment import nw_score
+from dmpl_core.synthesis.andor import AndOrGraph, build_graph
+from dmpl_core.synthesis.emit import emit_document
+from dmpl_core.synthesis.mcmc import Options, Progress, search
+from dmpl_core.synthesis.transcripts import Transcript
+
+WORK_BUDGET = 4e7  # alignment cells per search: bounds the time on huge transcripts
+
+
+@dataclass
+class Synthesis:
+    """A synthesized policy with what the search did."""
+
+    document: dict[str, Any]
+    graph: AndOrGraph
+    rules: list[Rule]
+    report: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
+
+
+def _warnings(transcripts: Sequence[Transcript]) -> list[str]:
+    out = []
+    if len(transcripts) == 1:
+        out.append("only one transcript: the policy can only replay it")
+    for t in transcripts:
+        speakers = {x.speaker for x in t.turns}
+        if len(speakers) == 1:
+            out.append(f"{t.id}: only {next(iter(speakers))} turns")
+        if not any(x.speaker == "system" and x.labelled for x in t.turns):
+            out.append(f"{t.id}: no labelled system turn, nothing to learn from it")
+    return out
+
+
+def _auto_iterations(graph: AndOrGraph) -> int:
+    cells = 0
+    for g in graph.graphs:
+        n = sum(len(graph.patterns[int(v)].acts) for k, v in g.steps if k == "act")
+        cells += n * n + 10 * len(g.steps)
+    return int(max(100, min(1500, WORK_BUDGET / max(1, cells) / 10)))
+
+
+def _train_scores(graph: AndOrGraph, rules: Sequence[Rule]) -> list[int]:
+    c = Compiled(graph)
+    compiled = [(r.pattern, c.mask(r.must), c.mask(r.mustnot)) for r in rules]
+    out = []
+    for g in graph.graphs:
+        inputs = [str(v) for k, v in g.steps if k == "input"]
+        obs = [a for k, v in g.steps if k == "act" for a in graph.patterns[int(v)].acts]
+        syn = [a for pid in run(c, compiled, inputs) for a in graph.patterns[pid].acts]
+        out.append(nw_score(syn, obs))
+    return out
+
+
+def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
+    """Rules sorted by topic (first-seen order) when that keeps the training replay."""
+    order: dict[str, int] = {}
+    for p in graph.patterns:
+        order.setdefault(p.topic, len(order))
+    grouped = sorted(rules, key=lambda r: order[graph.patterns[r.pattern].topic])
+    if grouped != rules and _train_scores(graph, grouped) == _train_scores(graph, rules):
+        return grouped
+    return rules
+
+
+def _goals(graph: AndOrGraph) -> list[int]:
+    """Patterns that end a transcript: their done fluents are the utility's goals."""
+    goals: dict[int, None] = {}
+    for g in graph.graphs:
+        acts = [int(v) for k, v in g.steps if k == "act"]
+        if acts:
+            goals.setdefault(acts[-1], None)
+    return list(goals)
+
+
+def synthesize(
+    transcripts: Sequence[Transcript],
+    seed: int = 0,
+    options: Options | None = None,
+    progress: Progress | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    pseudo_intents: bool = True,
+) -> Synthesis:
+    """Learn a policy document from transcripts (seeded, deterministic)."""
+    if not transcripts:
+        raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
+    started = time.perf_counter()
+    warnings = _warnings(transcripts)
+    graph = build_graph(transcripts, pseudo_intents=pseudo_intents)
+    if not graph.patterns:
+        raise TranscriptError([TranscriptProblem("<input>", "no labelled system turn in any transcript")])
+    opts = options or Options(iterations=_auto_iterations(graph))
+    result = search(graph, seed=seed, options=opts, progress=progress, should_stop=should_stop)
+    rules = _group_by_topic(graph, result.rules)
+    events = {x.intent for t in transcripts for x in t.turns if x.speaker == "event" and x.intent}
+    doc = emit_document(graph, rules, events, _goals(graph))
+    scores = _train_scores(graph, rules)
+    report = {
+        "seed": seed,
+        "options": {**vars(replace(opts))},
+        "iterations": result.iterations,
+        "accepted": result.accepted,
+        "acceptance_rate": result.accepted / max(1, result.iterations),
+        "cost": result.cost,
+        "history": [list(h) for h in result.history],
+        "patterns": len(graph.patterns),
+        "rules": len(rules),
+        "train_alignment": {g.transcript: s for g, s in zip(graph.graphs, scores, strict=True)},
+        "seconds": time.perf_counter() - started,
+        "warnings": warnings,
+    }
+    return Synthesis(doc, graph, rules, report, warnings)
