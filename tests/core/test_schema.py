@@ -11,6 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dmpl_core.errors import ValidationError
+from dmpl_core.program import load_program
 from dmpl_core.schema import SCHEMA_PATH, load_schema
 from dmpl_core.validation import validate
 
@@ -131,6 +133,12 @@ def statements() -> st.SearchStrategy[Any]:
 
 @settings(max_examples=300, deadline=None)
 @given(statements())
-def test_schema_is_never_stricter_than_the_validator(program: Any) -> None:
-    if validate(program).valid:
+def test_what_the_validator_accepts_the_schema_and_the_compiler_accept(program: Any) -> None:
+    report = validate(program)
+    if report.valid:
         assert accepts(program), program
+        load_program(program)
+    else:
+        with pytest.raises(ValidationError) as info:
+            load_program(program)
+        assert info.value.issues == report.errors

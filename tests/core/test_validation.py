@@ -12,6 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dmpl_core.errors import Issue, ValidationError
+from dmpl_core.program import load_program
+from dmpl_core.session import Session
 from dmpl_core.validation import ValidationReport, parse_json_text, validate
 
 DATA = Path(__file__).parent / "data"
@@ -648,6 +650,42 @@ def test_impure_use_component() -> None:
 def test_operator_acts_are_not_program_acts() -> None:
     program = doc({"@def": ["", "`f`"], "val": {"@act": "`x`"}})
     assert [w.code for w in warnings_of(program)] == ["impure_operator"]
+
+
+# ---- against the interpreter ----------------------------------------------------------------
+
+
+def _run_start(program: Any) -> dict[str, Any]:
+    turn = Session(load_program(program), seed=0).start()
+    return {"events": turn.events, "trace": turn.trace}
+
+
+def test_impure_operator_warning_is_a_runtime_purity_error() -> None:
+    program = {"@do": [{"@def": ["", "`f`"], "val": {"@act": "`x`"}}, {"@act": ["f"]},
+                       {"await": ["input"], "@pop": None}]}
+    assert [w.code for w in warnings_of(program)] == ["impure_operator"]
+    errors = [e for e in _run_start(program)["events"] if e["type"] == "error"]
+    assert [e["code"] for e in errors] == ["purity_error"]
+
+
+def test_impure_use_warning_is_a_runtime_purity_error() -> None:
+    program = doc({"@do": [{"@use": "`L`"}, {"await": ["input"], "@pop": None}]},
+                  components={"L": {"@act": "`hi`"}})
+    assert [w.code for w in warnings_of(program)] == ["impure_operator"]
+    errors = [e for e in _run_start(program)["events"] if e["type"] == "error"]
+    assert [e["code"] for e in errors] == ["purity_error"]
+
+
+def test_static_unbound_warning_matches_the_runtime_one() -> None:
+    program = {"@do": [{"@act": "greeting"}, {"await": ["input"], "@pop": None}]}
+    (w,) = warnings_of(program)
+    runtime = [t for t in _run_start(program)["trace"] if t.get("code") == "unbound_symbol"]
+    assert w.code == "unbound_symbol" and [t.get("name") for t in runtime] == ["greeting"]
+
+
+@pytest.mark.parametrize("name", sorted(VALID))
+def test_conformance_programs_load(name: str) -> None:
+    load_program(VALID[name])
 
 
 # ---- JSON text --------------------------------------------------------------------------------
