@@ -13,14 +13,15 @@ if TYPE_CHECKING:
     from .machine import Machine
 
 Expr = Callable[["Machine"], Any]
-_FOLD_LIMIT = 1000
+# Folded constants stay small so that a session's own max_collection still applies at run time.
+_FOLD_LIMIT = 16
 
 
 class _FoldContext:
     """A stand-in context for evaluating constant sub-expressions at compile time."""
 
     env: dict[str, Any] = {}  # noqa: RUF012 - never written
-    max_collection = 100_000
+    max_collection = _FOLD_LIMIT
 
     def apply(self, op: Any, args: list[Any]) -> Any:
         raise DmplError("not constant")

@@ -157,7 +157,6 @@ class Machine:
         self.sim_pop: tuple[Stmt, Any] | None = None
         self.sim_pop_u = NEG_INF
         self.sim_acts: list[Any] = []
-        self.sim_steps_seen = 0
 
     # -- the context operators see ----------------------------------------------------------------
 
@@ -296,8 +295,7 @@ class Machine:
         if b.remaining < 0:
             b.spent = True
             raise SimBudgetSpent
-        self.sim_steps_seen += 1
-        if not self.sim_steps_seen & 1023:
+        if not b.remaining & 1023:  # the shared count: every path of the decision polls in turn
             stop = self.should_stop
             if stop is not None and stop():
                 raise Interrupted
