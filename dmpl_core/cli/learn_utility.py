@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import importlib.util
 import json
 import os
 import sys
@@ -62,6 +63,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _learn(args: argparse.Namespace) -> LearnedUtility:
+    if args.plot and importlib.util.find_spec("matplotlib") is None:
+        # Fail before writing anything rather than after learning.
+        raise DmplError("--plot needs matplotlib, an optional extra: pip install matplotlib")
     doc = _read_json(args.doc)
     if not isinstance(doc, dict) or doc.get("dmpl") != "1.0":
         raise ValidationError(

@@ -37,6 +37,16 @@ class Dictionary:
         return not (np.isnan(self.better[name]).any() or np.isnan(self.worse[name]).any())
 
 
+def default_locations(preferences: Any) -> list[tuple[str, str]]:
+    """Pointers into the list of pairs: ``/p/prefer``, ``/p/over`` or ``/p/0``, ``/p/1``."""
+    if not isinstance(preferences, Sequence) or isinstance(preferences, str | bytes):
+        return []
+    return [
+        (f"/{p}/prefer", f"/{p}/over") if isinstance(pair, Mapping) else (f"/{p}/0", f"/{p}/1")
+        for p, pair in enumerate(preferences)
+    ]
+
+
 def check_pairs(preferences: Any, locations: Sequence[tuple[str, str]]) -> list[Pair]:
     """The preference pairs, or a ValidationError naming the first malformed one."""
     if not isinstance(preferences, Sequence) or isinstance(preferences, str | bytes):
@@ -54,9 +64,18 @@ def check_pairs(preferences: Any, locations: Sequence[tuple[str, str]]) -> list[
         )
     out: list[Pair] = []
     for p, pair in enumerate(preferences):
+        if isinstance(pair, Mapping) and set(pair) == {"prefer", "over"}:
+            pair = (pair["prefer"], pair["over"])
         if not isinstance(pair, Sequence) or isinstance(pair, str | bytes) or len(pair) != 2:
             where = locations[p][0].rsplit("/", 1)[0] if locations[p][0] else ""
-            raise ValidationError([Issue(where, "a preference must be a pair (preferred, other)")])
+            raise ValidationError(
+                [
+                    Issue(
+                        where,
+                        'a preference must be (preferred, other) or {"prefer": ..., "over": ...}',
+                    )
+                ]
+            )
         for side in (0, 1):
             if not isinstance(pair[side], Mapping):
                 raise ValidationError(

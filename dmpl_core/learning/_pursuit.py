@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -12,7 +13,7 @@ from numpy.typing import NDArray
 from dmpl_core.errors import DmplError, Issue, ValidationError
 
 from ._diagnostics import cycles, describe, indistinguishable
-from ._dictionary import Dictionary, Pair, build_dictionary, check_pairs
+from ._dictionary import Dictionary, Pair, build_dictionary, check_pairs, default_locations
 from ._fit import Design, fit, margins, rounded
 from ._potentials import choose_knots, weight_matrix
 from ._result import LearnedUtility
@@ -21,8 +22,22 @@ from ._result import LearnedUtility
 _TOL = 1e-9
 
 
+@dataclass(frozen=True)
+class _Settings:
+    knots: int
+    smoothness: float
+    c: float
+    min_gain: float
+    max_fluents: int | None
+    max_pairs: int
+    screen_pairs: int
+
+    def to_json(self) -> dict[str, Any]:
+        return asdict(self)
+
+
 def learn_utility(
-    preferences: Sequence[tuple[Mapping[str, Any], Mapping[str, Any]]],
+    preferences: Sequence[Any],
     *,
     candidate_fluents: Sequence[str] | None = None,
     max_fluents: int | None = None,
@@ -31,27 +46,31 @@ def learn_utility(
     c: float = 10.0,
     min_gain: float = 0.005,
     max_pairs: int = 5000,
+    screen_pairs: int = 1500,
     base_utility: Callable[[Mapping[str, Any]], float] | None = None,
     locations: Sequence[tuple[str, str]] | None = None,
     seed: int = 0,
 ) -> LearnedUtility:
-    """Learn ``{"fluent", "points"}`` utility rules from (preferred, other) situation pairs.
+    """Learn ``{"fluent", "points"}`` utility rules from situation pairs.
 
+    A pair is ``(preferred, other)`` or ``{"prefer": preferred, "over": other}``.
     ``knots``: most knots per potential; ``smoothness``: weight of the curvature penalty;
     ``c``: cost of a unit of slack (eq. 4.2); ``min_gain``: pursuit stops when the best
     candidate removes fewer than this fraction of the pairs' violations (at least one pair);
-    ``max_pairs``: above this many pairs a seeded sample is used; ``base_utility``: a fixed
-    utility the learned rules are added to (e.g. a program's own rules); ``locations``: where
-    each pair's two situations come from, for messages (default ``/p/0`` and ``/p/1``).
+    ``max_pairs``: above this many pairs a seeded sample is learned from; ``screen_pairs``:
+    above this many, candidates are compared on a seeded sample (the chosen fit uses all);
+    ``base_utility``: a fixed utility the learned rules add to (e.g. a program's own rules);
+    ``locations``: where each pair's two situations come from, for messages.
     """
-    _check_settings(knots, smoothness, c, min_gain, max_pairs, max_fluents)
+    settings = _Settings(knots, smoothness, c, min_gain, max_fluents, max_pairs, screen_pairs)
+    _check_settings(settings)
     if locations is None:
-        n = len(preferences) if isinstance(preferences, Sequence) else 0
-        locations = [(f"/{p}/0", f"/{p}/1") for p in range(n)]
+        locations = default_locations(preferences)
     pairs = check_pairs(preferences, locations)
+    rng = np.random.default_rng(seed)
     warnings: list[Issue] = []
     if len(pairs) > max_pairs:
-        keep = np.sort(np.random.default_rng(seed).choice(len(pairs), max_pairs, replace=False))
+        keep = np.sort(rng.choice(len(pairs), max_pairs, replace=False))
         warnings.append(
             Issue(
                 "",
@@ -79,16 +98,7 @@ def learn_utility(
             )
         )
     designs = {name: _design(dictionary, name, knots) for name in dictionary.names}
-    settings = {
-        "knots": knots,
-        "smoothness": smoothness,
-        "c": c,
-        "min_gain": min_gain,
-        "max_fluents": max_fluents,
-    }
-    chosen, potentials, curve = _pursue(
-        designs, base_diff, smoothness, c, min_gain, max_fluents, len(pairs)
-    )
+    chosen, potentials, curve = _pursue(designs, base_diff, settings, rng)
     rules = [_rule(designs[name], potentials[name]) for name in chosen]
     final = margins(potentials, [designs[n] for n in chosen], base_diff)
     violated = [int(p) for p in np.flatnonzero(final <= _TOL)]
@@ -102,7 +112,7 @@ def learn_utility(
                 severity="warning",
             )
         )
-    return LearnedUtility(rules, chosen, curve, warnings, len(pairs), settings)
+    return LearnedUtility(rules, chosen, curve, warnings, len(pairs), settings.to_json())
 
 
 def _base_diff(
@@ -128,44 +138,74 @@ def _base_diff(
 def _pursue(
     designs: Mapping[str, Design],
     base_diff: NDArray[np.float64],
-    smoothness: float,
-    c: float,
-    min_gain: float,
-    max_fluents: int | None,
-    n_pairs: int,
+    settings: _Settings,
+    rng: np.random.Generator,
 ) -> tuple[list[str], dict[str, NDArray[np.float64]], list[dict[str, Any]]]:
+    n_pairs = len(base_diff)
+    screen = _screening(designs, base_diff, settings.screen_pairs, rng)
     chosen: list[str] = []
     potentials: dict[str, NDArray[np.float64]] = {}
     current = int(np.count_nonzero(base_diff <= _TOL))
-    curve = [_step(0, None, current, n_pairs, {})]
-    need = max(1, math.ceil(min_gain * n_pairs))
-    limit = len(designs) if max_fluents is None else min(max_fluents, len(designs))
+    curve = [_step(0, None, current, n_pairs, {}, None)]
+    need = max(1, math.ceil(settings.min_gain * n_pairs))
+    limit = len(designs)
+    if settings.max_fluents is not None:
+        limit = min(settings.max_fluents, limit)
     while len(chosen) < limit and current > 0:
-        scores: dict[str, tuple[int, float, dict[str, NDArray[np.float64]]]] = {}
-        for name in designs:
-            if name in chosen:
-                continue
-            trial = [designs[n] for n in [*chosen, name]]
-            result = fit(trial, base_diff, smoothness, c)
-            pots = rounded(result, trial)
-            count = int(np.count_nonzero(margins(pots, trial, base_diff) <= _TOL))
-            scores[name] = (count, result.objective, pots)
+        pool, pool_base = screen if screen is not None else (designs, base_diff)
+        scores = {
+            name: _score([pool[n] for n in [*chosen, name]], pool_base, settings)
+            for name in designs
+            if name not in chosen
+        }
         # Fewest violations first; the LP's energy breaks ties, then the name.
         best = min(scores, key=lambda n: (scores[n][0], scores[n][1], n))
         count, _, pots = scores[best]
+        if screen is not None:
+            count, _, pots = _score([designs[n] for n in [*chosen, best]], base_diff, settings)
         if current - count < need:
             break
         chosen.append(best)
         potentials = pots
         current = count
-        curve.append(_step(len(chosen), best, count, n_pairs, {n: s[0] for n, s in scores.items()}))
+        screened = None if screen is None else len(screen[1])
+        candidates = {n: s[0] for n, s in scores.items()}
+        curve.append(_step(len(chosen), best, count, n_pairs, candidates, screened))
     return chosen, potentials, curve
 
 
+def _score(
+    trial: Sequence[Design], base_diff: NDArray[np.float64], settings: _Settings
+) -> tuple[int, float, dict[str, NDArray[np.float64]]]:
+    """Violations left by the rounded joint fit of ``trial``, its LP objective, its potentials."""
+    result = fit(trial, base_diff, settings.smoothness, settings.c)
+    pots = rounded(result, trial)
+    return int(np.count_nonzero(margins(pots, trial, base_diff) <= _TOL)), result.objective, pots
+
+
+def _screening(
+    designs: Mapping[str, Design],
+    base_diff: NDArray[np.float64],
+    screen_pairs: int,
+    rng: np.random.Generator,
+) -> tuple[dict[str, Design], NDArray[np.float64]] | None:
+    """A seeded sample of the pairs on which candidates are compared, when there are many."""
+    if len(base_diff) <= screen_pairs:
+        return None
+    keep = np.sort(rng.choice(len(base_diff), screen_pairs, replace=False))
+    sample = {n: Design(n, d.knots, d.diff[keep], d.always_present) for n, d in designs.items()}
+    return sample, base_diff[keep]
+
+
 def _step(
-    k: int, added: str | None, violated: int, n_pairs: int, candidates: dict[str, int]
+    k: int,
+    added: str | None,
+    violated: int,
+    n_pairs: int,
+    candidates: dict[str, int],
+    screened: int | None,
 ) -> dict[str, Any]:
-    return {
+    out: dict[str, Any] = {
         "fluents": k,
         "added": added,
         "violated": violated,
@@ -173,6 +213,9 @@ def _step(
         "fraction": round(violated / n_pairs, 4),
         "candidates": dict(sorted(candidates.items())),
     }
+    if screened is not None:
+        out["screened_pairs"] = screened  # the candidates' counts are over this sample
+    return out
 
 
 def _design(dictionary: Dictionary, name: str, knots: int) -> Design:
@@ -194,29 +237,24 @@ def _number(x: float) -> int | float:
     return int(x) if x.is_integer() and abs(x) < 2**53 else x
 
 
-def _check_settings(
-    knots: int,
-    smoothness: float,
-    c: float,
-    min_gain: float,
-    max_pairs: int,
-    max_fluents: int | None,
-) -> None:
-    problems: list[Issue] = []
-    if not isinstance(knots, int) or knots < 2:
-        problems.append(Issue("", "knots must be an integer of at least 2"))
-    if not (math.isfinite(smoothness) and smoothness >= 0):
-        problems.append(Issue("", "smoothness must be a finite number >= 0"))
-    if not (math.isfinite(c) and c > 0):
-        problems.append(Issue("", "c must be a finite number > 0"))
-    if not (0 <= min_gain < 1):
-        problems.append(Issue("", "min_gain must be in [0, 1)"))
-    if not isinstance(max_pairs, int) or max_pairs < 1:
-        problems.append(Issue("", "max_pairs must be a positive integer"))
-    if max_fluents is not None and (not isinstance(max_fluents, int) or max_fluents < 0):
-        problems.append(Issue("", "max_fluents must be a non-negative integer"))
+def _check_settings(s: _Settings) -> None:
+    problems: list[str] = []
+    if not isinstance(s.knots, int) or s.knots < 2:
+        problems.append("knots must be an integer of at least 2")
+    if not (math.isfinite(s.smoothness) and s.smoothness >= 0):
+        problems.append("smoothness must be a finite number >= 0")
+    if not (math.isfinite(s.c) and s.c > 0):
+        problems.append("c must be a finite number > 0")
+    if not (0 <= s.min_gain < 1):
+        problems.append("min_gain must be in [0, 1)")
+    for name in ("max_pairs", "screen_pairs"):
+        value = getattr(s, name)
+        if not isinstance(value, int) or value < 1:
+            problems.append(f"{name} must be a positive integer")
+    if s.max_fluents is not None and (not isinstance(s.max_fluents, int) or s.max_fluents < 0):
+        problems.append("max_fluents must be a non-negative integer")
     if problems:
-        raise ValidationError(problems)
+        raise ValidationError([Issue("", p, code="bad_setting") for p in problems])
 
 
 __all__ = ["Pair", "learn_utility"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import random
 from collections.abc import Mapping
@@ -249,6 +250,25 @@ def test_too_many_pairs_are_sampled_with_the_seed() -> None:
     assert any(w.code == "subsampled_pairs" for w in first.warnings)
 
 
+def test_many_pairs_are_screened_on_a_sample_and_fitted_on_all() -> None:
+    rng = random.Random(9)
+    pairs = preferences_from_trajectories(trajectories(rng, 10), dense=True)
+    learned = learn_utility(pairs, screen_pairs=100)
+    steps = learned.violations[1:]
+    assert steps and all(step["screened_pairs"] == 100 for step in steps)
+    assert all(sum(step["candidates"].values()) <= 100 * len(step["candidates"]) for step in steps)
+    wrong = sum(learned.utility(a) <= learned.utility(b) for a, b in pairs)
+    assert steps[-1]["violated"] == wrong and steps[-1]["pairs"] == len(pairs)
+
+
+def test_document_form_pairs_are_accepted() -> None:
+    prefs = [{"prefer": {"x": 2}, "over": {"x": 1}}, {"prefer": {"x": 1}, "over": {"x": "a"}}]
+    learned = learn_utility(prefs)
+    assert learned.pursuit_order == []
+    (warning,) = [w for w in learned.warnings if w.code == "non_numeric_fluent"]
+    assert warning.pointer == "/1/over/x"
+
+
 # --- bad input --------------------------------------------------------------------------------
 
 
@@ -440,3 +460,15 @@ def test_cli_warnings_go_to_stderr(tmp_path: Any, capsys: Any) -> None:
     err = capsys.readouterr().err
     assert "warning: /preferences/0/prefer/name:" in err
     assert "prefer two situations over each other" in err
+
+
+def test_cli_plot_writes_a_png_or_fails_before_writing(tmp_path: Any, capsys: Any) -> None:
+    doc, out, png = tmp_path / "doc.json", tmp_path / "out.json", tmp_path / "curve.png"
+    doc.write_text(json.dumps(DOC))
+    code = _cli(str(doc), "-o", str(out), "--plot", str(png))
+    if importlib.util.find_spec("matplotlib") is None:
+        assert code == 1 and not out.exists()
+        assert "matplotlib" in capsys.readouterr().err
+    else:
+        assert code == 0
+        assert png.read_bytes()[:4] == b"\x89PNG"
