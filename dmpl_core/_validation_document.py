@@ -21,6 +21,8 @@ _RULE_KEYS = _REWARD_KEYS + _POINTS_KEYS
 
 def walk_program(doc: Any) -> Walker:
     """Walk a bare statement or a policy document; the walker holds issues and facts."""
+    if type(doc) is not dict and isinstance(doc, dict):
+        doc = dict(doc)
     if type(doc) is not dict:
         walker = Walker(set())
         walker.error("", "A program must be a JSON object: either a statement such as "
@@ -37,7 +39,7 @@ def walk_program(doc: Any) -> Walker:
 
 def _document(doc: dict[Any, Any]) -> Walker:
     comps = doc.get("components")
-    names = {k for k in comps if type(k) is str} if type(comps) is dict else set()
+    names = {k for k in comps if type(k) is str} if isinstance(comps, dict) else set()
     w = Walker(names)
     if "dmpl" not in doc:
         w.error("", 'This looks like a policy document, but it has no "dmpl" key. Add '
@@ -85,14 +87,14 @@ def _document(doc: dict[Any, Any]) -> Walker:
 
 
 def _object(w: Walker, value: Any, ptr: str, what: str) -> bool:
-    if type(value) is dict:
+    if isinstance(value, dict):
         return True
     w.error(ptr, f"{what} must be an object, not {describe(value)}.", code="bad_type")
     return False
 
 
 def _list(w: Walker, value: Any, ptr: str, what: str) -> bool:
-    if type(value) is list:
+    if isinstance(value, list):
         return True
     w.error(ptr, f"{what} must be a list, not {describe(value)}.", code="bad_type")
     return False

@@ -150,8 +150,10 @@ class Walker:
 
     def statement(self, s: Any, ptr: str, level: int, in_def: bool) -> None:
         if type(s) is not dict:
-            self._not_statement(s, ptr)
-            return
+            if not isinstance(s, dict):
+                self._not_statement(s, ptr)
+                return
+            s = dict(s)  # a dict subclass (OrderedDict, say) is a JSON object too
         if level > MAX_LEVEL:
             self.deep(ptr)
             return
@@ -510,6 +512,10 @@ class Walker:
                 self.not_json(e, f"{parent}/{key}")
         elif isinstance(e, str | int | float):
             self.value(_plain(e), parent, key, level, role)
+        elif isinstance(e, list):
+            self.call(list(e), f"{parent}/{key}", level)
+        elif isinstance(e, dict):
+            self.mapping(dict(e), f"{parent}/{key}", level)
         else:
             self.not_json(e, f"{parent}/{key}")
 
@@ -608,7 +614,7 @@ def _is_number(v: Any) -> bool:
 def _is_false_literal(cond: Any) -> bool:
     if type(cond) is bool:
         return cond is False
-    if cond is None or cond == {}:
+    if cond is None or (type(cond) is dict and not cond):
         return True
     if type(cond) in (int, float):
         return bool(cond == 0)

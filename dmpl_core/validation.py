@@ -42,6 +42,10 @@ def validate(doc: Any) -> ValidationReport:
     except (RecursionError, MemoryError):  # pragma: no cover - the walker bounds its depth
         return ValidationReport([Issue("", "The program is too large or too deeply nested to "
                                        "check.", code="too_large")])
+    except Exception as e:  # pragma: no cover - the contract is a report for any input
+        return ValidationReport([Issue("", "The program could not be checked: it contains a "
+                                       f"value the checker does not understand ({e!r}).",
+                                       code="not_json")])
 
 
 def _validate(doc: Any) -> ValidationReport:

@@ -761,3 +761,21 @@ def test_validate_never_raises_inside_documents(value: Any) -> None:
     for program in (doc(value), doc({"@do": [value]}), doc({"@act": "`x`"}, components={"C": value}),
                     {"dmpl": "1.0", "utility": value, "main": {"@fork": [value]}}):
         validate(program)
+
+
+def test_mapping_and_sequence_subclasses_are_json() -> None:
+    from collections import OrderedDict
+
+    program = OrderedDict([("await", True), ("@act", OrderedDict([("`k`", "`v`")]))])
+    assert validate(program).to_json() == {"valid": True, "errors": [], "warnings": []}
+
+
+def test_objects_with_hostile_equality_do_not_break_validation() -> None:
+    class Weird:
+        def __eq__(self, other: object) -> bool:
+            raise RuntimeError("no comparing me")
+
+        __hash__ = object.__hash__
+
+    report = validate({"if": Weird(), "@act": [Weird()]})
+    assert [e.code for e in report.errors] == ["not_json", "not_json"]
