@@ -472,3 +472,36 @@ def test_cli_plot_writes_a_png_or_fails_before_writing(tmp_path: Any, capsys: An
     else:
         assert code == 0
         assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+# --- against the interpreter ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("cake_first", "result"), [(True, [1, False]), (False, [0, True])])
+def test_planning_follows_the_learned_utility(cake_first: bool, result: list[Any]) -> None:
+    from dmpl_core import Session, load_program
+
+    nothing, cake, greeted = (
+        {"cake": 0, "greeted": False},
+        {"cake": 1, "greeted": False},
+        {"cake": 0, "greeted": True},
+    )
+    best, second = (cake, greeted) if cake_first else (greeted, cake)
+    learned = learn_utility([(cake, nothing), (greeted, nothing), (best, second)])
+    assert learned.violations[-1]["violated"] == 0
+    doc = {
+        "dmpl": "1.0",
+        "fluents": nothing,
+        "utility": learned.rules,
+        "main": {
+            "@do": [
+                {
+                    "@fork": [{"@set": "`cake`", "val": 1}, {"@set": "`greeted`", "val": True}],
+                    "scheme": {"depth": 1},
+                },
+                {"@pop": ["", "cake", "greeted"]},
+            ]
+        },
+    }
+    turn = Session(load_program(doc), seed=0).start()
+    assert [e["result"] for e in turn.events if e["type"] == "end"] == [result]
