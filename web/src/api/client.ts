@@ -125,15 +125,23 @@ export class ApiClient {
   getVersion(id: PolicySummary["id"], n: number): Promise<VersionDetail> {
     return this.request("GET", `/api/policies/${id}/versions/${n}`);
   }
+  /** Compile an appendix A text file to a document (server-side textsyntax). */
+  compileText(text: string, source: string): Promise<{ document: Json }> {
+    return this.request("POST", "/api/compile", { text, source });
+  }
   validate(document: Json, signal?: AbortSignal): Promise<ValidationReport> {
     return this.request("POST", "/api/validate", { document }, signal);
   }
 
-  startSession(policyId: PolicySummary["id"], options: { version?: number; seed?: number; document?: Json } = {}): Promise<TurnResult & { id: string }> {
+  /** Start a session; with `ack`, acts stay pending until acknowledged (so input can cut them off). */
+  startSession(
+    policyId: PolicySummary["id"],
+    options: { version?: number; seed?: number; ack?: boolean } = {},
+  ): Promise<TurnResult & { id: string }> {
     const body: Record<string, Json> = { policy_id: policyId };
     if (options.version !== undefined) body.version = options.version;
     if (options.seed !== undefined) body.seed = options.seed;
-    if (options.document !== undefined) body.document = options.document;
+    if (options.ack) body.ack = true;
     return this.request("POST", "/api/sessions", body);
   }
   sendInput(sessionId: string, input: { text?: string; intent?: string }): Promise<TurnResult> {

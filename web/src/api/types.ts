@@ -30,11 +30,11 @@ export interface PolicyDetail extends PolicySummary {
 }
 
 export interface VersionSummary {
-  version: number;
+  number: number;
   author?: string | null;
   created_at?: string | null;
   message?: string | null;
-  hash?: string | null;
+  content_hash?: string | null;
 }
 
 export interface VersionDetail extends VersionSummary {

@@ -1,0 +1,122 @@
+// Shared setup for the studio's flow tests: a real server on a fresh SQLite file, and Chromium.
+import { spawn } from "node:child_process";
+import { mkdtempSync, mkdirSync, rmSync } from "node:fs";
+import { createServer } from "node:net";
+import { tmpdir } from "node:os";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+import { chromium } from "playwright-core";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+export const webDir = path.resolve(here, "..");
+export const repoDir = path.resolve(webDir, "..");
+export const artifacts = path.resolve(repoDir, "test-artifacts", "studio");
+export const TOKEN = "studio-e2e-token";
+
+const CHROMIUM_ARGS = [
+  "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+];
+
+export function chromiumPath() {
+  return process.env.CHROMIUM_PATH || "/usr/bin/chromium";
+}
+
+export function python() {
+  return process.env.DMPL_PYTHON || path.join(repoDir, ".venv", "bin", "python");
+}
+
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const srv = createServer();
+    srv.unref();
+    srv.on("error", reject);
+    srv.listen(0, "127.0.0.1", () => {
+      const { port } = srv.address();
+      srv.close(() => resolve(port));
+    });
+  });
+}
+
+async function waitHealthy(url, proc, logs, timeoutMs = 30000) {
+  const until = Date.now() + timeoutMs;
+  while (Date.now() < until) {
+    if (proc.exitCode !== null) throw new Error(`the server exited (${proc.exitCode}):\n${logs.join("")}`);
+    try {
+      const r = await fetch(url + "/healthz");
+      if (r.ok) return;
+    } catch {
+      // not listening yet
+    }
+    await new Promise((r) => setTimeout(r, 150));
+  }
+  throw new Error(`the server did not become healthy in ${timeoutMs} ms:\n${logs.join("")}`);
+}
+
+/** Start `python -m server serve` on a free port with a fresh SQLite database serving web/dist. */
+export async function startServer({ load = [] } = {}) {
+  const dir = mkdtempSync(path.join(tmpdir(), "studio-e2e-"));
+  const port = await freePort();
+  const db = `sqlite:///${path.join(dir, "studio.sqlite3")}`;
+  const args = ["-m", "server", "serve", "--port", String(port), "--db", db, "--log-level", "warning"];
+  if (load.length) args.push("--load", ...load);
+  const logs = [];
+  const proc = spawn(python(), args, {
+    cwd: repoDir,
+    env: { ...process.env, DMPL_API_TOKEN: TOKEN, DMPL_WEB_DIR: path.join(webDir, "dist"), DMPL_PRINT_TOKEN: "false" },
+    stdio: ["ignore", "pipe", "pipe"],
+  });
+  proc.stdout.on("data", (d) => logs.push(String(d)));
+  proc.stderr.on("data", (d) => logs.push(String(d)));
+  const url = `http://127.0.0.1:${port}`;
+  await waitHealthy(url, proc, logs);
+  return {
+    url,
+    logs,
+    async stop() {
+      proc.kill("SIGTERM");
+      await new Promise((r) => (proc.exitCode !== null ? r() : proc.once("exit", r)));
+      rmSync(dir, { recursive: true, force: true });
+    },
+    /** Call the API directly (for arranging a test, never for checking what the page shows). */
+    async api(method, route, body) {
+      const r = await fetch(url + route, {
+        method,
+        headers: { Authorization: `Bearer ${TOKEN}`, "Content-Type": "application/json" },
+        body: body === undefined ? undefined : JSON.stringify(body),
+      });
+      const text = await r.text();
+      if (!r.ok) throw new Error(`${method} ${route}: ${r.status} ${text}`);
+      return text ? JSON.parse(text) : null;
+    },
+  };
+}
+
+/** Chromium with a fresh profile directory, and a 1280×800 page signed in to the studio. */
+export async function openStudio(server, { width = 1280, height = 800 } = {}) {
+  const profile = mkdtempSync(path.join(tmpdir(), "studio-chromium-"));
+  const context = await chromium.launchPersistentContext(profile, {
+    executablePath: chromiumPath(),
+    args: CHROMIUM_ARGS,
+    headless: true,
+    viewport: { width, height },
+    acceptDownloads: true,
+  });
+  const page = context.pages()[0] ?? (await context.newPage());
+  const errors = [];
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(`${server.url}/#token=${TOKEN}`);
+  return {
+    page,
+    errors,
+    async close() {
+      await context.close();
+      rmSync(profile, { recursive: true, force: true });
+    },
+  };
+}
+
+export async function shot(page, name) {
+  mkdirSync(artifacts, { recursive: true });
+  await page.screenshot({ path: path.join(artifacts, `${name}.png`) });
+}

@@ -1,0 +1,314 @@
+import { useCallback, useEffect, useId, useRef, useState, type FormEvent } from "react";
+import { ApiError } from "../api/client";
+import { useApi } from "../api/context";
+import type { Json, JsonObject, SessionEvent } from "../api/types";
+import {
+  applyEvents,
+  nextQueued,
+  payloadText,
+  reveal,
+  revealAll,
+  type ChatItem,
+  type TestTranscript,
+} from "../state/chat";
+import { loadTests, runTests, saveTests } from "../state/tests";
+import type { TestOutcome } from "../state/chat";
+
+interface Props {
+  policyId: number | string;
+  version: number;
+  dirty: boolean;
+  doc: Json;
+  intents: string[];
+  onJump: (pointer: string) => void;
+  onPath: (path: ReadonlySet<string>) => void;
+}
+
+const PACES: [string, number][] = [["relaxed", 1200], ["normal", 700], ["instant", 0]];
+
+interface PlanEntry {
+  type: string;
+  pointer?: string;
+  reason?: string;
+  chosen?: number | null;
+  branches?: { index: number; pointer: string; value: Json; passes: Json; outcome?: string; handler?: boolean }[];
+}
+
+type Tab = "vars" | "trace" | "why" | "tests";
+
+/** Try the policy: a chat with bubbles, barge-in, live variables, a trace, plan explanations and tests. */
+export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: Props) {
+  const api = useApi();
+  const [sessionId, setSessionId] = useState<string | null>(null);
+  const [status, setStatus] = useState<string>("");
+  const [items, setItems] = useState<ChatItem[]>([]);
+  const [seed, setSeed] = useState(0);
+  const [pace, setPace] = useState(700);
+  const [text, setText] = useState("");
+  const [intent, setIntent] = useState("");
+  const [variables, setVariables] = useState<JsonObject>({});
+  const [changed, setChanged] = useState<ReadonlySet<string>>(new Set());
+  const [plans, setPlans] = useState<PlanEntry[]>([]);
+  const [tab, setTab] = useState<Tab>("vars");
+  const [error, setError] = useState<string | null>(null);
+  const [tests, setTests] = useState<TestTranscript[]>(() => loadTests(policyId));
+  const [outcomes, setOutcomes] = useState<TestOutcome[] | null>(null);
+  const [running, setRunning] = useState(false);
+  const record = useRef<TestTranscript | null>(null);
+  const logAfter = useRef(0);
+  const chain = useRef<Promise<unknown>>(Promise.resolve());
+  const logBox = useRef<HTMLDivElement>(null);
+  const ids = { seed: useId(), pace: useId(), text: useId(), intent: useId() };
+
+  /** API calls of one session run in order (acks before the next input). */
+  const serial = useCallback(<T,>(fn: () => Promise<T>): Promise<T> => {
+    const next = chain.current.then(fn, fn);
+    chain.current = next.catch(() => undefined);
+    return next;
+  }, []);
+
+  const refresh = useCallback(async (id: string) => {
+    try {
+      const s = await api.getSession(id);
+      setStatus(s.status);
+      const vars = (s.variables ?? {}) as JsonObject;
+      setVariables((old) => {
+        const diff = new Set(Object.keys(vars).filter((k) => JSON.stringify(old[k]) !== JSON.stringify(vars[k])));
+        setChanged(diff);
+        return vars;
+      });
+      onPath(new Set(s.path ?? []));
+      const log = await api.sessionEvents(id, logAfter.current).catch(() => [] as SessionEvent[]);
+      for (const e of log as { id?: unknown }[]) if (typeof e.id === "number") logAfter.current = Math.max(logAfter.current, e.id);
+      const found = log.filter((e) => e.type === "plan" || e.type === "replan") as unknown as PlanEntry[];
+      if (found.length) setPlans((p) => [...p, ...found]);
+    } catch {
+      // The pane stays usable; variables are refreshed on the next turn.
+    }
+  }, [api, onPath]);
+
+  const start = useCallback(async () => {
+    setError(null);
+    setItems([]);
+    setPlans([]);
+    setOutcomes(null);
+    logAfter.current = 0;
+    if (sessionId) void api.endSession(sessionId).catch(() => undefined);
+    try {
+      const r = await api.startSession(policyId, { version, seed, ack: true });
+      setSessionId(r.id);
+      setStatus(r.status);
+      setItems(applyEvents([], r.events));
+      record.current = { name: "", seed, start: r.events.filter((e) => e.type === "act").map((e) => (e as { payload: Json }).payload), steps: [] };
+      await refresh(r.id);
+    } catch (e) {
+      setError(e instanceof ApiError ? e.message : String(e));
+    }
+  }, [api, policyId, version, seed, sessionId, refresh]);
+
+  // Reveal queued acts one by one, acknowledging each once shown (so later ones can be cut off).
+  useEffect(() => {
+    const seq = nextQueued(items);
+    if (seq === null || !sessionId) return;
+    const t = setTimeout(() => {
+      setItems((its) => reveal(its, seq));
+      void serial(() => api.ack(sessionId, seq)).catch(() => undefined);
+    }, pace);
+    return () => clearTimeout(t);
+  }, [items, pace, sessionId, api, serial]);
+
+  useEffect(() => {
+    logBox.current?.scrollTo({ top: logBox.current.scrollHeight });
+  }, [items]);
+
+  const send = async (e: FormEvent) => {
+    e.preventDefault();
+    if (!sessionId) return;
+    const input: { text?: string; intent?: string } = {};
+    if (text.trim()) input.text = text.trim();
+    if (intent) input.intent = intent;
+    if (!input.text && !input.intent) return;
+    setText("");
+    setItems((its) => [...its, { kind: "user", text: input.text ?? "", intent: input.intent ?? null }]);
+    try {
+      const r = await serial(() => api.sendInput(sessionId, input));
+      // Acts the server did not cancel were delivered: show them before the new turn's.
+      setItems((its) => applyEvents(revealAll(applyEvents(its, r.events.filter((x) => x.type === "cancelled"))), r.events.filter((x) => x.type !== "cancelled")));
+      setStatus(r.status);
+      record.current?.steps.push({ input, acts: r.events.filter((x) => x.type === "act").map((x) => (x as { payload: Json }).payload) });
+      await refresh(sessionId);
+    } catch (err) {
+      setItems((its) => [...its, { kind: "sys", tone: "error", text: err instanceof Error ? err.message : String(err), pointer: null }]);
+    }
+  };
+
+  const saveAsTest = () => {
+    const rec = record.current;
+    if (!rec) return;
+    const name = window.prompt("Name this test conversation", `Conversation ${tests.length + 1}`);
+    if (!name) return;
+    const next = [...tests.filter((t) => t.name !== name), { ...rec, name, steps: rec.steps.slice() }];
+    setTests(next);
+    saveTests(policyId, next);
+    setTab("tests");
+  };
+
+  const run = async () => {
+    setRunning(true);
+    setTab("tests");
+    try {
+      setOutcomes(await runTests(api, policyId, version, tests));
+    } finally {
+      setRunning(false);
+    }
+  };
+
+  const queued = items.some((it) => it.kind === "bot" && it.state === "queued");
+  return (
+    <div className="chat" aria-label="Try the policy">
+      <div>
+        {dirty && <div className="banner info small">You are trying the saved version v{version}; save to try your latest changes.</div>}
+        <div className="row" style={{ marginBottom: "0.5rem" }}>
+          <label htmlFor={ids.seed} className="sr-only">Seed</label>
+          <span className="small muted">Seed</span>
+          <input id={ids.seed} type="number" min={0} value={seed} onChange={(e) => setSeed(Math.max(0, Number(e.target.value) || 0))} style={{ width: 80 }} />
+          <button className="primary" onClick={() => void start()}>{sessionId ? "Restart" : "Start conversation"}</button>
+          <span className="grow" />
+          <label htmlFor={ids.pace} className="small muted" style={{ margin: 0 }}>Pace</label>
+          <select id={ids.pace} value={pace} onChange={(e) => setPace(Number(e.target.value))} style={{ width: 100 }}>
+            {PACES.map(([l, ms]) => <option key={ms} value={ms}>{l}</option>)}
+          </select>
+        </div>
+        {error && <div className="banner error" role="alert">{error}</div>}
+      </div>
+      <div className="chat-log" ref={logBox} role="log" aria-live="polite" aria-label="Conversation">
+        {items.length === 0 && <p className="muted small" style={{ margin: "auto" }}>{sessionId ? "The bot has nothing to say yet." : "Start a conversation to try the policy."}</p>}
+        {items.map((it, i) => {
+          if (it.kind === "user") return <div key={i} className="bubble user">{it.text || <em>({it.intent})</em>}{it.text && it.intent && <span className="small"> · {it.intent}</span>}</div>;
+          if (it.kind === "sys") {
+            return (
+              <div key={i} className={`sysline ${it.tone}`}>
+                {it.text} {it.pointer !== null && <button className="link small" onClick={() => onJump(it.pointer!)}>show step</button>}
+              </div>
+            );
+          }
+          if (it.state === "queued") return null;
+          return (
+            <div key={i} className={`bubble bot ${it.state === "cut" ? "cut" : ""}`} data-seq={it.seq} aria-label={it.state === "cut" ? `cut off: ${payloadText(it.payload)}` : undefined}>
+              {payloadText(it.payload)}
+              {it.state === "cut" && <span className="cut-label">cut off</span>}
+            </div>
+          );
+        })}
+        {queued && <div className="bubble bot pending" aria-label="The bot is still talking">…</div>}
+      </div>
+      <form className="chat-input" onSubmit={send} aria-label="Say something to the bot">
+        <label htmlFor={ids.text} className="sr-only">Your message</label>
+        <input id={ids.text} placeholder={status === "ended" ? "The conversation has ended" : "Type a message…"} value={text} onChange={(e) => setText(e.target.value)} disabled={!sessionId || status === "ended"} />
+        <label htmlFor={ids.intent} className="sr-only">Intent</label>
+        <select id={ids.intent} value={intent} onChange={(e) => setIntent(e.target.value)} style={{ width: 130 }} disabled={!sessionId}>
+          <option value="">(any intent)</option>
+          {intents.map((n) => <option key={n} value={n}>{n}</option>)}
+        </select>
+        <button type="submit" className="primary" disabled={!sessionId || status === "ended"}>Send</button>
+      </form>
+      <div style={{ marginTop: "0.6rem", minHeight: 0 }}>
+        <div className="row small" style={{ marginBottom: "0.4rem" }}>
+          <span className="muted">Status: {status || "—"}</span>
+          <span className="grow" />
+          <button onClick={saveAsTest} disabled={!sessionId}>Save as test</button>
+          <button onClick={() => void run()} disabled={tests.length === 0 || running}>{running ? "Running…" : `Run tests (${tests.length})`}</button>
+        </div>
+        <div className="tabs" role="tablist" aria-label="Session details" style={{ padding: 0, background: "none" }}>
+          {([["vars", "Variables"], ["trace", "Trace"], ["why", "Why"], ["tests", "Tests"]] as [Tab, string][]).map(([t, l]) => (
+            <button key={t} role="tab" aria-selected={tab === t} onClick={() => setTab(t)}>{l}</button>
+          ))}
+        </div>
+        <div style={{ maxHeight: 260, overflow: "auto", paddingTop: "0.4rem" }} role="tabpanel">
+          {tab === "vars" && (
+            Object.keys(variables).length === 0 ? <p className="muted small">No variables yet.</p> : (
+              <table className="kv" aria-label="Variables">
+                <tbody>
+                  {Object.entries(variables).map(([k, v]) => (
+                    <tr key={k} className={changed.has(k) ? "changed" : ""}><td>{k}</td><td><code>{JSON.stringify(v)}</code></td></tr>
+                  ))}
+                </tbody>
+              </table>
+            )
+          )}
+          {tab === "trace" && (
+            <ol className="small" aria-label="Execution trace" style={{ paddingLeft: "1.2rem", margin: 0 }}>
+              {items.filter((it) => it.kind !== "sys").map((it, i) => (
+                <li key={i}>
+                  {it.kind === "user" ? <span className="muted">user: {it.text || it.intent}</span> : (
+                    <>
+                      {it.state === "cut" ? <s>{payloadText(it.payload)}</s> : payloadText(it.payload)}{" "}
+                      {it.pointer !== null && <button className="link" onClick={() => onJump(it.pointer!)}>from {it.pointer}</button>}
+                    </>
+                  )}
+                </li>
+              ))}
+            </ol>
+          )}
+          {tab === "why" && (
+            plans.length === 0 ? <p className="muted small">No planning decisions yet. Forks that look ahead explain their choice here.</p> : (
+              plans.map((p, i) => (
+                <div key={i} className="explain">
+                  <div className="row">
+                    <strong className="grow">{p.type === "replan" ? "Re-planned" : "Planned"}</strong>
+                    {p.pointer && <button className="link small" onClick={() => onJump(p.pointer!)}>show fork</button>}
+                  </div>
+                  <p style={{ margin: "0.3rem 0" }}>{p.reason}</p>
+                  {p.branches && (
+                    <table className="kv"><tbody>
+                      {p.branches.map((b) => (
+                        <tr key={b.index}>
+                          <td><span className={b.index === p.chosen ? "won" : ""}>option {b.index + 1}{b.index === p.chosen ? " ✓" : ""}</span></td>
+                          <td>value {String(b.value)}{typeof b.passes === "number" ? `, ${b.passes} passes` : ""}{b.handler ? ", handles the input" : ""}</td>
+                        </tr>
+                      ))}
+                    </tbody></table>
+                  )}
+                </div>
+              ))
+            )
+          )}
+          {tab === "tests" && (
+            <div className="small">
+              {tests.length === 0 && <p className="muted">Save a conversation as a test; “Run tests” replays every saved test against the saved version.</p>}
+              {tests.map((t) => {
+                const o = outcomes?.find((x) => x.name === t.name);
+                return (
+                  <div key={t.name} className="explain" data-testid="test-result">
+                    <div className="row">
+                      <strong className="grow">{t.name}</strong>
+                      {o && <span className={`badge ${o.passed ? "" : "error"}`} style={o.passed ? { background: "var(--ok-soft)", color: "var(--ok)" } : undefined}>{o.passed ? "passes" : "diverges"}</span>}
+                      <button className="link" onClick={() => { const n = tests.filter((x) => x.name !== t.name); setTests(n); saveTests(policyId, n); }}>remove</button>
+                    </div>
+                    <div className="muted">{t.steps.length} input{t.steps.length === 1 ? "" : "s"}, seed {t.seed}</div>
+                    {o && !o.passed && (
+                      <>
+                        <div>{o.error ?? `Diverges ${o.at === -1 ? "at the start" : `after input ${(o.at ?? 0) + 1} (${JSON.stringify(t.steps[o.at ?? 0]?.input.text ?? t.steps[o.at ?? 0]?.input.intent)})`}:`}</div>
+                        <table className="diff" aria-label={`Divergence in ${t.name}`}>
+                          <thead><tr><th>expected</th><th>the bot now says</th></tr></thead>
+                          <tbody>
+                            {Array.from({ length: Math.max(o.expected.length, o.actual.length) }, (_, k) => (
+                              <tr key={k} className={JSON.stringify(o.expected[k]) === JSON.stringify(o.actual[k]) ? "" : "changed"}>
+                                <td>{k < o.expected.length ? payloadText(o.expected[k]) : "—"}</td>
+                                <td>{k < o.actual.length ? payloadText(o.actual[k]) : "—"}</td>
+                              </tr>
+                            ))}
+                          </tbody>
+                        </table>
+                      </>
+                    )}
+                  </div>
+                );
+              })}
+            </div>
+          )}
+        </div>
+      </div>
+    </div>
+  );
+}
