@@ -505,3 +505,22 @@ def test_planning_follows_the_learned_utility(cake_first: bool, result: list[Any
     }
     turn = Session(load_program(doc), seed=0).start()
     assert [e["result"] for e in turn.events if e["type"] == "end"] == [result]
+
+
+def test_cli_output_is_a_valid_document(tmp_path: Any) -> None:
+    from dmpl_core import validate
+
+    doc, traj, out = tmp_path / "doc.json", tmp_path / "traj.json", tmp_path / "out.json"
+    doc.write_text(json.dumps(DOC))
+    traj.write_text(json.dumps([[{"questions": 0}, {"questions": 2, "known_flavor": True}]]))
+    assert _cli(str(doc), "--trajectories", str(traj), "-o", str(out)) == 0
+    report = validate(json.loads(out.read_text()))
+    assert report.valid, report.to_json()
+
+
+def test_cli_rejects_an_invalid_document_with_its_pointer(tmp_path: Any, capsys: Any) -> None:
+    doc, out = tmp_path / "doc.json", tmp_path / "out.json"
+    doc.write_text(json.dumps({**DOC, "main": {"@akt": "`hi`"}}))
+    assert _cli(str(doc), "-o", str(out)) == 1
+    assert "error: /main:" in capsys.readouterr().err
+    assert not out.exists()
