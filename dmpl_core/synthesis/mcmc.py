@@ -54,7 +54,7 @@ class _Problem:
         self.graph = graph
         self.opts = opts
         self.c = Compiled(graph)
-        self.inputs = [[v for k, v in g.steps if k == "input"] for g in graph.graphs]
+        self.inputs = [[str(v) for k, v in g.steps if k == "input"] for g in graph.graphs]
         self.observed = [_tokens(graph, g.steps) for g in graph.graphs]
         self.must_pool, self.mustnot_pool = self._pools()
 
@@ -225,9 +225,11 @@ def search(
     best: Result | None = None
     done = 0
     for chain in range(max(1, opts.chains)):
-        def relay(it: int, cost: float, rate: float, base: int = done) -> None:
+        floor = best.cost if best is not None else math.inf
+
+        def relay(it: int, cost: float, rate: float, base: int = done, low: float = floor) -> None:
             if progress is not None:
-                progress(base + it, min(cost, best.cost) if best else cost, rate)
+                progress(base + it, min(cost, low), rate)
 
         res = _chain(prob, random.Random(seed * 7919 + chain), opts, relay, should_stop)
         done += res.iterations

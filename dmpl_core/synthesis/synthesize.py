@@ -13,7 +13,7 @@ from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
 from dmpl_core.synthesis.emit import emit_document
 from dmpl_core.synthesis.mcmc import Options, Progress, search
-from dmpl_core.synthesis.transcripts import Transcript
+from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 WORK_BUDGET = 4e7  # alignment cells per search: bounds the time on huge transcripts
 
@@ -73,6 +73,68 @@ def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
     return rules
 
 
+def _with_backoff(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
+    """Append, lowest priority, a copy of each input-conditioned rule that accepts any
+    input (like an N-gram's back-off), kept only when the training replay does not get
+    worse: unseen or misclassified utterances then still move the dialogue on."""
+    out = list(rules)
+    base = sum(_train_scores(graph, out))
+    for r in rules:
+        keys = {k for k in r.must if k.startswith(("in:", "inp:"))}
+        if not keys:
+            continue
+        backoff = Rule(r.pattern, (r.must - keys) | {"input:any"}, r.mustnot)
+        if backoff in out:
+            continue
+        trial = [*out, backoff]
+        score = sum(_train_scores(graph, trial))
+        if score >= base:
+            out, base = trial, score
+    return out
+
+
+def _cross_labelled(transcripts: Sequence[Transcript]) -> list[Transcript]:
+    """Unlabelled user turns relabelled by an NLU trained on the *other* transcripts'
+    pseudo-intents (leave one out): the search then sees the labels the policy will
+    really get on new text, and learns not to lean on pseudo-intents it cannot recover."""
+    from dmpl_core.nlu import ExampleClassifier
+
+    per: list[list[tuple[int, str, str]]] = []
+    for t in transcripts:
+        rows = []
+        for i, turn in enumerate(t.turns):
+            if turn.speaker == "user" and not turn.intent and turn.text:
+                label = _pseudo_label(t.turns, i)
+                if label is not None:
+                    rows.append((i, label, turn.text))
+        per.append(rows)
+    if not any(per) or len(transcripts) < 2:
+        return list(transcripts)
+    out = []
+    for k, t in enumerate(transcripts):
+        examples: dict[str, list[str]] = {}
+        for j, rows in enumerate(per):
+            if j != k:
+                for _, label, text in rows:
+                    examples.setdefault(label, []).append(text)
+        nlu = ExampleClassifier(examples) if examples else None
+        turns = list(t.turns)
+        for i, _, text in per[k]:
+            guess = nlu.classify(text)[0] if nlu is not None else None
+            turns[i] = Turn("user", guess, text, turns[i].topic)
+        out.append(Transcript(t.id, tuple(turns), t.meta, t.source))
+    return out
+
+
+def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:
+    for nxt in turns[i + 1 :]:
+        if nxt.speaker != "system":
+            return None
+        if nxt.labelled and nxt.intent:
+            return f"user.{nxt.intent}"
+    return None
+
+
 def _goals(graph: AndOrGraph) -> list[int]:
     """Patterns that end a transcript: their done fluents are the utility's goals."""
     goals: dict[int, None] = {}
@@ -97,11 +159,15 @@ def synthesize(
     started = time.perf_counter()
     warnings = _warnings(transcripts)
     graph = build_graph(transcripts, pseudo_intents=pseudo_intents)
+    if pseudo_intents:
+        examples = graph.examples
+        graph = build_graph(_cross_labelled(transcripts), pseudo_intents=False)
+        graph.examples = examples
     if not graph.patterns:
         raise TranscriptError([TranscriptProblem("<input>", "no labelled system turn in any transcript")])
     opts = options or Options(iterations=_auto_iterations(graph))
     result = search(graph, seed=seed, options=opts, progress=progress, should_stop=should_stop)
-    rules = _group_by_topic(graph, result.rules)
+    rules = _with_backoff(graph, _group_by_topic(graph, result.rules))
     events = {x.intent for t in transcripts for x in t.turns if x.speaker == "event" and x.intent}
     doc = emit_document(graph, rules, events, _goals(graph))
     scores = _train_scores(graph, rules)

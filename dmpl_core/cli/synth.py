@@ -1,0 +1,64 @@
+"""``dmpl synth PATH… -o POLICY.json [--seed N] [--report REPORT.json]``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from dmpl_core.errors import DmplError, TranscriptError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("synth", help="learn a policy from transcripts (Plan-MCMC)")
+    p.add_argument("paths", nargs="+", metavar="PATH", help="transcript files or folders")
+    p.add_argument("-o", "--output", required=True, metavar="POLICY.json")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--report", metavar="REPORT.json", help="write the search report here")
+    p.add_argument("--iterations", type=int, default=None, help="iterations per chain")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _bar(total: int) -> Any:
+    def show(it: int, cost: float, rate: float) -> None:
+        width = 30
+        done = int(width * min(it, total) / max(1, total))
+        sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {it}/{total} "
+                         f"best cost {cost:.2f} acceptance {rate:.0%}")
+        sys.stderr.flush()
+    return show
+
+
+def run(args: argparse.Namespace) -> int:
+    from dmpl_core.synthesis import Options, load_transcripts, synthesize
+    from dmpl_core.synthesis.andor import build_graph
+    from dmpl_core.synthesis.synthesize import _auto_iterations
+
+    try:
+        transcripts = load_transcripts(args.paths)
+    except TranscriptError as exc:
+        for p in exc.problems:
+            print(f"error: {p.location()}: {p.reason}", file=sys.stderr)
+        return 2
+    try:
+        iterations = args.iterations or _auto_iterations(build_graph(transcripts))
+        opts = Options(iterations=iterations)
+        progress = None if args.quiet else _bar(iterations * opts.chains)
+        result = synthesize(transcripts, seed=args.seed, options=opts, progress=progress)
+    except DmplError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if progress is not None:
+        sys.stderr.write("\n")
+    for w in result.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    Path(args.output).write_text(json.dumps(result.document, indent=1, ensure_ascii=False) + "\n",
+                                 encoding="utf-8")
+    if args.report:
+        Path(args.report).write_text(json.dumps(result.report, indent=1) + "\n", encoding="utf-8")
+    print(f"wrote {args.output}: {result.report['rules']} rules from {len(transcripts)} "
+          f"transcripts in {result.report['seconds']:.2f}s", file=sys.stderr)
+    return 0

@@ -1,0 +1,45 @@
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import pytest
+
+from dmpl_core.cli import evaluate as evaluate_cmd
+from dmpl_core.cli import synth as synth_cmd
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="dmpl")
+    sub = parser.add_subparsers()
+    synth_cmd.register(sub)
+    evaluate_cmd.register(sub)
+    return parser.parse_args(argv)
+
+
+def test_synth_then_evaluate(data_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cake = data_dir / "cake"
+    train = [str(cake / f"cake-0{i}.tsv") for i in range(1, 5)]
+    policy, report = tmp_path / "p.json", tmp_path / "r.json"
+    args = _parse(["synth", *train, "-o", str(policy), "--seed", "2", "--report", str(report),
+                   "--iterations", "150"])
+    assert args.func(args) == 0
+    assert "best cost" in capsys.readouterr().err  # the progress bar
+    assert json.loads(report.read_text())["seed"] == 2
+    args = _parse(["evaluate", str(policy), str(cake / "cake-05.tsv"), "--json",
+                   "--baseline", "ngram4", "--train", *train])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert set(out["summary"]) == {"accuracy", "alignment", "n_scored"}
+    entry = out["transcripts"][0]
+    assert entry["id"] == "cake-05" and entry["teacher_forced"][0]["actual"] == "greeting.hello"
+    assert out["baseline"]["summary"]["n_scored"] == out["summary"]["n_scored"]
+
+
+def test_bad_transcripts_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "bad.tsv"
+    bad.write_text("agent\tintent\tutterance\nrobot\thi\tHi\n", encoding="utf-8")
+    args = _parse(["synth", str(bad), "-o", str(tmp_path / "p.json"), "--quiet"])
+    assert args.func(args) == 2
+    assert f"{bad}:2: unknown speaker" in capsys.readouterr().err

@@ -1,0 +1,59 @@
+"""The emitted document run by the real interpreter behaves like the learned program."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from dmpl_core.synthesis import (
+    ModelReplayer,
+    Options,
+    PolicyReplayer,
+    evaluate,
+    load_transcripts,
+    synthesize,
+)
+
+dmpl_core = pytest.importorskip("dmpl_core")
+if not hasattr(dmpl_core, "Session"):
+    pytest.skip("interpreter not available", allow_module_level=True)
+
+
+@pytest.mark.parametrize("folder", ["cake", "star"])
+def test_document_replays_like_the_model(data_dir: Path, folder: str) -> None:
+    from dmpl_core import load_program, validate
+    from dmpl_core.nlu import ExampleClassifier
+
+    root = data_dir / folder
+    train = load_transcripts([root / "train"] if folder == "star" else [root])[:4]
+    test = load_transcripts([root / "test"]) if folder == "star" else train
+    s = synthesize(train, seed=1, options=Options(iterations=200, chains=1))
+    assert validate(s.document).valid
+    real = PolicyReplayer(load_program(s.document))
+    model = ModelReplayer(s.graph, s.rules, ExampleClassifier(s.document["intents"]))
+    for data in (train, test):
+        a, b = evaluate(real, data), evaluate(model, data)
+        assert [e["free_run"] for e in a["transcripts"]] == [e["free_run"] for e in b["transcripts"]]
+        assert a["summary"] == b["summary"]
+
+
+def test_teacher_forcing_on_a_hand_written_policy() -> None:
+    from dmpl_core import load_program
+    from dmpl_core.synthesis.transcripts import Transcript, Turn
+
+    program = load_program({"@do": [
+        {"@act": "`hello`"},
+        {"await": ["input"], "@fork": [
+            {"if": ["input", "`yes`"], "@act": {"`intent`": "`great`", "`text`": "`Great!`"}},
+            {"@act": "`sorry`"},
+        ]},
+    ]})
+    t = Transcript("h", (Turn("system", "hello", None), Turn("user", "yes", "yes"),
+                         Turn("system", "great", None), Turn("user", None, "no"),
+                         Turn("system", "great", None)))
+    rep = PolicyReplayer(program)
+    preds = rep.teacher_forced(t)
+    # after "no" the policy says "sorry" then "hello" again: "sorry" is its prediction
+    assert [(i, p) for i, p, _ in preds] == [(0, "hello"), (2, "great"), (4, "sorry")]
+    assert rep.free_run(t) == ["hello", "great", "hello", "sorry", "hello"]
