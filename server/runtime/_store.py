@@ -22,7 +22,10 @@ class SessionEnded(Exception):
 
 
 def entry_json(e: EventRow) -> Entry:
-    return {"id": e.id, "type": e.type, **e.data}
+    out: Entry = {"id": e.id, "type": e.type, **e.data}
+    if e.input_id is not None:
+        out["input_id"] = e.input_id
+    return out
 
 
 def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: int | None) -> None:
@@ -31,6 +34,8 @@ def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: 
     for entry in entries:
         n += 1
         entry["id"] = n
+        if input_id is not None:
+            entry.setdefault("input_id", input_id)
         data = {k: v for k, v in entry.items() if k not in ("id", "type")}
         seq = entry.get("seq") if entry["type"] == "act" else None
         s.add(EventRow(session_id=row.id, id=n, input_id=input_id, type=entry["type"],
