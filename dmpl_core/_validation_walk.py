@@ -157,31 +157,30 @@ class Walker:
         if level > MAX_LEVEL:
             self.deep(ptr)
             return
-        keys = s.keys()
-        found = EFFECTS.intersection(keys)
+        found = EFFECTS.intersection(s)
         if len(found) == 1:
             (effect,) = found
-            if not _ALLOWED[effect].issuperset(keys) or (
+            if not _ALLOWED[effect].issuperset(s) or (
                 effect in REQUIRED_MODIFIER and REQUIRED_MODIFIER[effect] not in s
             ):
-                self._bad_keys(s, keys, [effect], effect, ptr)
-            if len(keys) > 1 and not FLAG_KEYS.isdisjoint(keys):
+                self._bad_keys(s, [effect], effect, ptr)
+            if len(s) > 1 and not FLAG_KEYS.isdisjoint(s):
                 self._flags(s, ptr, level, in_def)
             self._effects[effect](s, ptr, level, in_def)
             return
         effects = [k for k in EFFECT_ORDER if k in found]
-        self._bad_keys(s, keys, effects, None, ptr)
-        if not FLAG_KEYS.isdisjoint(keys):
+        self._bad_keys(s, effects, None, ptr)
+        if not FLAG_KEYS.isdisjoint(s):
             self._flags(s, ptr, level, in_def)
         for eff in effects:
             self._effects[eff](s, ptr, level, in_def)
 
-    def _bad_keys(self, s: dict[str, Any], keys: Any, effects: list[str], effect: str | None,
+    def _bad_keys(self, s: dict[str, Any], effects: list[str], effect: str | None,
                   ptr: str) -> None:
         """The slow path: diagnose unknown keys, effect counts and modifiers."""
         suggested_effect = False
-        if not STATEMENT_KEYS.issuperset(keys):
-            suggested_effect = self._unknown_keys(s, keys - STATEMENT_KEYS, ptr)
+        if not STATEMENT_KEYS.issuperset(s):
+            suggested_effect = self._unknown_keys(s, s.keys() - STATEMENT_KEYS, ptr)
         if effect is None:
             self._effect_count(effects, suggested_effect, ptr)
         self._modifiers(s, effects, effect, ptr)
@@ -374,8 +373,10 @@ class Walker:
                        f"{describe(body)}." + (" Wrap the statement in [ ]." if hint else ""),
                        code="bad_type")
             return None
+        statement = self.statement
+        level += 1
         for i, child in enumerate(body):
-            self.statement(child, f"{sub}/{i}", level + 1, in_def)
+            statement(child, f"{sub}/{i}", level, in_def)
         return body
 
     def _do(self, s: dict[str, Any], ptr: str, level: int, in_def: bool) -> None:
