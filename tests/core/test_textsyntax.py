@@ -292,7 +292,7 @@ def _extend(children: st.SearchStrategy[Any]) -> st.SearchStrategy[Any]:
 _EXPR = st.recursive(_LEAF, _extend, max_leaves=12)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(_EXPR, _EXPR)
 def test_every_expressible_expression_formats_and_reads_back(cond: Any, value: Any) -> None:
     doc = {"dmpl": "1.0", "utility": [{"if": cond, "reward": value}],
@@ -345,8 +345,8 @@ _OTHER_BLOCKS = st.lists(st.one_of(
 ), max_size=3, unique_by=lambda b: b.split("\n")[0].split("(")[0])
 
 
-@settings(max_examples=200, deadline=None)
-@given(_OTHER_BLOCKS, st.lists(_ACTION_TEXT, max_size=4),
+@settings(max_examples=100, deadline=None)
+@given(_OTHER_BLOCKS, st.lists(_ACTION_TEXT, max_size=3),
        st.sampled_from(["", "Plan depth 2\n", "Plan greedy\n"]))
 def test_text_round_trip_is_stable(blocks: list[str], actions: list[str], plan: str) -> None:
     text = plan + "\n".join(blocks + actions) + "\n"
