@@ -76,16 +76,19 @@ def main() -> None:
     size = len(json.dumps(doc))
     report = validate(doc)
     assert report.valid, report.errors[:3]
-    runs = []
-    for _ in range(15):
-        t0 = time.perf_counter()
+    wall: list[float] = []
+    cpu: list[float] = []
+    for _ in range(21):
+        t0, c0 = time.perf_counter(), time.process_time()
         validate(doc)
-        runs.append(time.perf_counter() - t0)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     print(f"validate: {size / 1e6:.2f} MB document, {len(doc['components'])} components, "
           f"{_count_statements(doc)} statements, {len(report.warnings)} warnings")
-    print(f"validate: median {statistics.median(runs) * 1000:.1f} ms, "
-          f"min {min(runs) * 1000:.1f} ms over {len(runs)} runs")
-
+    # CPU time is steadier than wall time when other jobs share the cores
+    print(f"validate: median {statistics.median(wall) * 1000:.1f} ms wall "
+          f"({statistics.median(cpu) * 1000:.1f} ms CPU), "
+          f"min {min(wall) * 1000:.1f} ms over {len(wall)} runs")
 
 if __name__ == "__main__":
     main()
