@@ -1,5 +1,6 @@
 """A fitted TF-IDF index over example utterances, queried without sklearn's per-call overhead.
 
+Imported only when a classifier with examples is built (scikit-learn takes a while to load).
 scikit-learn fits the vocabulary and the idf weights; a query is then vectorised with the
 fitted analyzer and scored with plain numpy, which is many times faster per call than
 ``TfidfVectorizer.transform`` on one short string.
@@ -8,15 +9,25 @@ fitted analyzer and scored with plain numpy, which is many times faster per call
 from __future__ import annotations
 
 import math
+import re
 from collections import Counter
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from scipy import sparse
+from sklearn.feature_extraction.text import TfidfVectorizer, strip_accents_unicode
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
+
+_PUNCTUATION = re.compile(r"[^\w\s]+")
+
+
+def _clean(text: str) -> str:
+    """Lower case, no accents, punctuation as spaces: "Cake, I guess!" and "cake i guess" match."""
+    return _PUNCTUATION.sub(" ", strip_accents_unicode(text.lower()))
 
 
 class _Channel:
@@ -61,8 +72,6 @@ class _Channel:
 
 def _with_centroids(matrix: Any, owners: IntArray, n_labels: int) -> Any:
     """Stack each label's unit-length mean example under the example rows."""
-    from scipy import sparse
-
     n = matrix.shape[0]
     assign = sparse.csr_matrix((np.ones(n), (owners, np.arange(n))), shape=(n_labels, n))
     sums = sparse.csr_matrix(assign @ matrix)
@@ -77,8 +86,6 @@ class ExampleIndex:
 
     def __init__(self, texts: Sequence[str], owners: Sequence[int], n_labels: int,
                  char_weight: float, nearest_weight: float) -> None:
-        from sklearn.feature_extraction.text import TfidfVectorizer
-
         self._owners: IntArray = np.asarray(owners, dtype=np.int64)
         self._n_examples = len(texts)
         self._n_labels = n_labels
@@ -86,10 +93,9 @@ class ExampleIndex:
         self._channels: list[_Channel | None] = []
         for vec in (
             TfidfVectorizer(analyzer="char_wb", ngram_range=(2, 4), sublinear_tf=True,
-                            strip_accents="unicode", lowercase=True, dtype=np.float64),
+                            preprocessor=_clean, dtype=np.float64),
             TfidfVectorizer(analyzer="word", ngram_range=(1, 1), sublinear_tf=True,
-                            strip_accents="unicode", lowercase=True, dtype=np.float64,
-                            token_pattern=r"(?u)\b\w+\b"),
+                            preprocessor=_clean, dtype=np.float64, token_pattern=r"(?u)\b\w+\b"),
         ):
             try:
                 matrix = vec.fit_transform(texts)

@@ -63,9 +63,9 @@ def _type_name(value: object) -> str:
 def intent_issues(intents: object, pointer: str = "/intents") -> list[Issue]:
     """Every problem with an ``intents`` table, located by JSON Pointer (errors and warnings).
 
-    Errors: not an object, an empty label, examples that are not a list of non-empty strings.
-    Warnings: the same example (after normalisation) under two intents — the label that sorts
-    first wins it.
+    Errors: not an object, an empty label, examples that are not a list of strings.
+    Warnings (the classifier still builds): an empty example (skipped), the same example (after
+    normalisation) under two intents (the label that sorts first wins it).
     """
     if not isinstance(intents, Mapping):
         return [Issue(pointer, f"The intents table must be an object mapping each intent to a list "
@@ -96,9 +96,10 @@ def intent_issues(intents: object, pointer: str = "/intents") -> list[Issue]:
                 continue
             norm = normalize_text(example)
             if not norm:
-                issues.append(Issue(at, f'Example {i + 1} of intent "{label}" is empty.',
+                issues.append(Issue(at, f'Example {i + 1} of intent "{label}" is empty, so it '
+                                    "can never match anything.",
                                     suggestion="Remove it or write a sentence a user might say.",
-                                    code="empty"))
+                                    code="empty_example", severity="warning"))
             elif seen.get(norm, label) != label:
                 issues.append(Issue(at, f'"{example}" is an example of both "{seen[norm]}" and '
                                     f'"{label}"; it will be read as "{seen[norm]}".',
@@ -140,6 +141,8 @@ class ExampleClassifier:
         owners: list[int] = []
         for index, label in enumerate(self.labels):
             for example in dict.fromkeys(normalize_text(e) for e in intents[label]):
+                if not example:
+                    continue
                 self._exact.setdefault(example, label)
                 texts.append(example)
                 owners.append(index)

@@ -178,14 +178,14 @@ def test_query_vectors_match_scikit_learn_for_known_features() -> None:
     """The fast query path computes the same cosine as TfidfVectorizer.transform."""
     from sklearn.feature_extraction.text import TfidfVectorizer
 
-    from dmpl_core._nlu_index import ExampleIndex
+    from dmpl_core._nlu_index import ExampleIndex, _clean
 
     texts = ["a chocolate cake", "vanilla please", "some cookies please"]
     index = ExampleIndex(texts, [0, 1, 2], 3, char_weight=1.0, nearest_weight=1.0)
     vec = TfidfVectorizer(analyzer="char_wb", ngram_range=(2, 4), sublinear_tf=True,
-                          strip_accents="unicode")
+                          preprocessor=_clean)
     matrix = vec.fit_transform(texts)
-    query = "cookies please"  # every n-gram of it occurs in the examples
+    query = "Cookies, please!"  # every n-gram of it occurs in the examples
     expected = (matrix @ vec.transform([query]).T).toarray().ravel()
     assert np.allclose(index.label_scores(query), expected)
 
@@ -205,7 +205,6 @@ def test_non_string_example_names_the_intent() -> None:
 @pytest.mark.parametrize(("table", "pointer", "words"), [
     ({"answer.yes": "yes"}, "/answer.yes", "list"),
     ({"answer.yes": [["yes"]]}, "/answer.yes/0", "list"),
-    ({"answer.yes": ["  "]}, "/answer.yes/0", "empty"),
     ({"a/b~c": [None]}, "/a~1b~0c/0", "null"),
     ({"": ["x"]}, "/", "name"),
     ({3: ["x"]}, "/3", "name"),
@@ -235,6 +234,16 @@ def test_duplicate_examples_across_intents_warn() -> None:
     assert warning.severity == "warning" and warning.code == "duplicate_example"
     assert warning.pointer == "/intents/b/0"
     assert '"a"' in warning.message
+
+
+def test_empty_examples_warn_and_are_skipped() -> None:
+    [warning] = intent_issues({"answer.yes": ["yes", "  "]})
+    assert (warning.pointer, warning.severity, warning.code) == (
+        "/intents/answer.yes/1", "warning", "empty_example")
+    clf = ExampleClassifier({"answer.yes": ["yes", "  "], "answer.no": [""]})
+    assert clf.classify("yes") == ("answer.yes", 1.0)
+    assert clf.classify("") == (None, 0.0)
+    assert clf.classify("   ") == (None, 0.0)
 
 
 def test_intents_from_document() -> None:
