@@ -56,17 +56,17 @@ def _explain(w: Walker, name: str, role: int) -> tuple[str, str | None, str]:
                 f"name is defined in this program (with @def or @set).{did_you_mean(hint)}",
                 hint, "unbound_symbol")
     if role == NAME:
-        return (f'"{name}" is read as a variable holding the name to use, but no variable '
-                f"of that name exists. To use the name {name} itself, write it in backticks: "
-                f'"{lit}".', lit, "probably_literal")
+        return (f'"{name}" without backticks means the name stored in a variable called '
+                f"{name}, but there is no such variable. To use the name {name} itself, "
+                f'write "{lit}".', lit, "probably_literal")
     if role == COMPONENT and name in w.components:
-        return (f'"{name}" is read as a variable holding a component\'s name, but no such '
-                f'variable exists. To name the component {name}, write "{lit}".', lit,
-                "probably_literal")
+        return (f'"{name}" without backticks means the component name stored in a variable '
+                f"called {name}, but there is no such variable. To name the component {name}, "
+                f'write "{lit}".', lit, "probably_literal")
     if role == KEY:
-        return (f'The key "{name}" is read as a variable whose value becomes the key, but '
-                f'no such variable exists. To use the word {name} as the key, write "{lit}".',
-                lit, "probably_literal")
+        return (f'The key "{name}" without backticks is taken from a variable called {name}, '
+                f"but there is no such variable. To use the word {name} as the key, write "
+                f'"{lit}".', lit, "probably_literal")
     if role == FLUENT:
         hint = _bound_hint(w, name)
         return (f'This utility rule reads the variable "{name}", but nothing in the program '

@@ -57,7 +57,13 @@ def _validate(doc: Any) -> ValidationReport:
                                        "smaller policies.", code="too_large")])
     walker = walk_program(doc)
     warnings = walker.warnings + program_warnings(walker)
+    warnings.sort(key=_document_order)
     return ValidationReport(_capped(walker.errors, "errors"), _capped(warnings, "warnings"))
+
+
+def _document_order(issue: Issue) -> tuple[tuple[int, int | str], ...]:
+    """Sort key: list indices compare as numbers, so /@do/10 follows /@do/2."""
+    return tuple((0, int(t)) if t.isdigit() else (1, t) for t in issue.pointer.split("/"))
 
 
 def _serialized_size(doc: Any) -> int | None:

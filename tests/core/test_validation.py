@@ -779,3 +779,9 @@ def test_objects_with_hostile_equality_do_not_break_validation() -> None:
 
     report = validate({"if": Weird(), "@act": [Weird()]})
     assert [e.code for e in report.errors] == ["not_json", "not_json"]
+
+
+def test_warnings_come_in_document_order() -> None:
+    stmts: list[Any] = [{"await": True, "@pop": 1}] + [{"@act": f"v{i}"} for i in range(12)]
+    pointers = [w.pointer for w in warnings_of({"@do": stmts})]
+    assert pointers == [f"/@do/{i}/@act" for i in range(1, 13)]
