@@ -93,7 +93,8 @@ def fit(
             col = _abs_of(reg, [(off + k + 1, 1.0), (off + k, -1.0)], col, cost, bounds, 1.0)
         if m >= 3:
             span = d.knots[-1] - d.knots[0]
-            h = [(d.knots[k + 1] - d.knots[k]) / span for k in range(m - 1)]
+            # Spacings under 0.1% of the range count as 0.1%, to keep the LP well conditioned.
+            h = [max((d.knots[k + 1] - d.knots[k]) / span, 1e-3) for k in range(m - 1)]
             for k in range(1, m - 1):
                 # slope_k - slope_{k-1}, slopes over the knot range scaled to [0, 1]
                 entries = [

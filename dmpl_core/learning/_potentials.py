@@ -24,6 +24,10 @@ def numeric_value(value: Any) -> float | None:
 def choose_knots(values: Sequence[float], knots: int) -> list[float]:
     """Knots over the observed range: the distinct values when few, else an evenly spaced, rounded grid."""
     distinct = sorted(set(values))
+    if len(distinct) > 1:
+        # Values within a billionth of the range are one knot (1e-300 next to 0, say).
+        close = (distinct[-1] - distinct[0]) * 1e-9
+        distinct = [x for i, x in enumerate(distinct) if i == 0 or x - distinct[i - 1] > close]
     if len(distinct) <= knots:
         return distinct
     lo, hi = distinct[0], distinct[-1]

@@ -257,4 +257,4 @@ def _check_settings(s: _Settings) -> None:
         raise ValidationError([Issue("", p, code="bad_setting") for p in problems])
 
 
-__all__ = ["Pair", "learn_utility"]
+__all__ = ["learn_utility"]
