@@ -26,6 +26,8 @@ def compile_parsed(parsed: Parsed, source: str) -> dict[str, Any]:
     doc: dict[str, Any] = {"dmpl": "1.0"}
     if parsed.fluents is not None:
         doc["fluents"] = parsed.fluents
+    if parsed.intents:
+        doc["intents"] = parsed.intents
     if parsed.utility:
         doc["utility"] = parsed.utility
     fork: dict[str, Any] = {"@fork": parsed.actions}

@@ -48,7 +48,8 @@ class TokenStream:
 
     def error(self, message: str, tok: Token | None = None) -> TextSyntaxError:
         tok = tok or self.peek()
-        return TextSyntaxError(message, tok.line, tok.column, tok.text[:40], self.source)
+        text = "" if tok.kind in ("NEWLINE", "EOF") else tok.text[:40]
+        return TextSyntaxError(message, tok.line, tok.column, text, self.source)
 
     def at_op(self, *ops: str) -> bool:
         tok = self.peek()

@@ -10,12 +10,13 @@ from dmpl_core.textsyntax._expression_format import (
     expression,
     is_literal_string,
     literal,
+    string,
 )
 from dmpl_core.textsyntax._names import READ_ONLY, is_plain_name
-from dmpl_core.textsyntax._statements import same_json, sensed_name
+from dmpl_core.textsyntax._statements import mergeable, same_json, sensed_name
 
 INDENT = "  "
-_DOC_KEYS = ("dmpl", "fluents", "utility", "components", "main")
+_DOC_KEYS = ("dmpl", "fluents", "intents", "utility", "components", "main")
 
 
 def format_document(doc: Any) -> str:
@@ -72,6 +73,11 @@ def _document(doc: Any) -> str:
     blocks = [_plan(fork, fork_ptr)]
     if "fluents" in doc:
         blocks.append(_initialize(doc["fluents"]))
+    intents = doc.get("intents", {})
+    if not isinstance(intents, dict) or ("intents" in doc and not intents):
+        raise Unfit("/intents", "intents is a non-empty object of label: [examples]")
+    blocks.extend(_intent(label, examples, f"/intents/{label}")
+                  for label, examples in intents.items())
     utility = doc.get("utility", [])
     if not isinstance(utility, list) or ("utility" in doc and not utility):
         raise Unfit("/utility", "utility is a non-empty list of rules in the text syntax")
@@ -161,6 +167,13 @@ def _initialize(fluents: Any) -> str:
     return "\n".join([*lines, "end Initialize"])
 
 
+def _intent(label: str, examples: Any, pointer: str) -> str:
+    name = _name(label, pointer, "the intent label")
+    if not (isinstance(examples, list) and all(isinstance(e, str) for e in examples)):
+        raise Unfit(pointer, "an intent's examples are a list of strings")
+    return "\n".join([f"Intent {name}", *(INDENT + string(e) for e in examples), "end Intent"])
+
+
 def _utility(rule: Any, pointer: str) -> str:
     if isinstance(rule, dict) and set(rule) == {"fluent", "points"}:
         name = _name(rule["fluent"], f"{pointer}/fluent", "the fluent")
@@ -205,10 +218,15 @@ def _statements(stmts: list[Any], pointer: str, ctx: str, depth: int) -> list[st
 def _action(branch: Any, pointer: str) -> str:
     if not isinstance(branch, dict):
         raise Unfit(pointer, "an Action is a statement")
-    head = "Action" if "if" not in branch else f"Action ({expression(branch['if'], pointer + '/if')})"
     rest = {k: v for k, v in branch.items() if k != "if"}
-    if set(rest) == {"@do"} and isinstance(rest["@do"], list):
-        lines = _statements(rest["@do"], f"{pointer}/@do", "action", 1)
+    body = rest.get("@do") if set(rest) == {"@do"} else None
+    if "if" in branch and isinstance(body, list) and len(body) == 1 \
+            and isinstance(body[0], dict) and mergeable(body[0]):
+        # `Action (c)` over one such statement would join c to it: write a block if instead
+        return "\n".join(["Action", *_statement(branch, pointer, "action", 1), "end Action"])
+    head = "Action" if "if" not in branch else f"Action ({expression(branch['if'], pointer + '/if')})"
+    if isinstance(body, list):
+        lines = _statements(body, f"{pointer}/@do", "action", 1)
     else:
         lines = _statement(rest, pointer, "action", 1)
     return "\n".join([head, *lines, "end Action"])

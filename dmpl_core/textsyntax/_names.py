@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dmpl_core.textsyntax._lexer import NAME_RE
 
-BLOCKS = ("Initialize", "Utility", "Action", "Function", "Plan")
+BLOCKS = ("Initialize", "Intent", "Utility", "Action", "Function", "Plan")
 STATEMENT_WORDS = ("say", "sense", "if", "then", "else", "end", "return", "reward")
 VALUE_WORDS = ("true", "false", "null")
 OPERATOR_WORDS = ("and", "or", "not", "in")

@@ -8,7 +8,12 @@ from typing import Any
 from dmpl_core.textsyntax._expressions import TokenStream, describe
 from dmpl_core.textsyntax._lexer import Token
 from dmpl_core.textsyntax._names import BLOCKS, RESERVED
-from dmpl_core.textsyntax._statements import merge_if, sense_statement, set_statement
+from dmpl_core.textsyntax._statements import (
+    merge_if,
+    mergeable,
+    sense_statement,
+    set_statement,
+)
 
 DEFAULT_DEPTH = 3
 
@@ -28,6 +33,7 @@ class Parsed:
     """Everything a text file declares, in document order."""
 
     fluents: dict[str, Any] | None = None
+    intents: dict[str, list[str]] = field(default_factory=dict)
     utility: list[dict[str, Any]] = field(default_factory=list)
     actions: list[dict[str, Any]] = field(default_factory=list)
     functions: list[FunctionDef] = field(default_factory=list)
@@ -51,7 +57,8 @@ class Parser(TokenStream):
             tok = self.peek()
             if tok.kind == "EOF":
                 break
-            handler = {"Initialize": self._initialize, "Utility": self._utility,
+            handler = {"Initialize": self._initialize, "Intent": self._intent,
+                       "Utility": self._utility,
                        "Action": self._action, "Function": self._function,
                        "Plan": self._plan}.get(str(tok.value)) if tok.kind == "NAME" else None
             if handler is None:
@@ -68,7 +75,7 @@ class Parser(TokenStream):
         near = _near_block(str(tok.value)) if tok.kind == "NAME" else None
         hint = f" (did you mean {near!r}?)" if near else ""
         return self.error(f"unknown keyword {tok.text!r}{hint}: a program is made of "
-                          "Initialize, Utility, Action, Function and Plan blocks", tok)
+                          "Initialize, Intent, Utility, Action, Function and Plan blocks", tok)
 
     def _once(self, tok: Token) -> None:
         first = self._seen.get(str(tok.value))
@@ -121,14 +128,30 @@ class Parser(TokenStream):
         self._end(opener, "Initialize")
         self.out.fluents = fluents
 
-    def _condition(self, opener: Token) -> Any:
-        """The optional ``(cond)`` after a Utility or Action keyword."""
+    def _intent(self) -> None:
+        opener = self.next()
+        label = self.name("after Intent (the intent's label)")
+        if label.value in self.out.intents:
+            raise self.error(f"intent {label.text!r} is already defined", label)
+        self.expect_line_end("after the intent's label (examples follow, one per line)")
+        examples: list[str] = []
+        while True:
+            self.skip_newlines()
+            if self.peek().kind != "STRING":
+                break
+            examples.append(str(self.next().value))
+            self.expect_line_end("after an example (one \"example\" per line)")
+        self._end(opener, "Intent")
+        self.out.intents[str(label.value)] = examples
+
+    def _condition(self, opener: Token) -> tuple[bool, Any]:
+        """The optional ``(cond)`` after a Utility or Action keyword: (present, cond)."""
         if not self.at_op("("):
-            return None
+            return False, None
         self.next()
         cond = self.expression()
         self.expect_op(")", f"to close the condition of the {opener.text}")
-        return cond
+        return True, cond
 
     def _utility(self) -> None:
         opener = self.next()
@@ -145,11 +168,11 @@ class Parser(TokenStream):
         else:
             if not self.at_op("(") and self.peek().kind not in ("NEWLINE", "EOF"):
                 raise self.error("write the Utility's condition in parentheses: Utility (cond)")
-            cond = self._condition(opener)
+            has_cond, cond = self._condition(opener)
             self.skip_newlines()
             self.expect_word("reward", "in a Utility block ('reward expr')")
             reward = self.expression()
-            rule = {"reward": reward} if cond is None else {"if": cond, "reward": reward}
+            rule = {"if": cond, "reward": reward} if has_cond else {"reward": reward}
         self.skip_newlines()
         self._end(opener, "Utility")
         self.out.utility.append(rule)
@@ -158,14 +181,14 @@ class Parser(TokenStream):
         opener = self.next()
         if not self.at_op("(") and self.peek().kind not in ("NEWLINE", "EOF"):
             raise self.error("write the Action's condition in parentheses: Action (cond)")
-        cond = self._condition(opener)
+        has_cond, cond = self._condition(opener)
         self.expect_line_end(f"after the condition of the {opener.text}")
         body = self._body(opener, "Action", "action")
         self._end(opener, "Action")
-        if len(body) == 1 and (cond is None or "if" not in body[0]):
-            branch = body[0] if cond is None else merge_if(cond, body[0])
+        if len(body) == 1 and (not has_cond or mergeable(body[0])):
+            branch = merge_if(cond, body[0]) if has_cond else body[0]
         else:
-            branch = {"@do": body} if cond is None else {"if": cond, "@do": body}
+            branch = {"if": cond, "@do": body} if has_cond else {"@do": body}
         self.out.actions.append(branch)
 
     def _function(self) -> None:
@@ -296,18 +319,18 @@ class Parser(TokenStream):
         if self.peek().kind not in ("NEWLINE", "EOF"):
             return merge_if(cond, self._statement(ctx))
         branches: list[dict[str, Any]] = []
+        has_cond = True
         while True:
-            body = self._body(opener, "if", ctx, allow_else=cond is not None)
-            branches.append({"@do": body} if cond is None else {"if": cond, "@do": body})
+            body = self._body(opener, "if", ctx, allow_else=has_cond)
+            branches.append({"if": cond, "@do": body} if has_cond else {"@do": body})
             if not self.at_word("else"):
                 break
             self.next()
-            if self.at_word("if"):
+            has_cond = self.at_word("if")
+            if has_cond:
                 self.next()
                 cond = self.expression()
                 self.expect_word("then", "after the condition of else if")
-            else:
-                cond = None
             self.expect_line_end("after else (the branch starts on the next line)")
         self._end(opener, "if")
         return branches[0] if len(branches) == 1 else {"@fork": branches}

@@ -42,9 +42,14 @@ def sensed_name(stmt: Any) -> str | None:
     return name if _same(expected, {k: v for k, v in stmt.items() if k != "if"}) else None
 
 
+def mergeable(stmt: dict[str, Any]) -> bool:
+    """A condition can join ``stmt`` itself: it has none, and it is not an if-chain."""
+    return "if" not in stmt and set(stmt) != {"@fork"}
+
+
 def merge_if(cond: Any, stmt: dict[str, Any]) -> dict[str, Any]:
-    """``if cond then stmt``: the condition joins the statement unless it has its own."""
-    if "if" in stmt:
+    """``if cond then stmt``: the condition joins the statement, or guards it in a ``@do``."""
+    if not mergeable(stmt):
         return {"if": cond, "@do": [stmt]}
     return {"if": cond, **stmt}
 

@@ -180,6 +180,12 @@ def test_functions_become_components_imported_before_the_actions() -> None:
     assert doc["main"]["@do"][1]["@fork"] == [{"@set": "`y`", "val": ["sq", 3]}]
 
 
+def test_intent_blocks_become_the_nlu_examples() -> None:
+    doc = compile_text('Intent statement.flavor.lemon\n  "lemon"\n  "I want lemon"\nend Intent\n'
+                       "Intent yes\nend Intent\n")
+    assert doc["intents"] == {"statement.flavor.lemon": ["lemon", "I want lemon"], "yes": []}
+
+
 def test_comments_and_blank_lines_are_ignored() -> None:
     plain = compile_text("Action\n  x <- 1\nend Action\n")
     commented = compile_text("# top\n\nAction   ▷ why\n  x <- 1 # set\n\nend Action # done\n")
@@ -208,6 +214,7 @@ def test_comments_and_blank_lines_are_ignored() -> None:
     ("Initialize\n  a <- 1\nend Initialize\nInitialize\nend Initialize\n", 4, 1, "a second",
      "Initialize"),
     ("Plan depth 0\n", 1, 12, "at least 1", "0"),
+    ("Intent yes\n  yes\nend Intent\n", 2, 3, "expected 'end Intent'", "yes"),
     ("Plan fast\n", 1, 6, "unknown plan", "fast"),
     ("Action a\nend Action\n", 1, 8, "in parentheses", "a"),
     ("Utility (a)\nend Utility\n", 2, 1, "expected 'reward'", "end"),
@@ -340,6 +347,7 @@ _OTHER_BLOCKS = st.lists(st.one_of(
               st.sampled_from(["", " (a)", " (null)", " (x | y and not z)"]),
               st.sampled_from(["1", "+c", "1 / c", "f(a, b)"])),
     st.just("Utility fluent a\n  points [[0, 1], [2.5, -1]]\nend Utility"),
+    st.just('Intent answer.yes\n  "yes"\n  "yup \\"sure\\""\nend Intent'),
     st.builds(lambda n, body: f"Function {n}(p, q)\n" + "\n".join(body) + "\nend Function",
               st.sampled_from(["f", "g"]), st.lists(_statement_text("function"), max_size=3)),
 ), max_size=3, unique_by=lambda b: b.split("\n")[0].split("(")[0])
@@ -426,6 +434,21 @@ def test_cake_vendor_holds_its_dialogue() -> None:
     assert (acts(turn), turn.status) == ([], "idle")
     assert session.variables["flavor"] == "flavor.chocolate"  # the intent wins over the text
     assert session.variables["known_cake_flavor"] is True
+
+
+def test_sense_stores_the_intent_the_nlu_found() -> None:
+    runtime = pytest.importorskip("dmpl_core")
+    if not hasattr(runtime, "Session"):
+        pytest.skip("the interpreter is not available yet")
+    doc = compile_text('Intent answer.yes\n  "yes"\n  "yes please"\nend Intent\n'
+                       "Initialize\n  asked <- false\nend Initialize\n"
+                       "Utility (asked) reward 1 end Utility\n"
+                       "Action (not asked)\n  say question\n  sense reply\n  asked <- true\n"
+                       "end Action\n")
+    session = runtime.Session(runtime.load_program(doc), seed=0)
+    assert session.start().status == "suspended"
+    session.input(text="yes please")
+    assert session.variables["reply"] == "answer.yes"
 
 
 def test_algorithm4_folds_to_the_goal_with_external_functions() -> None:
