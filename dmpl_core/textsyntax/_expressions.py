@@ -88,10 +88,11 @@ class TokenStream:
             raise self.error(f"expected a name {context}, found {what}")
         return self.next()
 
-    def _enter(self) -> None:
+    def enter(self) -> None:
+        """One level deeper (brackets, prefix operators, nested ifs); bounded."""
         self.nesting += 1
         if self.nesting > MAX_NESTING:
-            raise self.error(f"expression nested more than {MAX_NESTING} levels deep")
+            raise self.error(f"nested more than {MAX_NESTING} levels deep")
 
     # -- expressions -------------------------------------------------------------------
 
@@ -124,7 +125,7 @@ class TokenStream:
 
     def _not(self) -> Any:
         if self._match({"not": "!", "!": "!"}) is not None:
-            self._enter()
+            self.enter()
             inner = self._not()
             self.nesting -= 1
             return ["!", inner]
@@ -154,7 +155,7 @@ class TokenStream:
             if self.peek().kind == "NUMBER":
                 number: Any = self.next().value
                 return -number if sign == "-" else number
-            self._enter()
+            self.enter()
             inner = self._unary()
             self.nesting -= 1
             return ["-", inner] if sign == "-" else inner
@@ -169,7 +170,7 @@ class TokenStream:
         if tok.kind == "NAME":
             return self._name_primary(tok)
         if tok.kind == "OP" and tok.value in ("(", "["):
-            self._enter()
+            self.enter()
             self.next()
             if tok.value == "(":
                 value = self.expression()
@@ -192,7 +193,7 @@ class TokenStream:
         if not is_call:
             self.symbols.append(tok)
             return word
-        self._enter()
+        self.enter()
         self.next()
         args = self._arguments(")")
         self.nesting -= 1
@@ -226,7 +227,7 @@ class TokenStream:
         if tok.kind == "NAME" and tok.value in _VALUES:
             return _VALUES[str(self.next().value)]
         if tok.kind == "OP" and tok.value in ("[", "{"):
-            self._enter()
+            self.enter()
             self.next()
             value = self._list_literal(context) if tok.value == "[" else self._dict_literal(context)
             self.nesting -= 1

@@ -313,6 +313,12 @@ class Parser(TokenStream):
         return {"@act": payload}
 
     def _if(self, ctx: str) -> dict[str, Any]:
+        self.enter()
+        stmt = self._if_body(ctx)
+        self.nesting -= 1
+        return stmt
+
+    def _if_body(self, ctx: str) -> dict[str, Any]:
         opener = self.next()
         cond = self.expression()
         self.expect_word("then", "after the condition of if")

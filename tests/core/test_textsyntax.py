@@ -229,6 +229,7 @@ def test_comments_and_blank_lines_are_ignored() -> None:
      "takes 1 argument", "f"),
     ("Action\n  _input <- 1\nend Action\n", 2, 3, "read-only", "_input"),
     ("Action\n  x <- " + "(" * 60 + "1" + ")" * 60 + "\nend Action\n", 2, 58, "nested", "("),
+    ("Action\n  " + "if a then " * 60 + "x <- 1\nend Action\n", 2, 503, "nested", "if"),
     ("Action\n  x <- 1" + "0" * 5000 + "\nend Action\n", 2, 8, "number cannot be read", "1000"),
 ])
 def test_errors_carry_line_column_and_text(text: str, line: int, column: int, fragment: str,
@@ -403,6 +404,21 @@ def test_formatter_writes_what_the_compiler_reads() -> None:
 
 
 # -- the examples run ------------------------------------------------------------------
+
+def test_algorithm2_compiles_to_the_conformance_gcd_program() -> None:
+    doc = compile_text((EXAMPLES / "gcd.dmpl").read_text(encoding="utf-8"))
+    divides = [["|", "c", "a0"], ["|", "c", "b0"]]
+    assert same_json(doc, {
+        "dmpl": "1.0",
+        "fluents": {"a0": 8, "b0": 12, "a": 8, "b": 12, "c": None},
+        "utility": [{"if": divides[0], "reward": 1}, {"if": divides[1], "reward": 1},
+                    {"if": ["&&", *divides], "reward": "c"}],
+        "main": {"scheme": {"depth": 3}, "@fork": [
+            {"@set": "`a`", "val": ["+", "a", "b"]}, {"@set": "`b`", "val": ["+", "b", "a"]},
+            {"@set": "`a`", "val": ["-", "a", "b"]}, {"@set": "`b`", "val": ["-", "b", "a"]},
+            {"@do": [{"@set": "`c`", "val": "a"}, {"@pop": "c"}]}]},
+    })
+
 
 def _session(name: str) -> Any:
     runtime = pytest.importorskip("dmpl_core")
