@@ -45,32 +45,37 @@ def main() -> None:
     first = time.perf_counter() - t0
 
     table = _table(100, 10, rng)
-    builds = []
+    builds, build_cpu = [], []
     for _ in range(7):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         clf = ExampleClassifier(table)
         builds.append(time.perf_counter() - t0)
+        build_cpu.append(time.process_time() - c0)
 
     queries = [" ".join(rng.choices(_WORDS, k=rng.randint(1, 8))) + rng.choice(["", "!", " plz"])
                for _ in range(2000)]
-    exact = [examples[0] for examples in table.values()]
-    fuzzy_times, exact_times = [], []
+    exact = [examples[0] for examples in table.values()] * 5
+    fuzzy_times = []
+    c0 = time.process_time()
     for q in queries:
         t0 = time.perf_counter()
         clf.classify(q)
         fuzzy_times.append(time.perf_counter() - t0)
-    for q in exact * 5:
+    fuzzy_cpu = (time.process_time() - c0) / len(queries)
+    exact_times = []
+    for q in exact:
         t0 = time.perf_counter()
         clf.classify(q)
         exact_times.append(time.perf_counter() - t0)
 
-    print("NLU (ExampleClassifier), 100 intents x 10 examples")
+    p95 = sorted(fuzzy_times)[int(0.95 * len(fuzzy_times))]
+    print("NLU (ExampleClassifier), 100 intents x 10 examples  (wall clock; CPU time in brackets)")
     print(f"  first build incl. scikit-learn import: {first * 1000.0:8.1f} ms")
-    print(f"  build, median of {len(builds)}:               {_median_ms(builds):8.2f} ms")
-    print(f"  classify (similarity), median of {len(fuzzy_times)}: {_median_ms(fuzzy_times):6.3f} ms"
-          f"   p95 {sorted(fuzzy_times)[int(0.95 * len(fuzzy_times))] * 1000.0:.3f} ms")
-    print(f"  classify (exact example), median of {len(exact_times)}: "
-          f"{_median_ms(exact_times):.4f} ms")
+    print(f"  build, median of {len(builds)}:               {_median_ms(builds):8.2f} ms"
+          f"  [{_median_ms(build_cpu):.2f} ms]")
+    print(f"  classify by similarity, median of {len(queries)}: {_median_ms(fuzzy_times):.3f} ms"
+          f"  p95 {p95 * 1000.0:.3f} ms  [mean {fuzzy_cpu * 1000.0:.3f} ms]")
+    print(f"  classify an exact example, median of {len(exact)}: {_median_ms(exact_times):.4f} ms")
 
 
 if __name__ == "__main__":
