@@ -1,7 +1,7 @@
 """Benchmark: learning a known utility from generated trajectories (semantics §6.4).
 
 30 trajectories of 10 situations over 12 fluents, 3 of them relevant, later situations
-preferred. Prints, per seed: learning time (target < 5 s), the pursuit order, and the share of
+preferred. Prints, per seed: learning time, wall and CPU (target < 5 s), the pursuit order, and the share of
 held-out pairs (dense pairs of 30 held-out trajectories) the learned utility orders correctly
 (target >= 95%). Run: .venv/bin/python bench/learn_utility_bench.py
 """
@@ -20,36 +20,40 @@ from dmpl_core.learning import learn_utility, preferences_from_trajectories
 from dmpl_core.learning._synthetic import RELEVANT, trajectories, true_utility
 
 
-def _run(seed: int, dense: bool) -> tuple[float, float, list[str], int]:
+def _run(seed: int, dense: bool) -> tuple[float, float, float, list[str], int]:
     rng = random.Random(seed)
     train, held_out = trajectories(rng, 30), trajectories(rng, 30)
     pairs = preferences_from_trajectories(train, dense=dense)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     learned = learn_utility(pairs)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     test = [
         (a, b)
         for a, b in preferences_from_trajectories(held_out, dense=True)
         if true_utility(a) > true_utility(b)
     ]
     ordered = sum(learned.utility(a) > learned.utility(b) for a, b in test)
-    return seconds, ordered / len(test), learned.pursuit_order, len(pairs)
+    return seconds, cpu, ordered / len(test), learned.pursuit_order, len(pairs)
 
 
 def main() -> None:
     print(f"learned utility: 30 trajectories x 10 situations, 12 fluents, relevant {RELEVANT}")
     for dense in (True, False):
         kind = "dense" if dense else "sparse"
-        times = []
+        times, cpus = [], []
         for seed in (1, 2, 3):
-            seconds, accuracy, order, n = _run(seed, dense)
+            seconds, cpu, accuracy, order, n = _run(seed, dense)
             times.append(seconds)
+            cpus.append(cpu)
             first = "yes" if set(order[:3]) == set(RELEVANT) else "no"
             print(
-                f"  {kind:6} seed {seed}: {n:5} pairs  {seconds:6.2f} s  held-out ordered "
-                f"{100 * accuracy:5.1f}%  relevant first: {first}  order {order}"
+                f"  {kind:6} seed {seed}: {n:5} pairs  {seconds:5.2f} s ({cpu:5.2f} s CPU)  held-out "
+                f"ordered {100 * accuracy:5.1f}%  relevant first: {first}  order {order}"
             )
-        print(f"  {kind:6} median learning time {statistics.median(times):.2f} s (target < 5 s)")
+        print(
+            f"  {kind:6} median learning time {statistics.median(times):.2f} s "
+            f"({statistics.median(cpus):.2f} s CPU; target < 5 s)"
+        )
 
 
 if __name__ == "__main__":
