@@ -62,6 +62,29 @@ def build(target_bytes: int = 1_000_000) -> dict[str, Any]:
     return doc
 
 
+def build_unbound(target_bytes: int = 1_000_000) -> dict[str, Any]:
+    """A worst case for warnings: thousands of distinct misspelt names, thousands bound."""
+    stmts: list[Any] = [{"await": ["input"], "@pop": None}]
+    i = 0
+    while len(json.dumps(stmts)) < target_bytes:
+        for _ in range(500):
+            stmts.append({"@set": f"`Counter-{i}`", "val": ["+", 1, f"Countr-{i}"]})
+            stmts.append({"@act": [f"lenn{i}", f"counter_{i}"]})
+            i += 1
+    return {"@do": stmts}
+
+
+def _median_ms(doc: Any, runs: int) -> tuple[float, float]:
+    wall: list[float] = []
+    cpu: list[float] = []
+    for _ in range(runs):
+        t0, c0 = time.perf_counter(), time.process_time()
+        validate(doc)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall) * 1000, statistics.median(cpu) * 1000
+
+
 def _count_statements(node: Any) -> int:
     if isinstance(node, dict):
         return sum(_count_statements(v) for v in node.values()) + (
@@ -76,19 +99,16 @@ def main() -> None:
     size = len(json.dumps(doc))
     report = validate(doc)
     assert report.valid, report.errors[:3]
-    wall: list[float] = []
-    cpu: list[float] = []
-    for _ in range(21):
-        t0, c0 = time.perf_counter(), time.process_time()
-        validate(doc)
-        wall.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
+    wall, cpu = _median_ms(doc, 21)
     print(f"validate: {size / 1e6:.2f} MB document, {len(doc['components'])} components, "
           f"{_count_statements(doc)} statements, {len(report.warnings)} warnings")
     # CPU time is steadier than wall time when other jobs share the cores
-    print(f"validate: median {statistics.median(wall) * 1000:.1f} ms wall "
-          f"({statistics.median(cpu) * 1000:.1f} ms CPU), "
-          f"min {min(wall) * 1000:.1f} ms over {len(wall)} runs")
+    print(f"validate: median {wall:.1f} ms wall ({cpu:.1f} ms CPU) over 21 runs")
+    bad = build_unbound()
+    warned = len(validate(bad).warnings)
+    wall, cpu = _median_ms(bad, 5)
+    print(f"validate: {len(json.dumps(bad)) / 1e6:.2f} MB of misspelt names "
+          f"({warned} warnings shown, capped): median {wall:.1f} ms wall ({cpu:.1f} ms CPU)")
 
 if __name__ == "__main__":
     main()

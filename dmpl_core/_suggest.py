@@ -6,15 +6,16 @@ import difflib
 from collections.abc import Iterable
 
 
-def _fold(name: str) -> str:
+def fold(name: str) -> str:
+    """The spelling-insensitive form: case-folded, ``-`` read as ``_``."""
     return name.casefold().replace("-", "_")
 
 
 def same_but_spelling(name: str, candidates: Iterable[str]) -> str | None:
     """A candidate equal to ``name`` up to case and ``-`` versus ``_``."""
-    folded = _fold(name)
+    folded = fold(name)
     for cand in candidates:
-        if cand != name and _fold(cand) == folded:
+        if cand != name and fold(cand) == folded:
             return cand
     return None
 
@@ -31,8 +32,8 @@ def near_miss(name: str, candidates: Iterable[str], cutoff: float = 0.7) -> str 
     if close:
         return close[0]
     # case-insensitive similarity catches "WRONG-COUNTR" against "Wrong-Counter"
-    folded = {_fold(c): c for c in pool}
-    close = difflib.get_close_matches(_fold(name), list(folded), n=1, cutoff=cutoff)
+    folded = {fold(c): c for c in pool}
+    close = difflib.get_close_matches(fold(name), list(folded), n=1, cutoff=cutoff)
     return folded[close[0]] if close else None
 
 

@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import re
 
-from dmpl_core._suggest import did_you_mean, near_miss, same_but_spelling
+from dmpl_core._suggest import did_you_mean, fold, near_miss
 from dmpl_core._validation_names import BUILTIN_OPERATORS, BUILTIN_SYMBOLS
 from dmpl_core._validation_walk import COMPONENT, FLUENT, HEAD, KEY, NAME, Walker
 from dmpl_core.errors import Issue
 
 # text a writer meant to say rather than a variable name
 _TEXTY = re.compile(r"\s|[.,!?;:'\"]")
+# fuzzy matching costs O(pool) per name: bound it so huge programs stay fast
+_FUZZY_POOL = 5000
+_FUZZY_SEARCHES = 200
+_BUILTIN_LIST = sorted(BUILTIN_OPERATORS)
 
 
 def program_warnings(w: Walker) -> list[Issue]:
@@ -27,31 +31,57 @@ def _unbound(w: Walker) -> list[Issue]:
     bound = w.bound
     out: list[Issue] = []
     cache: dict[tuple[str, int], tuple[str, str | None, str]] = {}
+    hints: _Hints | None = None
     for name, parent, child, role in w.uses:
         if name in bound:
             continue
         key = (name, role)
         hit = cache.get(key)
         if hit is None:
-            hit = cache[key] = _explain(w, name, role)
+            if hints is None:
+                hints = _Hints(w)
+            hit = cache[key] = _explain(w, hints, name, role)
         message, suggestion, code = hit
         out.append(Issue(f"{parent}/{child}", message, suggestion, code, "warning"))
     return out
 
 
-def _bound_hint(w: Walker, name: str) -> str | None:
-    pool = w.bound | BUILTIN_SYMBOLS
-    hit = same_but_spelling(name, pool)
-    if hit is None and len(pool) <= 5000:
-        hit = near_miss(name, pool, cutoff=0.75)
-    return hit
+class _Hints:
+    """Near misses among the names a program binds, with bounded work per program."""
+
+    def __init__(self, w: Walker) -> None:
+        self.values = sorted(w.bound | BUILTIN_SYMBOLS)
+        self.heads = sorted(w.bound | BUILTIN_OPERATORS)
+        self.folded: dict[str, str] = {}
+        for n in self.values:
+            self.folded.setdefault(fold(n), n)
+        self.searches = _FUZZY_SEARCHES
+
+    def value(self, name: str) -> str | None:
+        return self._find(name, self.values, 0.75)
+
+    def head(self, name: str) -> str | None:
+        hit = self._fuzzy(name, _BUILTIN_LIST, 0.7)
+        return hit if hit is not None else self._find(name, self.heads, 0.7)
+
+    def _find(self, name: str, pool: list[str], cutoff: float) -> str | None:
+        same = self.folded.get(fold(name))
+        if same is not None and same != name:
+            return same
+        return self._fuzzy(name, pool, cutoff)
+
+    def _fuzzy(self, name: str, pool: list[str], cutoff: float) -> str | None:
+        if self.searches <= 0 or len(pool) > _FUZZY_POOL:
+            return None
+        self.searches -= 1
+        return near_miss(name, pool, cutoff)
 
 
-def _explain(w: Walker, name: str, role: int) -> tuple[str, str | None, str]:
+def _explain(w: Walker, hints: _Hints, name: str, role: int) -> tuple[str, str | None, str]:
     """(message, suggestion, code) for one unbound plain string in one role."""
     lit = f"`{name}`"
     if role == HEAD:
-        hint = near_miss(name, BUILTIN_OPERATORS | w.bound, cutoff=0.7)
+        hint = hints.head(name)
         return (f'"{name}" is not a built-in operator, and no operator or variable of that '
                 f"name is defined in this program (with @def or @set).{did_you_mean(hint)}",
                 hint, "unbound_symbol")
@@ -68,14 +98,14 @@ def _explain(w: Walker, name: str, role: int) -> tuple[str, str | None, str]:
                 f"but there is no such variable. To use the word {name} as the key, write "
                 f'"{lit}".', lit, "probably_literal")
     if role == FLUENT:
-        hint = _bound_hint(w, name)
+        hint = hints.value(name)
         return (f'This utility rule reads the variable "{name}", but nothing in the program '
                 f"sets it.{did_you_mean(hint)}", hint, "unbound_symbol")
     if _TEXTY.search(name):
         return (f'"{name}" looks like text, but a plain string is a variable name in DMPL '
                 f'and no variable of that name exists. To use it as text, write "{lit}".',
                 lit, "probably_literal")
-    hint = _bound_hint(w, name)
+    hint = hints.value(name)
     tail = (did_you_mean(hint) if hint is not None else
             f' If you meant the text itself, write "{lit}".')
     return (f'"{name}" is not set anywhere in this program, so it will read as null.{tail}',

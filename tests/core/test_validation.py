@@ -785,3 +785,11 @@ def test_warnings_come_in_document_order() -> None:
     stmts: list[Any] = [{"await": True, "@pop": 1}] + [{"@act": f"v{i}"} for i in range(12)]
     pointers = [w.pointer for w in warnings_of({"@do": stmts})]
     assert pointers == [f"/@do/{i}/@act" for i in range(1, 13)]
+
+
+def test_case_variant_suggestions_hold_in_large_programs() -> None:
+    sets = [{"@set": f"`Name-{i}`", "val": i} for i in range(6000)]
+    reads = [{"@act": f"name_{i}"} for i in range(300)]
+    ws = warnings_of({"@do": [{"await": True, "@pop": 1}, *sets, *reads]})
+    assert len(ws) == 300
+    assert [w.suggestion for w in ws] == [f"Name-{i}" for i in range(300)]
