@@ -524,3 +524,31 @@ def test_cli_rejects_an_invalid_document_with_its_pointer(tmp_path: Any, capsys:
     assert _cli(str(doc), "-o", str(out)) == 1
     assert "error: /main:" in capsys.readouterr().err
     assert not out.exists()
+
+
+def _runtime_utility(rules: list[dict[str, Any]], situation: Mapping[str, Any]) -> float:
+    """The interpreter's utility of ``situation``, read from the plan trace of a fork."""
+    from dmpl_core import Session, load_program
+
+    doc = {
+        "dmpl": "1.0",
+        "fluents": dict(situation),
+        "utility": rules,
+        "main": {"@do": [{"@fork": [{"@act": "`a`"}], "scheme": {"depth": 1}}, {"@pop": 0}]},
+    }
+    turn = Session(load_program(doc), seed=0).start()
+    (plan,) = [t for t in turn.trace if t["type"] == "plan"]
+    value: float = plan["utility_now"]
+    return value
+
+
+def test_the_interpreter_evaluates_learned_rules_the_same_way() -> None:
+    rng = random.Random(13)
+    learned = learn_utility(preferences_from_trajectories(trajectories(rng, 8), dense=True))
+    assert learned.rules
+    situations: list[dict[str, Any]] = [s for t in trajectories(rng, 3) for s in t]
+    situations += [{**situations[0], "f03": 99.0, "f11": -5}, {"f07": None}, {}]
+    for situation in situations:
+        assert _runtime_utility(learned.rules, situation) == pytest.approx(
+            utility_of_rules(learned.rules, situation), abs=1e-9
+        )
