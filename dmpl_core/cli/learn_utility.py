@@ -141,13 +141,16 @@ def _base_utility(doc: dict[str, Any]) -> Callable[[Situation], float]:
     rules = doc["utility"]
     if all(isinstance(r, dict) and "fluent" in r for r in rules):
         return lambda s: utility_of_rules(rules, s)
-    try:
-        from dmpl_core import load_program, utility_of
-    except ImportError as exc:  # the interpreter is what evaluates conditions
+    import dmpl_core
+
+    # Condition rules need the interpreter's utility_of (core API contract); fetched by name so
+    # that a core without it fails here with a clear message rather than at import.
+    utility_of = getattr(dmpl_core, "utility_of", None)
+    if utility_of is None:
         raise DmplError(
-            "DOC has condition rules and the interpreter is unavailable; use --ignore-existing"
-        ) from exc
-    program = load_program({**doc, "preferences": []})
+            "DOC has condition rules, which need dmpl_core.utility_of; use --ignore-existing"
+        )
+    program = dmpl_core.load_program({**doc, "preferences": []})
 
     def base(situation: Situation) -> float:
         value = utility_of(program, dict(situation))
@@ -157,10 +160,8 @@ def _base_utility(doc: dict[str, Any]) -> Callable[[Situation], float]:
 
 
 def _validate(doc: dict[str, Any]) -> None:
-    try:
-        from dmpl_core import validate
-    except ImportError:
-        return
+    from dmpl_core import validate
+
     report = validate(doc)
     if not report.valid:
         raise ValidationError(report.errors)

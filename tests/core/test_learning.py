@@ -552,3 +552,34 @@ def test_the_interpreter_evaluates_learned_rules_the_same_way() -> None:
         assert _runtime_utility(learned.rules, situation) == pytest.approx(
             utility_of_rules(learned.rules, situation), abs=1e-9
         )
+
+
+def test_cli_learns_on_top_of_condition_rules(tmp_path: Any, capsys: Any) -> None:
+    import dmpl_core
+
+    doc, out = tmp_path / "doc.json", tmp_path / "out.json"
+    prefs = [
+        {"prefer": {"paid": True, "n": 1}, "over": {"paid": False, "n": 0}},
+        {"prefer": {"paid": False, "n": 3}, "over": {"paid": True, "n": 0}},
+    ]
+    doc.write_text(
+        json.dumps(
+            {
+                "dmpl": "1.0",
+                "fluents": {"paid": False, "n": 0},
+                "utility": [{"if": "paid", "reward": 2}],
+                "preferences": prefs,
+                "main": {"@act": "`hi`"},
+            }
+        )
+    )
+    code = _cli(str(doc), "-o", str(out))
+    if not hasattr(dmpl_core, "utility_of"):
+        assert code == 1 and "utility_of" in capsys.readouterr().err
+        return
+    assert code == 0
+    written = json.loads(out.read_text())
+    program = dmpl_core.load_program(written)
+    for pref in prefs:
+        better = dmpl_core.utility_of(program, pref["prefer"])
+        assert better > dmpl_core.utility_of(program, pref["over"])
