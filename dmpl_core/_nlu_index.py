@@ -49,7 +49,8 @@ class _Channel:
 
     def similarities(self, text: str) -> FloatArray:
         """Cosine similarity of ``text`` to every row (zeros when no feature is shared)."""
-        known: list[tuple[int, float]] = []
+        cols: list[int] = []
+        weights: list[float] = []
         norm_sq = 0.0
         for term, tf in Counter(self._analyze(text)).items():
             weight_tf = 1.0 + math.log(tf)  # sublinear tf, as the rows were fitted
@@ -59,14 +60,21 @@ class _Channel:
             else:
                 w = weight_tf * float(self._idf[col])
                 norm_sq += w * w
-                known.append((col, w))
-        scores = np.zeros(self._n_rows, dtype=np.float64)
-        if not known:
-            return scores
-        inv_norm = 1.0 / math.sqrt(norm_sq)
-        for col, w in known:
-            lo, hi = self._indptr[col], self._indptr[col + 1]
-            scores[self._rows[lo:hi]] += self._data[lo:hi] * (w * inv_norm)
+                cols.append(col)
+                weights.append(w)
+        if not cols:
+            return np.zeros(self._n_rows, dtype=np.float64)
+        # Gather the stored entries of all the query's columns at once: positions start..end of
+        # each column, concatenated, then summed per row.
+        col_arr = np.asarray(cols, dtype=np.int64)
+        starts = self._indptr[col_arr]
+        lengths = self._indptr[col_arr + 1] - starts
+        shift = np.repeat(starts - (np.cumsum(lengths) - lengths), lengths)
+        positions = shift + np.arange(int(lengths.sum()), dtype=np.int64)
+        values = self._data[positions] * np.repeat(np.asarray(weights) / math.sqrt(norm_sq),
+                                                   lengths)
+        scores: FloatArray = np.bincount(self._rows[positions], weights=values,
+                                         minlength=self._n_rows)
         return scores
 
 
