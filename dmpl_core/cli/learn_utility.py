@@ -82,13 +82,12 @@ def _learn(args: argparse.Namespace) -> LearnedUtility:
         pairs += more
         where += more_where
     if not pairs:
+        source = "the trajectories give no pairs" if args.trajectories else "no --trajectories"
         raise ValidationError(
             [
                 Issue(
                     "/preferences",
-                    f"nothing to learn from: {args.doc} has no preferences"
-                    + ("" if args.trajectories else " and no --trajectories were given")
-                    + ("" if not args.trajectories else " and the trajectories have no pairs"),
+                    f"nothing to learn from: {args.doc} has no preferences and {source}",
                     suggestion='add {"prefer": situation, "over": situation} pairs or '
                     "--trajectories FILE",
                     code="no_preferences",

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import importlib.util
 import json
 import random
@@ -11,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from dmpl_core.cli.learn_utility import register
+from dmpl_core.cli import main
 from dmpl_core.errors import DmplError, DmplRuntimeError, ValidationError
 from dmpl_core.learning import (
     LearnedUtility,
@@ -361,11 +360,7 @@ def test_plot_writes_a_png_or_says_matplotlib_is_missing(tmp_path: Any) -> None:
 
 
 def _cli(*argv: str) -> int:
-    parser = argparse.ArgumentParser(prog="dmpl")
-    register(parser.add_subparsers())
-    args = parser.parse_args(["learn-utility", *argv])
-    code: int = args.func(args)
-    return code
+    return main(["learn-utility", *argv])
 
 
 DOC: dict[str, Any] = {
