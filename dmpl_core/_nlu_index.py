@@ -73,9 +73,8 @@ class _Channel:
         positions = shift + np.arange(int(lengths.sum()), dtype=np.int64)
         values = self._data[positions] * np.repeat(np.asarray(weights) / math.sqrt(norm_sq),
                                                    lengths)
-        scores: FloatArray = np.bincount(self._rows[positions], weights=values,
-                                         minlength=self._n_rows)
-        return scores
+        sums = np.bincount(self._rows[positions], weights=values, minlength=self._n_rows)
+        return np.asarray(sums, dtype=np.float64)
 
 
 def _with_centroids(matrix: Any, owners: IntArray, n_labels: int) -> Any:
