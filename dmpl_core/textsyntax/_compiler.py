@@ -23,7 +23,7 @@ def parse_text(text: str, source: str = "<text>") -> Parsed:
 def compile_parsed(parsed: Parsed, source: str) -> dict[str, Any]:
     """Check names across blocks and build the document."""
     _check(parsed, source)
-    doc: dict[str, Any] = {"dmpl": "1.0"}
+    doc: dict[str, Any] = {"dmpl": "1.0", **parsed.meta}
     if parsed.fluents is not None:
         doc["fluents"] = parsed.fluents
     if parsed.intents:

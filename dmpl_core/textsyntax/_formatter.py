@@ -16,7 +16,8 @@ from dmpl_core.textsyntax._names import READ_ONLY, is_plain_name
 from dmpl_core.textsyntax._statements import mergeable, same_json, sensed_name
 
 INDENT = "  "
-_DOC_KEYS = ("dmpl", "fluents", "intents", "utility", "components", "main")
+_DOC_KEYS = ("dmpl", "name", "description", "fluents", "intents", "utility", "components",
+             "main")
 
 
 def format_document(doc: Any) -> str:
@@ -71,6 +72,10 @@ def _document(doc: Any) -> str:
     _only(doc, _DOC_KEYS, "", "the document")
     functions, fork, fork_ptr = _split_main(doc)
     blocks = [_plan(fork, fork_ptr)]
+    meta = [f"{key.capitalize()} {string(_text(doc[key], key))}"
+            for key in ("name", "description") if key in doc]
+    if meta:
+        blocks.insert(0, "\n".join(meta))
     if "fluents" in doc:
         blocks.append(_initialize(doc["fluents"]))
     intents = doc.get("intents", {})
@@ -149,6 +154,12 @@ def _plan(fork: dict[str, Any], pointer: str) -> str:
         return f"Plan mcts iterations {mcts['iterations']} depth {mcts['depth']}"
     raise Unfit(ptr, "the scheme has no Plan line (Plan depth N | greedy | random | "
                 "mcts iterations K depth D)")
+
+
+def _text(value: Any, key: str) -> str:
+    if not isinstance(value, str):
+        raise Unfit(f"/{key}", f"{key} is a string")
+    return value
 
 
 def _name(value: Any, pointer: str, what: str) -> str:
@@ -243,16 +254,19 @@ def _statement(stmt: Any, pointer: str, ctx: str, depth: int) -> list[str]:
         return [f"{pad}if {cond} then", *body, f"{pad}end if"]
     if set(stmt) == {"@fork"}:
         return _chain(stmt["@fork"], f"{pointer}/@fork", ctx, depth)
-    line = _simple(stmt, rest, pointer, ctx)
-    if "if" in stmt:
-        line = f"if {expression(stmt['if'], f'{pointer}/if')} then {line}"
-    return [pad + line]
+    prefix = f"if {expression(stmt['if'], f'{pointer}/if')} then " if "if" in stmt else ""
+    sensed = sensed_name(stmt)
+    if sensed is not None and ctx == "action":
+        return [f"{pad}{prefix}sense {_name(sensed, pointer, 'the sensed variable')}"]
+    if "await" in rest and ctx == "action":
+        prefix += f"await {expression(rest.pop('await'), f'{pointer}/await')} then "
+        if set(rest) == {"@do"} and isinstance(rest["@do"], list):
+            body = _statements(rest["@do"], f"{pointer}/@do", ctx, depth + 1)
+            return [pad + prefix.rstrip(), *body, f"{pad}end await"]
+    return [pad + prefix + _simple(stmt, rest, pointer, ctx)]
 
 
 def _simple(stmt: dict[str, Any], rest: dict[str, Any], pointer: str, ctx: str) -> str:
-    sensed = sensed_name(stmt)
-    if sensed is not None and ctx == "action":
-        return f"sense {_name(sensed, pointer, 'the sensed variable')}"
     keys = set(rest)
     if keys == {"@set", "val"}:
         target = rest["@set"]
@@ -267,7 +281,7 @@ def _simple(stmt: dict[str, Any], rest: dict[str, Any], pointer: str, ctx: str) 
         if value is None:
             return "⊥" if ctx == "action" else "return null"  # stop / return nothing
         return f"return {expression(value, f'{pointer}/@pop')}"
-    effect = next((k for k in stmt if k.startswith("@")), None)
+    effect = next((k for k in stmt if k.startswith("@") or k in ("once", "await")), None)
     where = "in a Function" if ctx == "function" else "in an Action"
     raise Unfit(pointer, f"this statement ({effect or 'no effect'}) has no text form {where}")
 

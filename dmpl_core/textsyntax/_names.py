@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dmpl_core.textsyntax._lexer import NAME_RE
 
-BLOCKS = ("Initialize", "Intent", "Utility", "Action", "Function", "Plan")
-STATEMENT_WORDS = ("say", "sense", "if", "then", "else", "end", "return", "reward")
+BLOCKS = ("Name", "Description", "Initialize", "Intent", "Utility", "Action", "Function", "Plan")
+STATEMENT_WORDS = ("say", "sense", "await", "if", "then", "else", "end", "return", "reward")
 VALUE_WORDS = ("true", "false", "null")
 OPERATOR_WORDS = ("and", "or", "not", "in")
 RESERVED = frozenset(BLOCKS + STATEMENT_WORDS + VALUE_WORDS + OPERATOR_WORDS)

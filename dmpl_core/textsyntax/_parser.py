@@ -9,6 +9,7 @@ from dmpl_core.textsyntax._expressions import TokenStream, describe
 from dmpl_core.textsyntax._lexer import Token
 from dmpl_core.textsyntax._names import BLOCKS, RESERVED
 from dmpl_core.textsyntax._statements import (
+    merge_await,
     merge_if,
     mergeable,
     sense_statement,
@@ -32,6 +33,7 @@ class FunctionDef:
 class Parsed:
     """Everything a text file declares, in document order."""
 
+    meta: dict[str, str] = field(default_factory=dict)  # name, description
     fluents: dict[str, Any] | None = None
     intents: dict[str, list[str]] = field(default_factory=dict)
     utility: list[dict[str, Any]] = field(default_factory=list)
@@ -57,7 +59,8 @@ class Parser(TokenStream):
             tok = self.peek()
             if tok.kind == "EOF":
                 break
-            handler = {"Initialize": self._initialize, "Intent": self._intent,
+            handler = {"Name": self._meta, "Description": self._meta,
+                       "Initialize": self._initialize, "Intent": self._intent,
                        "Utility": self._utility,
                        "Action": self._action, "Function": self._function,
                        "Plan": self._plan}.get(str(tok.value)) if tok.kind == "NAME" else None
@@ -75,7 +78,7 @@ class Parser(TokenStream):
         near = _near_block(str(tok.value)) if tok.kind == "NAME" else None
         hint = f" (did you mean {near!r}?)" if near else ""
         return self.error(f"unknown keyword {tok.text!r}{hint}: a program is made of "
-                          "Initialize, Intent, Utility, Action, Function and Plan blocks", tok)
+                          "Name, Description, Initialize, Intent, Utility, Action, Function and Plan", tok)
 
     def _once(self, tok: Token) -> None:
         first = self._seen.get(str(tok.value))
@@ -127,6 +130,16 @@ class Parser(TokenStream):
             self.out.assigned.append(name)
         self._end(opener, "Initialize")
         self.out.fluents = fluents
+
+    def _meta(self) -> None:
+        opener = self.next()
+        self._once(opener)
+        tok = self.peek()
+        if tok.kind != "STRING":
+            raise self.error(f"{opener.text} is followed by a \"string\", found {describe(tok)}")
+        self.next()
+        self.expect_line_end(f"after the {opener.text}")
+        self.out.meta[str(opener.value).lower()] = str(tok.value)
 
     def _intent(self) -> None:
         opener = self.next()
@@ -256,9 +269,12 @@ class Parser(TokenStream):
     def _statement(self, ctx: str) -> dict[str, Any]:
         tok = self.peek()
         word = str(tok.value) if tok.kind == "NAME" else ""
-        if word in ("say", "sense") and ctx == "function":
+        if word in ("say", "sense", "await") and ctx == "function":
             raise self.error(f"'{word}' is not allowed in a Function: functions are pure "
-                             "(they compute a value; say and sense belong in Actions)", tok)
+                             "(they compute a value; say, sense and await belong in Actions)",
+                             tok)
+        if word == "await":
+            return self._await(ctx)
         if word == "say":
             return self._say()
         if word == "sense":
@@ -290,13 +306,13 @@ class Parser(TokenStream):
 
     def _statement_error(self, tok: Token) -> Exception:
         if tok.kind == "NAME" and tok.value not in RESERVED:
-            near = _near(str(tok.value), ("say", "sense", "if", "return"))
+            near = _near(str(tok.value), ("say", "sense", "await", "if", "return"))
             if near:
                 return self.error(f"unknown statement {tok.text!r} (did you mean {near!r}?)", tok)
             return self.error(f"expected '<-' after {tok.text!r} (a statement is say, sense, "
-                              "name <- expr, if … then, return or ⊥)", self.peek(1))
+                              "name <- expr, if … then, await … then, return or ⊥)", self.peek(1))
         return self.error(f"a statement cannot start with {describe(tok)} (a statement is say, "
-                          "sense, name <- expr, if … then, return or ⊥)", tok)
+                          "sense, name <- expr, if … then, await … then, return or ⊥)", tok)
 
     def _say(self) -> dict[str, Any]:
         self.next()
@@ -311,6 +327,20 @@ class Parser(TokenStream):
             payload = self.expression()
         self.expect_line_end("after what to say")
         return {"@act": payload}
+
+    def _await(self, ctx: str) -> dict[str, Any]:
+        self.enter()
+        opener = self.next()
+        cond = self.expression()
+        self.expect_word("then", "after the condition of await")
+        if self.peek().kind not in ("NEWLINE", "EOF"):
+            stmt = merge_await(cond, self._statement(ctx))
+        else:
+            body = self._body(opener, "await", ctx)
+            self._end(opener, "await")
+            stmt = {"await": cond, "@do": body}
+        self.nesting -= 1
+        return stmt
 
     def _if(self, ctx: str) -> dict[str, Any]:
         self.enter()

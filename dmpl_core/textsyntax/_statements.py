@@ -47,6 +47,14 @@ def mergeable(stmt: dict[str, Any]) -> bool:
     return "if" not in stmt and set(stmt) != {"@fork"}
 
 
+def merge_await(cond: Any, stmt: dict[str, Any]) -> dict[str, Any]:
+    """``await cond then stmt``; a statement with its own if or await is guarded in a ``@do``
+    (an ``if`` is checked before the ``await``, §3.2, so it cannot simply be joined)."""
+    if not mergeable(stmt) or "await" in stmt:
+        return {"await": cond, "@do": [stmt]}
+    return {"await": cond, **stmt}
+
+
 def merge_if(cond: Any, stmt: dict[str, Any]) -> dict[str, Any]:
     """``if cond then stmt``: the condition joins the statement, or guards it in a ``@do``."""
     if not mergeable(stmt):

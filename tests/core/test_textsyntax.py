@@ -135,6 +135,24 @@ def test_if_forms() -> None:
         "if": "a", "@do": [{"if": "b", "@set": "`x`", "val": 1}]}
 
 
+def test_await_forms() -> None:
+    get_text = ["get", "`text`", "_input"]
+    assert action("await input() then x <- get(\"text\", _input)") == {
+        "await": ["input"], "@set": "`x`", "val": get_text}
+    assert action("await input() then\n  say ok\n  x <- 1\nend await") == {
+        "await": ["input"], "@do": [{"@act": "`ok`"}, {"@set": "`x`", "val": 1}]}
+    # an inner `if` is checked before the await (§3.2), so it cannot be joined
+    got = action("await input() then if a then say ok")
+    assert got == {"await": ["input"], "@do": [{"if": "a", "@act": "`ok`"}]}
+    assert action("if a then await input() then say ok") == {
+        "if": "a", "await": ["input"], "@act": "`ok`"}
+
+
+def test_name_and_description() -> None:
+    doc = compile_text('Name "Cake vendor"\nDescription "Algorithm 5"\n')
+    assert (doc["name"], doc["description"]) == ("Cake vendor", "Algorithm 5")
+
+
 def test_stop_and_return() -> None:
     assert action("⊥") == {"@pop": None}
     assert action("null") == {"@pop": None}
@@ -216,6 +234,10 @@ def test_comments_and_blank_lines_are_ignored() -> None:
     ("Plan depth 0\n", 1, 12, "at least 1", "0"),
     ("Intent yes\n  yes\nend Intent\n", 2, 3, "expected 'end Intent'", "yes"),
     ("Plan fast\n", 1, 6, "unknown plan", "fast"),
+    ("Name cake\n", 1, 6, "followed by a \"string\"", "cake"),
+    ("Action\n  await input() then\n  x <- 1\nend Action\n", 4, 1,
+     "does not close the open await", "end"),
+    ("Function f(x)\n  await input() then return 1\nend Function\n", 2, 3, "pure", "await"),
     ("Action a\nend Action\n", 1, 8, "in parentheses", "a"),
     ("Utility (a)\nend Utility\n", 2, 1, "expected 'reward'", "end"),
     ("Action\n  x <- 3 $ 4\nend Action\n", 2, 10, "unexpected character", "$"),
@@ -320,6 +342,9 @@ def _statement_text(ctx: str) -> st.SearchStrategy[str]:
                       lines),
             st.builds(lambda b, c, o: f"if a then\n{b}\nelse if {c} then\n{o}\nelse\n{b}\nend if",
                       lines, st.sampled_from(["b", "null"]), lines),
+            *([st.builds(lambda s: f"await input(\"go\") then {s}", inner),
+               st.builds(lambda b: f"await a then\n{b}\nend await", lines)]
+              if ctx == "action" else []),
         )
 
     simple = [
@@ -333,6 +358,7 @@ def _statement_text(ctx: str) -> st.SearchStrategy[str]:
             st.builds(lambda n: f"sense {n}", _NAMES),
             st.just("⊥"),
         ]
+        simple.append(st.builds(lambda s: f"await input() then {s}", st.one_of(*simple)))
     return st.recursive(st.one_of(*simple), build, max_leaves=4)
 
 
@@ -349,6 +375,7 @@ _OTHER_BLOCKS = st.lists(st.one_of(
               st.sampled_from(["1", "+c", "1 / c", "f(a, b)"])),
     st.just("Utility fluent a\n  points [[0, 1], [2.5, -1]]\nend Utility"),
     st.just('Intent answer.yes\n  "yes"\n  "yup \\"sure\\""\nend Intent'),
+    st.just('Name "a \\"policy\\""\nDescription "üñí"'),
     st.builds(lambda n, body: f"Function {n}(p, q)\n" + "\n".join(body) + "\nend Function",
               st.sampled_from(["f", "g"]), st.lists(_statement_text("function"), max_size=3)),
 ), max_size=3, unique_by=lambda b: b.split("\n")[0].split("(")[0])
@@ -367,7 +394,10 @@ def test_text_round_trip_is_stable(blocks: list[str], actions: list[str], plan: 
 
 @pytest.mark.parametrize(("doc", "pointer", "fragment"), [
     ({"@act": "`hi`"}, "", "policy documents"),
-    ({"dmpl": "1.0", "name": "x", "main": {"@fork": []}}, "", "'name'"),
+    ({"dmpl": "1.0", "preferences": [], "main": {"@fork": []}}, "", "'preferences'"),
+    ({"dmpl": "1.0", "name": 3, "main": {"@fork": []}}, "/name", "string"),
+    ({"dmpl": "1.0", "main": {"@fork": [{"once": True, "@act": 1}]}}, "/main/@fork/0",
+     "(once)"),
     ({"dmpl": "1.0", "main": {"@act": "`hi`"}}, "/main", "root @fork"),
     ({"dmpl": "1.0", "main": {"@fork": [{"@run": "`C`"}]}}, "/main/@fork/0", "@run"),
     ({"dmpl": "1.0", "main": {"@fork": [{"@act": {"`k`": 1}}]}}, "/main/@fork/0/@act",
