@@ -176,7 +176,7 @@ def _points_rule(w: Walker, rule: dict[Any, Any], ptr: str) -> None:
             continue
         x = point[0]
         if last is not None and x <= last:
-            w.error(f"{jptr}/0", f"The x values of \"points\" must increase strictly: {x!r} "
+            w.error(jptr, f"The x values of \"points\" must increase strictly: {x!r} "
                     f"comes after {last!r}. Sort the points by x and remove repeats.",
                     code="bad_points")
         last = x

@@ -422,16 +422,18 @@ class Walker:
             return False
         if key in ("greedy", "random"):
             if val is not True:
-                self.error(f"{ptr}/{key}", f'Write {{"{key}": true}}; "{key}" only takes true.',
+                self.error(ptr, f'Write {{"{key}": true}}; "{key}" only takes true, not '
+                           f"{json_repr(val)}.",
                            code="bad_scheme")
             return key == "greedy"
         if key == "depth":
-            self._positive_int(val, f"{ptr}/depth", "The lookahead depth")
+            self._positive_int(val, ptr, 'The lookahead "depth"')
             return False
-        self._mcts(val, f"{ptr}/mcts")
+        self._mcts(val, ptr)
         return False
 
     def _mcts(self, val: Any, ptr: str) -> None:
+        # every scheme error points at the scheme itself: it is one value, read whole
         if type(val) is not dict:
             self.error(ptr, "\"mcts\" takes an object such as {\"iterations\": 200, "
                        f"\"depth\": 4}}, not {describe(val)}.", code="bad_scheme")
@@ -447,13 +449,13 @@ class Walker:
                 self.error(ptr, f'"mcts" needs "{key}" (a whole number of at least 1).',
                            code="bad_scheme")
             else:
-                self._positive_int(val[key], f"{ptr}/{key}", f'"{key}"')
+                self._positive_int(val[key], ptr, f'"mcts" "{key}"')
         if "time_ms" in val and not (_is_number(val["time_ms"]) and val["time_ms"] > 0):
-            self.error(f"{ptr}/time_ms", '"time_ms" must be a number of milliseconds above 0.',
+            self.error(ptr, '"time_ms" must be a number of milliseconds above 0.',
                        code="bad_scheme")
         if "exploration" in val and not (_is_number(val["exploration"])
                                          and val["exploration"] >= 0):
-            self.error(f"{ptr}/exploration", '"exploration" must be a number of at least 0.',
+            self.error(ptr, '"exploration" must be a number of at least 0.',
                        code="bad_scheme")
 
     def _positive_int(self, val: Any, ptr: str, what: str) -> None:

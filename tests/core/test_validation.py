@@ -228,23 +228,34 @@ def test_valid_schemes(scheme: dict[str, Any]) -> None:
         ({}, "/scheme", None),
         ({"depth": 2, "greedy": True}, "/scheme", None),
         ("greedy", "/scheme", None),
-        ({"depth": 0}, "/scheme/depth", None),
-        ({"depth": 2.5}, "/scheme/depth", None),
-        ({"depth": True}, "/scheme/depth", None),
-        ({"greedy": False}, "/scheme/greedy", None),
-        ({"random": 1}, "/scheme/random", None),
-        ({"mcts": {"iterations": 10}}, "/scheme/mcts", None),
-        ({"mcts": {"iterations": 10, "depth": 2, "iteration": 3}}, "/scheme/mcts", "iterations"),
-        ({"mcts": {"iterations": 0, "depth": 2}}, "/scheme/mcts/iterations", None),
-        ({"mcts": {"iterations": 1, "depth": 2, "time_ms": 0}}, "/scheme/mcts/time_ms", None),
+        ({"depth": 0}, "/scheme", None),
+        ({"depth": 2.5}, "/scheme", None),
+        ({"depth": True}, "/scheme", None),
+        ({"greedy": False}, "/scheme", None),
+        ({"random": 1}, "/scheme", None),
+        ({"mcts": {"iterations": 10}}, "/scheme", None),
+        ({"mcts": {"iterations": 10, "depth": 2, "iteration": 3}}, "/scheme", "iterations"),
+        ({"mcts": {"iterations": 0, "depth": 2}}, "/scheme", None),
+        ({"mcts": {"iterations": 1, "depth": 2, "time_ms": 0}}, "/scheme", None),
         ({"mcts": {"iterations": 1, "depth": 2, "exploration": -1}},
-         "/scheme/mcts/exploration", None),
-        ({"mcts": [1]}, "/scheme/mcts", None),
+         "/scheme", None),
+        ({"mcts": [1]}, "/scheme", None),
     ],
 )
 def test_invalid_schemes(scheme: Any, pointer: str, suggestion: str | None) -> None:
     err = only_error({"@fork": [{"@act": "`x`"}], "scheme": scheme})
     assert (err.pointer, err.code, err.suggestion) == (pointer, "bad_scheme", suggestion)
+
+
+@pytest.mark.parametrize(
+    ("scheme", "named"),
+    [({"depth": 0}, "depth"), ({"greedy": False}, "greedy"),
+     ({"mcts": {"iterations": 0, "depth": 2}}, "iterations"),
+     ({"mcts": {"iterations": 1, "depth": 2, "time_ms": -1}}, "time_ms"),
+     ({"mcts": {"iterations": 1, "depth": 2, "exploration": "a"}}, "exploration")],
+)
+def test_scheme_errors_name_the_bad_part(scheme: Any, named: str) -> None:
+    assert f'"{named}"' in only_error({"@fork": [], "scheme": scheme}).message
 
 
 def test_unknown_scheme_names_the_key() -> None:
@@ -397,7 +408,7 @@ def test_utility_rules() -> None:
     got = [(e.pointer, e.code) for e in validate(bad).errors]
     assert got == [
         ("/utility/0", "unknown_key"), ("/utility/0", "missing_key"),
-        ("/utility/1/points/1/0", "bad_points"),
+        ("/utility/1/points/1", "bad_points"),
         ("/utility/2/points", "bad_points"),
         ("/utility/3/points/0", "bad_points"),
         ("/utility/4", "mixed_rule"),
