@@ -196,7 +196,7 @@ def _checked(intents: object, threshold: object) -> float:
     return float(threshold)
 
 
-@lru_cache(maxsize=64)
+@lru_cache(maxsize=16)
 def _cached(frozen: str, threshold: float) -> ExampleClassifier:
     return ExampleClassifier(json.loads(frozen), threshold)
 
