@@ -120,9 +120,10 @@ class TurnWork:
             inp = oldest_pending(s, self.session_id, self.target)
             if inp is None:
                 # Processed meanwhile (by another server process): report it from the log.
+                status = row.status
                 self._close(s)
                 done, entries = events_of_input(self.db, self.session_id, self.target)
-                self.result = TurnResult(done.id, row.status, done.outcome or "done", entries)
+                self.result = TurnResult(done.id, status, done.outcome or "done", entries)
                 return True
             self._input = Arrived(inp.id, inp.text, inp.intent)
             if self.cache is None or self.cache.turns != row.turns:

@@ -15,11 +15,11 @@ from typing import Any
 import httpx
 import pytest
 from fastapi import FastAPI
+from srv_helpers import AUTH, TOKEN
+from srv_pg import PostgresServer, find_bin_dir
 
 from server.app import create_app
 from server.settings import Settings
-from srv_helpers import AUTH, TOKEN
-from srv_pg import PostgresServer, find_bin_dir
 
 BACKENDS = [b for b in os.environ.get("DMPL_TEST_BACKENDS", "sqlite,postgresql").split(",") if b]
 

@@ -11,6 +11,7 @@ import importlib.util
 import os
 import pwd
 import shutil
+import signal
 import socket
 import subprocess
 import tempfile
@@ -96,7 +97,7 @@ class PostgresServer:
 
     def stop(self) -> None:
         if self.proc is not None and self.proc.poll() is None:
-            self.proc.terminate()  # SIGTERM: "smart" shutdown; SIGINT would be "fast"
+            self.proc.send_signal(signal.SIGINT)  # "fast" shutdown: disconnects clients
             try:
                 self.proc.wait(10)
             except subprocess.TimeoutExpired:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import httpx
 import pytest
-
 from srv_helpers import make_policy
 from srv_policies import ECHO, ENDER
 
