@@ -42,7 +42,10 @@ class LearnedUtility:
         }
 
     def plot(self, path: str) -> None:
-        """Write a PNG of the violations curve (needs the optional matplotlib)."""
+        """Write a PNG: the violations curve (figure 5.3b) over the learned potentials (5.3a).
+
+        Needs the optional matplotlib.
+        """
         try:
             import matplotlib
 
@@ -52,20 +55,30 @@ class LearnedUtility:
             raise DmplError(
                 "plotting the violations needs matplotlib, an optional extra: pip install matplotlib"
             ) from exc
-        steps = [v["fluents"] for v in self.violations]
-        fractions = [100.0 * v["fraction"] for v in self.violations]
-        labels = ["(none)"] + [f"+ {name}" for name in self.pursuit_order]
-        fig, ax = plt.subplots(figsize=(max(4.0, 1.2 * len(steps)), 3.5))
+        cols = max(1, min(4, len(self.rules)))
+        rows = 1 + (len(self.rules) + cols - 1) // cols
+        fig = plt.figure(figsize=(max(6.0, 2.6 * cols), 3.2 + 2.2 * (rows - 1)))
         try:
-            ax.plot(steps, fractions, marker="o")
-            ax.set_xticks(steps, labels, rotation=30, ha="right")
-            ax.set_ylabel("violated pairs (%)")
-            ax.set_xlabel("fluents pursued")
-            ax.set_title(f"Ranking pursuit ({self.pairs} preference pairs)")
-            ax.set_ylim(bottom=0)
+            grid = fig.add_gridspec(rows, cols, height_ratios=[1.4] + [1.0] * (rows - 1))
+            self._plot_violations(fig.add_subplot(grid[0, :]))
+            for i, rule in enumerate(self.rules):
+                ax = fig.add_subplot(grid[1 + i // cols, i % cols])
+                xs, us = zip(*rule["points"], strict=True)
+                ax.plot(xs, us, marker=".")
+                ax.set_title(rule["fluent"], fontsize=9)
+                ax.tick_params(labelsize=7)
             fig.tight_layout()
             fig.savefig(path, format="png")
         except OSError as exc:
             raise DmplError(f"cannot write the plot to {path}: {exc}") from exc
         finally:
             plt.close(fig)
+
+    def _plot_violations(self, ax: Any) -> None:
+        steps = [v["fluents"] for v in self.violations]
+        ax.plot(steps, [100.0 * v["fraction"] for v in self.violations], marker="o")
+        labels = ["(none)"] + [f"+ {name}" for name in self.pursuit_order]
+        ax.set_xticks(steps, labels, rotation=20, ha="right", fontsize=8)
+        ax.set_ylabel("violated pairs (%)")
+        ax.set_title(f"Ranking pursuit ({self.pairs} preference pairs)")
+        ax.set_ylim(bottom=0)
