@@ -142,3 +142,43 @@ def test_what_the_validator_accepts_the_schema_and_the_compiler_accept(program: 
         with pytest.raises(ValidationError) as info:
             load_program(program)
         assert info.value.issues == report.errors
+
+
+RULES = st.one_of(
+    st.fixed_dictionaries({"reward": EXPR}, optional={"if": EXPR}),
+    st.fixed_dictionaries({"fluent": st.sampled_from(["x", "", "`x`"]),
+                           "points": st.lists(st.tuples(st.integers(-3, 3), st.floats(-2, 2))
+                                              .map(list), max_size=3)}),
+    st.dictionaries(st.sampled_from(["if", "reward", "fluent", "points", "x"]), EXPR,
+                    max_size=2),
+)
+
+
+def documents() -> st.SearchStrategy[Any]:
+    return st.fixed_dictionaries(
+        {"dmpl": st.sampled_from(["1.0", "1.0", "1.0", "2"]), "main": statements()},
+        optional={
+            "name": st.just("n") | SCALARS,
+            "fluents": st.dictionaries(st.sampled_from(["x", "y"]), EXPR, max_size=2),
+            "utility": st.lists(RULES, max_size=3),
+            "preferences": st.lists(st.fixed_dictionaries(
+                {"prefer": st.just({"x": 1}), "over": st.just({"x": 0}) | SCALARS}), max_size=2),
+            "intents": st.dictionaries(st.sampled_from(["yes", "no"]),
+                                       st.lists(st.just("yes") | SCALARS, max_size=2),
+                                       max_size=2),
+            "components": st.dictionaries(st.sampled_from(["C", "D", ""]), statements(),
+                                          max_size=2),
+        })
+
+
+@settings(max_examples=200, deadline=None)
+@given(documents())
+def test_documents_the_validator_accepts_the_schema_and_the_compiler_accept(
+        program: Any) -> None:
+    report = validate(program)
+    if report.valid:
+        assert accepts(program), program
+        load_program(program)
+    else:
+        with pytest.raises(ValidationError):
+            load_program(program)
