@@ -12,7 +12,8 @@ from dmpl_core._validation_names import (
     STATEMENT_KEYS,
     esc,
 )
-from dmpl_core._validation_walk import FLUENT, Walker, describe, json_repr
+from dmpl_core._validation_values import describe, json_repr
+from dmpl_core._validation_walk import FLUENT, Walker
 
 _REWARD_KEYS = ("if", "reward")
 _POINTS_KEYS = ("fluent", "points")

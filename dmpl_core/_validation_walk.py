@@ -17,16 +17,16 @@ from dmpl_core._validation_names import (
     EFFECTS,
     FLAGS,
     MAX_LEVEL,
-    MCTS_KEYS,
     META,
     MODIFIERS,
     PREDEFINED,
     REQUIRED_MODIFIER,
-    SCHEME_KEYS,
     STATEMENT_KEYS,
     esc,
     is_literal,
 )
+from dmpl_core._validation_scheme import check_scheme
+from dmpl_core._validation_values import describe
 from dmpl_core.errors import Issue
 
 # roles of a plain string, which decide how an unbound one is explained
@@ -64,22 +64,6 @@ class RootFacts:
 
 Use = tuple[str, str, "str | int", int]  # name, parent pointer, child token, role
 
-
-def describe(value: Any) -> str:
-    """A JSON type name for messages."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        return "a number"
-    if isinstance(value, str):
-        return "a string"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, dict):
-        return "an object"
-    return f"a Python {type(value).__name__}"
 
 
 class Walker:
@@ -385,7 +369,7 @@ class Walker:
     def _fork(self, s: dict[str, Any], ptr: str, level: int, in_def: bool) -> None:
         greedy = True
         if "scheme" in s:
-            greedy = self.scheme(s["scheme"], f"{ptr}/scheme")
+            greedy = check_scheme(self, s["scheme"], f"{ptr}/scheme")
         body = self._branches(s, "@fork", ptr, level, in_def)
         if body is not None and greedy:
             self._unreachable(body, f"{ptr}/@fork")
@@ -399,69 +383,6 @@ class Walker:
                               "picks that one first. Give it a condition or move it last.",
                               "unreachable_branch")
                 return
-
-    def scheme(self, sch: Any, ptr: str) -> bool:
-        """Check a fork scheme (§6.2); true when it is greedy."""
-        if type(sch) is not dict:
-            self.error(ptr, "\"scheme\" must be an object such as {\"greedy\": true} or "
-                       f"{{\"depth\": 3}}, not {describe(sch)}.", code="bad_scheme")
-            return False
-        keys = list(sch)
-        if len(keys) != 1:
-            what = "is empty" if not keys else "has several keys"
-            self.error(ptr, f"\"scheme\" {what}: give exactly one of greedy, depth, mcts, "
-                       "random, for example {\"depth\": 3}.", code="bad_scheme")
-            return False
-        key = keys[0]
-        val = sch[key]
-        if key not in SCHEME_KEYS:
-            hint = near_miss(str(key), SCHEME_KEYS, cutoff=0.5)
-            self.error(ptr, f'Unknown scheme "{key}".{did_you_mean(hint)} A scheme is one of '
-                       '{"greedy": true}, {"depth": d}, {"mcts": {"iterations": k, '
-                       '"depth": d}} or {"random": true}.', hint, code="bad_scheme")
-            return False
-        if key in ("greedy", "random"):
-            if val is not True:
-                self.error(ptr, f'Write {{"{key}": true}}; "{key}" only takes true, not '
-                           f"{json_repr(val)}.",
-                           code="bad_scheme")
-            return key == "greedy"
-        if key == "depth":
-            self._positive_int(val, ptr, 'The lookahead "depth"')
-            return False
-        self._mcts(val, ptr)
-        return False
-
-    def _mcts(self, val: Any, ptr: str) -> None:
-        # every scheme error points at the scheme itself: it is one value, read whole
-        if type(val) is not dict:
-            self.error(ptr, "\"mcts\" takes an object such as {\"iterations\": 200, "
-                       f"\"depth\": 4}}, not {describe(val)}.", code="bad_scheme")
-            return
-        for key in val:
-            if key not in MCTS_KEYS:
-                hint = near_miss(str(key), MCTS_KEYS, cutoff=0.5)
-                self.error(ptr, f'Unknown "mcts" setting "{key}".{did_you_mean(hint)} The '
-                           "settings are iterations, depth, time_ms and exploration.", hint,
-                           code="bad_scheme")
-        for key in ("iterations", "depth"):
-            if key not in val:
-                self.error(ptr, f'"mcts" needs "{key}" (a whole number of at least 1).',
-                           code="bad_scheme")
-            else:
-                self._positive_int(val[key], ptr, f'"mcts" "{key}"')
-        if "time_ms" in val and not (_is_number(val["time_ms"]) and val["time_ms"] > 0):
-            self.error(ptr, '"time_ms" must be a number of milliseconds above 0.',
-                       code="bad_scheme")
-        if "exploration" in val and not (_is_number(val["exploration"])
-                                         and val["exploration"] >= 0):
-            self.error(ptr, '"exploration" must be a number of at least 0.',
-                       code="bad_scheme")
-
-    def _positive_int(self, val: Any, ptr: str, what: str) -> None:
-        if type(val) is not int or val < 1:
-            self.error(ptr, f"{what} must be a whole number of at least 1, not "
-                       f"{json_repr(val)}.", code="bad_scheme")
 
     # ---- expressions -----------------------------------------------------------------
 
@@ -610,10 +531,6 @@ def _plain(e: str | int | float) -> str | int | float:
     return e
 
 
-def _is_number(v: Any) -> bool:
-    return type(v) is int or (type(v) is float and math.isfinite(v))
-
-
 def _is_false_literal(cond: Any) -> bool:
     if type(cond) is bool:
         return cond is False
@@ -635,18 +552,5 @@ def _always_eligible(branch: dict[str, Any]) -> bool:
     return cond is True
 
 
-def json_repr(val: Any) -> str:
-    """A short JSON-ish rendering of a value for messages."""
-    if val is None:
-        return "null"
-    if isinstance(val, bool):
-        return "true" if val else "false"
-    if isinstance(val, str):
-        return f'"{val}"' if len(val) <= 40 else "a string"
-    if isinstance(val, int | float):
-        return repr(val)
-    return describe(val)
-
-
 __all__ = ["COMPONENT", "FLUENT", "HEAD", "KEY", "NAME", "VALUE",
-           "RootFacts", "Use", "Walker", "describe", "json_repr"]
+           "RootFacts", "Use", "Walker"]
