@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from .errors import DmplError, DmplRuntimeError
-from .operators import BUILTINS, CONTEXTUAL, BuiltinOp, check_arity
+from .operators import BUILTINS, CONTEXTUAL, MAX_INT_BITS, BuiltinOp, check_arity
 from .values import truthy
 
 if TYPE_CHECKING:
@@ -158,6 +159,10 @@ def _compile_call(node: list[Any]) -> Compiled:
             if type(v) not in (list, str, dict) or len(v) <= _FOLD_LIMIT:
                 return _constant(v)
     fn = op.fn
+    if n == 2:
+        fast = _FAST_BINARY.get(op.name)
+        if fast is not None:
+            return Compiled(fast(fn, args[0].fn, args[1].fn))
     if n == 0:
         return Compiled(lambda m: fn(m, []))
     if n == 1:
@@ -173,17 +178,71 @@ def _compile_call(node: list[Any]) -> Compiled:
     return Compiled(lambda m: fn(m, [f(m) for f in fs]))
 
 
+_INT_LIMIT = 1 << MAX_INT_BITS
+
+
+def _fast_arith(py_op: Callable[[Any, Any], Any]) -> Callable[[Any, Expr, Expr], Expr]:
+    """Integer arithmetic without the general path; anything unusual falls back to it."""
+
+    def make(fn: Any, a0: Expr, a1: Expr) -> Expr:
+        def arith(m: Machine) -> Any:
+            x = a0(m)
+            y = a1(m)
+            if type(x) is int and type(y) is int:
+                r = py_op(x, y)
+                if -_INT_LIMIT < r < _INT_LIMIT:
+                    return r
+            return fn(m, [x, y])
+
+        return arith
+
+    return make
+
+
+def _fast_compare(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Expr, Expr], Expr]:
+    """Comparisons of two ints or two strings without the general path."""
+
+    def make(fn: Any, a0: Expr, a1: Expr) -> Expr:
+        def compare(m: Machine) -> Any:
+            x = a0(m)
+            y = a1(m)
+            t = type(x)
+            if (t is int or t is str) and type(y) is t:
+                return py_op(x, y)
+            return fn(m, [x, y])
+
+        return compare
+
+    return make
+
+
+_FAST_BINARY: dict[str, Callable[[Any, Expr, Expr], Expr]] = {
+    "+": _fast_arith(operator.add),
+    "-": _fast_arith(operator.sub),
+    "*": _fast_arith(operator.mul),
+    "==": _fast_compare(operator.eq),
+    "!=": _fast_compare(operator.ne),
+    "<": _fast_compare(operator.lt),
+    "<=": _fast_compare(operator.le),
+    ">": _fast_compare(operator.gt),
+    ">=": _fast_compare(operator.ge),
+}
+
+
 def _compile_dynamic_call(head: Any, args: list[Compiled]) -> Compiled:
+    head_fn: Expr
     if type(head) is str:
         name = head[1:-1] if is_literal(head) else head
 
-        def head_fn(m: Machine) -> Any:
+        def lookup(m: Machine) -> Any:
             try:
                 return m.env[name]
             except KeyError:
                 raise DmplRuntimeError(
                     "name_error", f"{name!r} is not an operator: nothing by that name is defined"
                 ) from None
+
+        head_fn = lookup
     else:
         head_fn = compile_expr(head).fn
     fs = [a.fn for a in args]

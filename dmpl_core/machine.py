@@ -8,15 +8,16 @@ recursion. Planning (§6) runs copies of the machine in simulation mode; see ``p
 
 from __future__ import annotations
 
+import itertools
 import math
 import sys
 import time
 from collections.abc import Callable
 from typing import Any
 
-from ._text import normalize_text
 from .errors import DmplRuntimeError
 from .limits import Limits
+from .nlu import normalize_text
 from .operators import BUILTINS, READ_ONLY_SYMBOLS, check_arity
 from .program import (
     ACT,
@@ -43,6 +44,7 @@ DO_C, FORK_C, RUN_C, AWAIT_C = 0, 1, 2, 3
 CURSOR_NAMES = ("do", "fork", "run", "await")
 UNKNOWN_INPUT: dict[str, Any] = {"text": None, "intent": None, "entities": {}}
 _MISSING = object()
+_RESERVED = frozenset(BUILTINS) | READ_ONLY_SYMBOLS
 NEG_INF = -math.inf
 
 
@@ -80,18 +82,18 @@ class _Pop:
 _HOP_OUT = object()  # a hop inside a @use sandbox: ends the sandbox's pass
 
 
-class Interrupted(Exception):  # noqa: N818 - a control signal, not an error
+class Interrupted(Exception):
     """``should_stop`` asked the turn to stop (barge-in, §5.5)."""
 
 
-class BudgetSpent(Exception):  # noqa: N818
+class BudgetSpent(Exception):
     """A per-input budget (§4.3) ran out: ``which`` names it."""
 
     def __init__(self, which: str) -> None:
         self.which = which
 
 
-class SimBudgetSpent(Exception):  # noqa: N818
+class SimBudgetSpent(Exception):
     """The shared simulation budget of one real decision ran out."""
 
 
@@ -147,6 +149,8 @@ class Machine:
         # simulation (§6.3)
         self.sim = False
         self.sim_budget: SimBudget | None = None
+        # Merge identical simulated situations (§6.3); off only to check it changes no choice.
+        self.transpositions = True
         self.sim_horizon = 0
         self.sim_passes = 0
         self.sim_best = NEG_INF
@@ -255,13 +259,14 @@ class Machine:
                     stop = self.should_stop
                     if stop is not None and stop():
                         raise Interrupted
-                    self.steps += 1
-                    hot = self.hot
-                    hot[s] = hot.get(s, 0) + 1
-                    if self.steps > max_steps:
+                    if self.steps >= max_steps:
                         raise BudgetSpent("max_steps")
-                    if not self.steps & 1023 and time.perf_counter() > self.deadline:
-                        raise BudgetSpent("max_ms")
+                    self.steps += 1
+                    if not self.steps & 7:  # sample: the hottest statement of a runaway turn
+                        hot = self.hot
+                        hot[s] = hot.get(s, 0) + 1
+                        if not self.steps & 1023 and time.perf_counter() > self.deadline:
+                            raise BudgetSpent("max_ms")
                 self.pending = None
                 self._exec(s, self.pending_skip)
                 continue
@@ -306,9 +311,9 @@ class Machine:
         if self.sim:
             self._sim_tick()
             return
-        self.steps += 1
-        if self.steps > self.limits.max_steps:
+        if self.steps >= self.limits.max_steps:
             raise BudgetSpent("max_steps")
+        self.steps += 1
         if not self.steps & 1023 and time.perf_counter() > self.deadline:
             raise BudgetSpent("max_ms")
 
@@ -378,10 +383,11 @@ class Machine:
             raise DmplRuntimeError("type_error", f"a variable name must be a string, got {describe(name)}")
         if name in BUILTINS or name in READ_ONLY_SYMBOLS:
             raise DmplRuntimeError("name_error", f"{name!r} is built in and cannot be set")
-        return name  # type: ignore[no-any-return]
+        return name
 
     def _bind(self, name: Any, value: Any) -> None:
-        name = self._check_name(name)
+        if type(name) is not str or name in _RESERVED:
+            name = self._check_name(name)
         env = self.vars
         old = env.get(name, _MISSING)
         if old is value or (old is not _MISSING and equal(old, value)):
@@ -415,7 +421,10 @@ class Machine:
             )
 
     def _set(self, s: Stmt) -> None:
-        self._assign(s, self._bind)
+        if s.set_name is not None:
+            self._bind(s.set_name, s.val(self))
+        else:
+            self._assign(s, self._bind)
 
     def _make_closure(self, s: Stmt) -> tuple[str, Closure]:
         sig = s.expr(self)
@@ -768,7 +777,7 @@ def _potential(points: list[tuple[float, float]], v: Any, pointer: str) -> float
         raise DmplRuntimeError("type_error", f"a fluent potential needs a number, got {describe(v)}", pointer)
     if x <= points[0][0]:
         return points[0][1]
-    for (x0, u0), (x1, u1) in zip(points, points[1:], strict=False):
+    for (x0, u0), (x1, u1) in itertools.pairwise(points):
         if x <= x1:
             return u0 + (u1 - u0) * (x - x0) / (x1 - x0) if x1 != x0 else u1
     return points[-1][1]
@@ -785,4 +794,4 @@ _EFFECTS: list[Callable[[Machine, Stmt], None]] = [
     Machine._do,
     Machine._fork,
 ]
-assert [ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK] == list(range(9))
+assert list(range(9)) == [ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK]

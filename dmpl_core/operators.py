@@ -6,7 +6,6 @@ import math
 from collections.abc import Callable
 from typing import Any, Protocol
 
-from ._text import normalize_text
 from .errors import DmplRuntimeError
 from .values import BuiltinOp, Closure, check_number, describe, equal, to_str, truthy
 
@@ -36,13 +35,13 @@ def _type_error(op: str, msg: str) -> DmplRuntimeError:
 def _num(op: str, v: Any) -> int | float:
     t = type(v)
     if t is int or t is float:
-        return v  # type: ignore[no-any-return]
+        return v
     raise _type_error(op, f"expected a number, got {describe(v)}")
 
 
 def _int(op: str, v: Any) -> int:
     if type(v) is int:
-        return v  # type: ignore[no-any-return]
+        return v
     if type(v) is float and v.is_integer():
         return int(v)
     raise _type_error(op, f"expected an integer, got {describe(v)}")
@@ -50,7 +49,7 @@ def _int(op: str, v: Any) -> int:
 
 def _list(op: str, v: Any) -> list[Any]:
     if type(v) is list:
-        return v  # type: ignore[no-any-return]
+        return v
     raise _type_error(op, f"expected a list, got {describe(v)}")
 
 
@@ -442,5 +441,4 @@ __all__ = [
     "BuiltinOp",
     "Closure",
     "check_arity",
-    "normalize_text",
 ]

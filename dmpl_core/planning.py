@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -64,7 +63,8 @@ def _num(x: float) -> float | str:
 
 def spawn(m: Machine, budget: SimBudget, horizon: int, depth: int, passes: int) -> Machine:
     """A simulation copy of ``m`` (§6.3): cheap, because values are never mutated in place."""
-    c = copy.copy(m)
+    c = Machine.__new__(Machine)
+    c.__dict__.update(m.__dict__)
     c.vars = dict(m.vars)
     c.env = c.vars
     c.frames = [f.copy() for f in m.frames]
@@ -219,14 +219,14 @@ def _decide_in_simulation(m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool
     """
     budget = m.sim_budget
     assert budget is not None
-    key = (s.sid, m.sim_horizon - m.sim_passes, _state_key(m))
-    entry = budget.memo.get(key)
+    key = (s.sid, m.sim_horizon - m.sim_passes, _state_key(m)) if m.transpositions else None
+    entry = budget.memo.get(key) if key is not None else None
     if entry is None:
         outcomes, children = _evaluate(m, s, cands, budget, m.sim_horizon, m.sim_passes)
         chosen = _choose(m, outcomes)
         child = None if chosen is None else children[outcomes.index(chosen)]
         entry = (child, m.sim_passes)
-        if not budget.spent:
+        if key is not None and not budget.spent:
             budget.memo[key] = entry
     child, start = entry
     if child is None:

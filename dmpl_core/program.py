@@ -39,6 +39,7 @@ class Stmt:
         "once",
         "pointer",
         "scheme",
+        "set_name",
         "sid",
         "source",
         "val",
@@ -64,6 +65,7 @@ class Stmt:
         self.depth = 1
         self.mcts: dict[str, Any] = {}
         self.component: str | None = None  # a literal @run/@use target
+        self.set_name: str | None = None  # a literal @set name: the common, fast case
 
     def __repr__(self) -> str:
         return f"<{KIND_NAMES.get(self.kind, '?')} at {self.pointer or '/'}>"
@@ -148,6 +150,8 @@ class Program:
             s.expr = compile_expr(value).fn
         elif s.kind == SET:
             s.expr = compile_expr(value).fn
+            if isinstance(value, str) and is_literal(value):
+                s.set_name = value[1:-1]
             s.val = compile_expr(src["val"]).fn
         elif s.kind == DEF:
             s.expr = compile_expr(value).fn

@@ -8,7 +8,6 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ._text import normalize_text
 from .errors import DmplError, DmplRuntimeError
 from .limits import Limits
 from .machine import (
@@ -25,6 +24,7 @@ from .machine import (
     Machine,
     SimBudgetSpent,
 )
+from .nlu import normalize_text
 from .operators import BUILTINS
 from .program import Program
 from .values import decode, encode, public_json
@@ -128,7 +128,7 @@ class Session(Machine):
     def classify(self, text: str) -> str | None:
         nlu = self._nlu if self._nlu is not None else self.program.classifier
         intent, _confidence = nlu.classify(text)
-        return intent  # type: ignore[no-any-return]
+        return intent
 
     # -- the turn ---------------------------------------------------------------------------
 
@@ -183,7 +183,7 @@ class Session(Machine):
     @property
     def variables(self) -> dict[str, Any]:
         """The current frame's variables, as JSON."""
-        return public_json(self.vars)  # type: ignore[no-any-return]
+        return public_json(self.vars)
 
     @property
     def path(self) -> list[str]:
@@ -201,7 +201,7 @@ class Session(Machine):
         if self.status == SUSPENDED and self.frames and self.frames[-1].stack:
             top = self.frames[-1].stack[-1]
             if top[0] == AWAIT_C:
-                return top[1].pointer  # type: ignore[no-any-return]
+                return top[1].pointer
         return None
 
     # -- persistence (§9.2) -----------------------------------------------------------------

@@ -75,8 +75,9 @@ def converse(program: Program, seed: int, inp: TextIO, out: TextIO, interactive:
     name = program.document.get("name") or "this policy"
     print(f"Chatting with {name}. /help lists the commands.", file=out)
     session = Session(program, seed=seed, limits=Limits())
-    last: Turn | None = session.start()
-    show_turn(last, out)
+    first = session.start()
+    show_turn(first, out)
+    last: Turn | None = first
     while True:
         if interactive:
             out.write("you> ")
@@ -101,19 +102,20 @@ def converse(program: Program, seed: int, inp: TextIO, out: TextIO, interactive:
             elif cmd == "/restart":
                 seed = int(arg) if arg.strip().lstrip("-").isdigit() else seed
                 session = Session(program, seed=seed, limits=Limits())
-                last = session.start()
-                show_turn(last, out)
+                first = session.start()
+                show_turn(first, out)
+                last = first
             elif cmd == "/intent" and arg.strip():
-                last = _send(session, out, intent=arg.strip())
+                last = _send(session, out, None, arg.strip())
             else:
                 print(f"  unknown command {cmd}; /help lists them", file=out)
             continue
-        last = _send(session, out, text=line)
+        last = _send(session, out, line, None)
 
 
-def _send(session: Session, out: TextIO, **kwargs: str) -> Turn | None:
+def _send(session: Session, out: TextIO, text: str | None, intent: str | None) -> Turn | None:
     try:
-        turn = session.input(**kwargs)
+        turn = session.input(text=text, intent=intent)
     except DmplError as e:
         print(f"  ! {e} — /restart to start over", file=out)
         return None
