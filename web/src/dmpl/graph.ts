@@ -32,7 +32,7 @@ export interface PolicyGraph {
   omitted: number;
 }
 
-export const MAX_NODES = 600;
+export const MAX_NODES = 400;
 const LABEL_CHARS = 34;
 
 function short(s: string): string {
@@ -66,7 +66,15 @@ export function buildGraph(doc: Json): PolicyGraph {
       if (ids.has(parent)) g.setEdge(parent, r.pointer);
     }
   }
-  layout(g);
+  // Siblings keep document order, left to right.
+  const constraints: { left: string; right: string }[] = [];
+  for (let i = 1; i < kept.length; i++) {
+    const cur = kept[i];
+    if (cur.parentList === null || cur.index === 0) continue;
+    const left = kept.slice(0, i).reverse().find((r) => r.parentList === cur.parentList && r.index === cur.index - 1);
+    if (left) constraints.push({ left: left.pointer, right: cur.pointer });
+  }
+  layout(g, { constraints });
   const nodes: GraphNode[] = kept.map((r) => {
     const n = g.node(r.pointer);
     const i = info.get(r.pointer)!;
