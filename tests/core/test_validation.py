@@ -804,3 +804,22 @@ def test_case_variant_suggestions_hold_in_large_programs() -> None:
     ws = warnings_of({"@do": [{"await": True, "@pop": 1}, *sets, *reads]})
     assert len(ws) == 300
     assert [w.suggestion for w in ws] == [f"Name-{i}" for i in range(300)]
+
+
+PYTHON_VALUES = st.recursive(
+    st.none() | st.floats() | st.binary(max_size=3) | st.complex_numbers()
+    | st.sampled_from(["`x`", "x", "@act", object(), Ellipsis, float("inf")]),
+    lambda kids: st.lists(kids, max_size=3) | st.tuples(kids, kids)
+    | st.frozensets(st.integers(), max_size=2)
+    | st.dictionaries(st.one_of(st.sampled_from(["@act", "@do", "val", "main", "dmpl"]),
+                                st.integers(), st.none()), kids, max_size=3),
+    max_leaves=15,
+)
+
+
+@settings(max_examples=200, deadline=None)
+@given(PYTHON_VALUES)
+def test_validate_never_raises_on_python_values(value: Any) -> None:
+    for program in (value, {"@act": value}, {"@do": [value]}, doc(value, fluents={"f": value})):
+        report = validate(program)
+        assert report.valid == (not report.errors)
