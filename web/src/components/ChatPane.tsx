@@ -237,7 +237,7 @@ export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: 
             )
           )}
           {tab === "trace" && (
-            <ol className="small" aria-label="Execution trace" style={{ paddingLeft: "1.2rem", margin: 0 }}>
+            <ol className="small" aria-label="Execution trace" style={{ paddingLeft: "1.9rem", margin: 0 }}>
               {items.filter((it) => it.kind !== "sys").map((it, i) => (
                 <li key={i}>
                   {it.kind === "user" ? <span className="muted">user: {it.text || it.intent}</span> : (

@@ -10,13 +10,14 @@ import { draftReducer, initDraft, isDirty } from "../state/draft";
 import { groupByStatement, locateIssues, type LocatedIssue } from "../state/issues";
 import { useValidation } from "../state/useValidation";
 import { ChatPane } from "./ChatPane";
-import { CodeView } from "./CodeView";
 import { DataPanels } from "./DataPanels";
 import { HistoryView } from "./HistoryView";
 import { Inspector } from "./Inspector";
 import { Outline } from "./Outline";
 
 const GraphView = lazy(() => import("./GraphView"));
+// CodeMirror is most of the bundle: load it when the code view is first opened.
+const CodeView = lazy(() => import("./CodeView").then((m) => ({ default: m.CodeView })));
 
 type View = "outline" | "code" | "graph" | "data" | "history";
 const VIEWS: [View, string][] = [
@@ -210,8 +211,10 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
               )
             )}
             {view === "code" && (
-              <CodeView text={draft.text} onText={(t) => dispatch({ type: "text", text: t })} issues={issues} syntaxError={draft.syntaxError}
-                selected={sel} onCursor={selectStatement} onApply={onApply} canApply={canApply} />
+              <Suspense fallback={<p className="muted" style={{ padding: "1rem" }}>Opening the code view…</p>}>
+                <CodeView text={draft.text} onText={(t) => dispatch({ type: "text", text: t })} issues={issues} syntaxError={draft.syntaxError}
+                  selected={sel} onCursor={selectStatement} onApply={onApply} canApply={canApply} />
+              </Suspense>
             )}
             {view === "graph" && (
               <Suspense fallback={<p className="muted" style={{ padding: "1rem" }}>Drawing…</p>}>
