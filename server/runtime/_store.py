@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import delete, select, update
+from sqlalchemy import delete, insert, select, update
 from sqlalchemy.orm import Session
 
 from server.db.engine import Database
@@ -28,19 +28,31 @@ def entry_json(e: EventRow) -> Entry:
     return out
 
 
-def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: int | None) -> None:
-    """Number ``entries`` after the row's last event and add them to the log."""
-    n = row.last_event
+def number_entries(
+    session_id: str, entries: list[Entry], last_event: int, input_id: int | None
+) -> list[dict[str, Any]]:
+    """Number ``entries`` after ``last_event``; the rows to insert into the log."""
+    rows: list[dict[str, Any]] = []
+    now = utcnow()
+    n = last_event
     for entry in entries:
         n += 1
         entry["id"] = n
         if input_id is not None:
             entry.setdefault("input_id", input_id)
-        data = {k: v for k, v in entry.items() if k not in ("id", "type")}
+        data = {k: v for k, v in entry.items() if k not in ("id", "type", "input_id")}
         seq = entry.get("seq") if entry["type"] == "act" else None
-        s.add(EventRow(session_id=row.id, id=n, input_id=input_id, type=entry["type"],
-                       seq=seq, data=data))
-    row.last_event = n
+        rows.append({"session_id": session_id, "id": n, "input_id": input_id,
+                     "type": entry["type"], "seq": seq, "data": data, "created_at": now})
+    return rows
+
+
+def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: int | None) -> None:
+    """Number ``entries`` after the row's last event and add them to the log."""
+    rows = number_entries(row.id, entries, row.last_event, input_id)
+    if rows:
+        s.execute(insert(EventRow), rows)
+        row.last_event = rows[-1]["id"]
 
 
 def insert_input(db: Database, session_id: str, text: str | None, intent: str | None) -> int:
@@ -51,20 +63,26 @@ def insert_input(db: Database, session_id: str, text: str | None, intent: str | 
             raise SessionGone(session_id)
         if status == "ended":
             raise SessionEnded(session_id)
-        row = InputRow(session_id=session_id, text=text, intent=intent, status="pending")
-        s.add(row)
-        s.flush()
-        return row.id
+        new_id = s.scalar(
+            insert(InputRow)
+            .values(session_id=session_id, text=text, intent=intent, status="pending",
+                    received_at=utcnow())
+            .returning(InputRow.id)
+        )
+        assert new_id is not None
+        return int(new_id)
 
 
-def oldest_pending(s: Session, session_id: str, upto: int) -> InputRow | None:
-    return s.scalars(
-        select(InputRow)
+def oldest_pending(s: Session, session_id: str, upto: int) -> tuple[int, str | None, str | None] | None:
+    """``(id, text, intent)`` of the session's oldest unprocessed input up to ``upto``."""
+    row = s.execute(
+        select(InputRow.id, InputRow.text, InputRow.intent)
         .where(InputRow.session_id == session_id, InputRow.status == "pending",
                InputRow.id <= upto)
         .order_by(InputRow.id)
         .limit(1)
     ).first()
+    return None if row is None else (int(row[0]), row[1], row[2])
 
 
 def pending_seqs(s: Session, session_id: str, settled: int) -> list[int]:
@@ -91,13 +109,14 @@ def events_of_input(db: Database, session_id: str, input_id: int) -> tuple[Input
         return inp, [entry_json(e) for e in rows]
 
 
-def mark_done(inp: InputRow, outcome: str, entries: list[Entry]) -> None:
-    inp.status = "done"
-    inp.outcome = outcome
-    inp.done_at = utcnow()
-    if entries:
-        inp.first_event = entries[0]["id"]
-        inp.last_event = entries[-1]["id"]
+def mark_done(s: Session, input_id: int, outcome: str, entries: list[Entry]) -> None:
+    s.execute(
+        update(InputRow)
+        .where(InputRow.id == input_id)
+        .values(status="done", outcome=outcome, done_at=utcnow(),
+                first_event=entries[0]["id"] if entries else None,
+                last_event=entries[-1]["id"] if entries else None)
+    )
 
 
 def pending_sessions(db: Database) -> dict[str, list[int]]:

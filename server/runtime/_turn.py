@@ -14,20 +14,20 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import insert, select, update
 from sqlalchemy.orm import Session
 
 import dmpl_core
 from dmpl_core.errors import DmplError
 from server._core import ProgramCache
 from server.db.engine import Database
-from server.db.models import InputRow, PolicyVersion, SessionRow, utcnow
+from server.db.models import EventRow, PolicyVersion, SessionRow, utcnow
 from server.runtime._store import (
     Entry,
     SessionGone,
-    append_entries,
     events_of_input,
     mark_done,
+    number_entries,
     oldest_pending,
     pending_seqs,
 )
@@ -73,15 +73,19 @@ def core_error(exc: DmplError) -> Entry:
     }
 
 
-def load_program(s: Session, programs: ProgramCache, row: SessionRow) -> Any:
-    version = s.scalars(
-        select(PolicyVersion).where(
-            PolicyVersion.policy_id == row.policy_id, PolicyVersion.number == row.version
+def load_program(s: Session, programs: ProgramCache, policy_id: int, version: int) -> Any:
+    found = s.execute(
+        select(PolicyVersion.content_hash, PolicyVersion.document).where(
+            PolicyVersion.policy_id == policy_id, PolicyVersion.number == version
         )
     ).first()
-    if version is None:
-        raise SessionGone(row.id)
-    return programs.get(version.content_hash, version.document)
+    if found is None:
+        raise SessionGone(f"policy {policy_id} version {version}")
+    return programs.get(found[0], found[1])
+
+
+_ROW = (SessionRow.status, SessionRow.turns, SessionRow.settled_seq, SessionRow.last_act_seq,
+        SessionRow.policy_id, SessionRow.version)
 
 
 @dataclass
@@ -110,42 +114,42 @@ class TurnWork:
         """Lock and load; ``True`` when the result is already known (nothing to run)."""
         s = self.db.write() if self.db.postgres else self.db.read()
         try:
-            query = select(SessionRow).where(SessionRow.id == self.session_id)
+            query = select(*_ROW).where(SessionRow.id == self.session_id)
             if self.db.postgres:
                 s.begin()
                 query = query.with_for_update(key_share=True)
-            row = s.scalars(query).first()
+            row = s.execute(query).first()
             if row is None:
                 raise SessionGone(self.session_id)
+            status, turns, settled, last_act, policy_id, version = row
             inp = oldest_pending(s, self.session_id, self.target)
             if inp is None:
                 # Processed meanwhile (by another server process): report it from the log.
-                status = row.status
                 self._close(s)
                 done, entries = events_of_input(self.db, self.session_id, self.target)
                 self.result = TurnResult(done.id, status, done.outcome or "done", entries)
                 return True
-            self._input = Arrived(inp.id, inp.text, inp.intent)
-            if self.cache is None or self.cache.turns != row.turns:
-                program = load_program(s, self.programs, row)
-                self.cache = Loaded(dmpl_core.Session.from_state(program, row.state), row.turns)
-            if inp.id in self.recovered:
+            self._input = Arrived(*inp)
+            if self.cache is None or self.cache.turns != turns:
+                program = load_program(s, self.programs, policy_id, version)
+                state = s.scalar(select(SessionRow.state).where(SessionRow.id == self.session_id))
+                self.cache = Loaded(dmpl_core.Session.from_state(program, state or {}), turns)
+            if self._input.id in self.recovered:
                 self._entries.append({
                     "type": "recovered",
-                    "input_id": inp.id,
+                    "input_id": self._input.id,
                     "message": "the server stopped before this input's turn completed; "
                     "it was run again from the last completed turn",
                 })
-            self._entries.append(
-                {"type": "input", "input_id": inp.id, "text": inp.text, "intent": inp.intent}
-            )
-            if row.status == "ended":
+            self._entries.append({"type": "input", "input_id": self._input.id,
+                                  "text": self._input.text, "intent": self._input.intent})
+            if status == "ended":
                 self._entries.append({"type": "error", "code": "session_ended", "pointer": None,
                                       "message": "the session has ended; input ignored"})
                 self._turn_status = "ended"
                 self._rejected = True
-            else:
-                self._cancelled = pending_seqs(s, self.session_id, row.settled_seq)
+            elif last_act > settled:
+                self._cancelled = pending_seqs(s, self.session_id, settled)
         except BaseException:
             self._close(s)
             raise
@@ -154,6 +158,18 @@ class TurnWork:
         else:
             self._close(s)
         return False
+
+    def step(self, stop: Callable[[], bool]) -> TurnResult | None:
+        """Begin (first call), run one slice, and commit when the turn finished.
+
+        One call is one hop to a worker thread; ``None`` means the turn is still
+        running (stopped by ``stop`` or at the end of its slice).
+        """
+        if self._input is None and self.begin():
+            return self.result
+        if self.run_slice(stop) == "running":
+            return None
+        return self.commit("done")
 
     # -- step 2 -------------------------------------------------------------
     def run_slice(self, stop: Callable[[], bool]) -> str:
@@ -198,30 +214,34 @@ class TurnWork:
         try:
             if self._s is None:
                 s.begin()
-            row = s.get(SessionRow, self.session_id, populate_existing=True)
+            row = s.execute(
+                select(SessionRow.last_event, SessionRow.ack_mode, SessionRow.last_act_seq,
+                       SessionRow.settled_seq, SessionRow.status)
+                .where(SessionRow.id == self.session_id)
+            ).first()
             if row is None:
                 raise SessionGone(self.session_id)
-            append_entries(s, row, entries, self._input.id)
+            last_event, ack_mode, last_act, settled, status = row
+            rows = number_entries(self.session_id, entries, last_event, self._input.id)
+            s.execute(insert(EventRow), rows)
             cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
             acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
+            values: dict[str, Any] = {"last_event": rows[-1]["id"], "updated_at": utcnow()}
+            turns = self.cache.turns
             if outcome != "rejected":
                 session = self.cache.session
-                row.state = session.to_state()
-                row.status = str(session.status)
-                row.turns += 1
-            if acts:
-                row.last_act_seq = max(row.last_act_seq, *acts)
-            if cancelled:
-                row.settled_seq = max(row.settled_seq, *cancelled)
-            if not row.ack_mode and row.status != "running":
-                row.settled_seq = max(row.settled_seq, row.last_act_seq)
-            row.updated_at = utcnow()
-            inp = s.get(InputRow, self._input.id)
-            assert inp is not None
-            mark_done(inp, outcome, entries)
+                status = str(session.status)
+                turns += 1
+                values.update(state=session.to_state(), status=status, turns=turns)
+            last_act = max(last_act, *acts) if acts else last_act
+            settled = max(settled, *cancelled) if cancelled else settled
+            if not ack_mode and status != "running":
+                settled = max(settled, last_act)
+            values.update(last_act_seq=last_act, settled_seq=settled)
+            s.execute(update(SessionRow).where(SessionRow.id == self.session_id).values(**values))
+            mark_done(s, self._input.id, outcome, entries)
             s.commit()
-            self.cache.turns = row.turns
-            status = row.status
+            self.cache.turns = turns
         except BaseException:
             self.cache = None  # memory may be ahead of the database now
             s.rollback()

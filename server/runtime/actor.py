@@ -119,16 +119,13 @@ class Actor:
         self.busy = True
         self.new_input.clear()
         try:
-            if await call(work.begin):
-                assert work.result is not None
-                return work.result
             while True:
-                status = await call(work.run_slice, self.new_input.is_set)
-                if status != "running":
-                    return await call(work.commit, "done")
+                result = await call(work.step, self.new_input.is_set)
+                if result is not None:
+                    return result
                 if self._input_waiting() or self.closed:
                     return await call(work.commit, "interrupted")
-                self.new_input.clear()  # a spurious stop: carry on in the next slice
+                self.new_input.clear()  # only the slice ended: carry on in the next one
         except BaseException:
             await asyncio.shield(call(work.abort))
             raise
