@@ -104,3 +104,24 @@ async def test_patch_public_flag(client: httpx.AsyncClient) -> None:
     pid = await make_policy(client, ECHO)
     r = await client.patch(f"/api/policies/{pid}", json={"public": True})
     assert r.status_code == 200 and r.json()["public"] is True
+
+
+async def test_streamed_body_over_the_limit_is_413(running: object) -> None:
+    async with running(max_body_bytes=1000) as (_app, c):  # type: ignore[operator]
+        async def chunks():  # type: ignore[no-untyped-def]
+            for _ in range(20):
+                yield b"x" * 100
+
+        r = await c.post("/api/validate", content=chunks(),
+                         headers={"content-type": "application/json"})
+        assert r.status_code == 413
+
+
+async def test_cors_origins(running: object) -> None:
+    async with running(cors_origins=["http://studio.example"]) as (_app, c):  # type: ignore[operator]
+        r = await c.options("/api/policies", headers={
+            "Origin": "http://studio.example", "Access-Control-Request-Method": "GET"})
+        assert r.headers["access-control-allow-origin"] == "http://studio.example"
+        r = await c.options("/api/policies", headers={
+            "Origin": "http://evil.example", "Access-Control-Request-Method": "GET"})
+        assert "access-control-allow-origin" not in r.headers
