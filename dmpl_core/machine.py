@@ -151,6 +151,7 @@ class Machine:
         self.sim_budget: SimBudget | None = None
         # Merge identical simulated situations (§6.3); off only to check it changes no choice.
         self.transpositions = True
+        self.sim_policy: Any = None  # MCTS: who chooses at planning forks inside a rollout
         self.sim_horizon = 0
         self.sim_passes = 0
         self.sim_best = NEG_INF

@@ -17,7 +17,7 @@ from .machine import (
     Machine,
     SimBudget,
 )
-from .program import GREEDY, RANDOM, Stmt
+from .program import GREEDY, MCTS, RANDOM, Stmt
 from .values import freeze
 
 HANDLED = -1  # a nested decision already settled the simulated path
@@ -167,10 +167,18 @@ def decide(m: Machine, s: Stmt) -> int | None:
     if not cands:
         return None
     if m.sim:
+        if m.sim_policy is not None:
+            return int(m.sim_policy.choose(m, s, cands))
         return _decide_in_simulation(m, s, cands)
     budget = SimBudget(m.limits.max_sim_steps)
     once_marked = s.once and s.ident in m.once
     try:
+        if s.scheme == MCTS:
+            from .mcts import decide_mcts
+
+            chosen, outcomes, budget = decide_mcts(m, s, cands)
+            m.trace.append(_plan_trace(m, s, "choose", outcomes, chosen, budget, None))
+            return None if chosen is None else chosen.index
         outcomes, _ = _evaluate(m, s, cands, budget, s.depth, 0)
     except Interrupted:
         # Barge-in while planning: the fork has not run; it is where the session now stands.

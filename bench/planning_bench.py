@@ -1,0 +1,83 @@
+"""Planning numbers (issue 3): lookahead per decision, LCM, MCTS, the transposition table."""
+
+from __future__ import annotations
+
+import copy
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _util import fmt_ms, median_seconds
+
+from dmpl_core import Limits, Session, load_program
+
+CASES = Path(__file__).resolve().parent.parent / "tests" / "core" / "conformance"
+
+
+def case(name: str) -> Any:
+    return json.loads((CASES / f"{name}.json").read_text())["program"]
+
+
+def per_decision(doc: Any, inputs: list[str]) -> float:
+    """Median time of one real planning decision over a replayed conversation."""
+    program = load_program(doc)
+    times = []
+    for _ in range(30):
+        s = Session(program)
+        turns = [lambda: s.start()] + [lambda t=t: s.input(text=t) for t in inputs]
+        for run in turns:
+            t0 = time.perf_counter()
+            turn = run()
+            dt = time.perf_counter() - t0
+            decisions = sum(1 for t in turn.trace if t["type"] == "plan")
+            if decisions:
+                times.append(dt / decisions)
+    times.sort()
+    return times[len(times) // 2]
+
+
+def main() -> None:
+    cake = case("utility-cake-vendor")
+    cake3 = copy.deepcopy(cake)
+    cake3["main"]["scheme"] = {"depth": 3}
+    print(f"cake vendor, lookahead depth 3: {fmt_ms(per_decision(cake3, ['sponge', 'chocolate']))} per decision"
+          " (target < 5 ms)")
+
+    lcm = load_program(case("utility-lcm"))
+
+    def solve(merge: bool) -> None:
+        s = Session(lcm)
+        s.transpositions = merge
+        s.start()
+        assert s.result == 24
+
+    merged = median_seconds(lambda: solve(True), repeat=5, warmup=1)
+    plain = median_seconds(lambda: solve(False), repeat=3, warmup=0)
+    print(f"LCM, depth-6 lookahead: {fmt_ms(merged)} (target < 500 ms); plain lookahead {fmt_ms(plain)}; "
+          f"transposition table speedup x{plain / merged:.1f}")
+
+    wide = {"dmpl": "1.0", "fluents": {"score": 0}, "utility": [{"reward": "score"}],
+            "main": {"scheme": {"mcts": {"iterations": 1000, "depth": 4, "time_ms": 60000}},
+                     "@fork": [{"@set": "`score`", "val": ["+", "score", k]} for k in range(10)]}}
+    program = load_program(wide)
+
+    def one_decision() -> None:
+        s = Session(program, limits=Limits(max_steps=10**6))
+        s.start(should_stop=lambda: s.variables.get("score", 0) > 0)
+
+    print(f"MCTS, 1000 iterations on a 10-branch program: {fmt_ms(median_seconds(one_decision, repeat=5))}"
+          " per decision (target < 200 ms)")
+    lcm_mcts = copy.deepcopy(case("utility-lcm"))
+    lcm_mcts["main"]["scheme"] = {"mcts": {"iterations": 2000, "depth": 6, "time_ms": 60000}}
+    p = load_program(lcm_mcts)
+    t0 = time.perf_counter()
+    s = Session(p, seed=0)
+    s.start()
+    print(f"LCM with MCTS (2000 iterations, seed 0): c = {s.result} in {fmt_ms(time.perf_counter() - t0)}")
+
+
+if __name__ == "__main__":
+    main()
