@@ -18,7 +18,6 @@ interface Props {
   policyId: number | string;
   version: number;
   dirty: boolean;
-  doc: Json;
   intents: string[];
   onJump: (pointer: string) => void;
   onPath: (path: ReadonlySet<string>) => void;

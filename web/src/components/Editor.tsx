@@ -4,9 +4,9 @@ import { useApi } from "../api/context";
 import type { Json, PolicyDetail } from "../api/types";
 import { canRemove, duplicate, insertAfter, insertInside, moveBefore, moveBy, remove, type EditResult } from "../dmpl/edits";
 import { getAt, setAt } from "../dmpl/pointer";
-import { isObject, isPolicyDocument, newStatement, outlineRows, type Effect } from "../dmpl/statements";
+import { hideCollapsed, isObject, isPolicyDocument, newStatement, outlineRows, type Effect } from "../dmpl/statements";
 import { applySuggestion } from "../dmpl/suggest";
-import { draftReducer, initDraft, isDirty } from "../state/draft";
+import { draftReducer, draftText, initDraft, isDirty } from "../state/draft";
 import { groupByStatement, locateIssues, type LocatedIssue } from "../state/issues";
 import { useValidation } from "../state/useValidation";
 import { ChatPane } from "./ChatPane";
@@ -59,9 +59,12 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   }, [load]);
 
   const doc = draft.history.present;
-  const rows = useMemo(() => (policy ? outlineRows(doc, collapsed) : []), [doc, collapsed, policy]);
-  const statementSet = useMemo(() => new Set(policy ? outlineRows(doc).map((r) => r.pointer) : []), [doc, policy]);
-  const validation = useValidation(api, doc, draft.text.length, policy !== null && draft.syntaxError === null);
+  const allRows = useMemo(() => (policy ? outlineRows(doc) : []), [doc, policy]);
+  const rows = useMemo(() => hideCollapsed(allRows, collapsed), [allRows, collapsed]);
+  const statementSet = useMemo(() => new Set(allRows.map((r) => r.pointer)), [allRows]);
+  const sizeHint = useMemo(() => (policy ? JSON.stringify(policy.document).length : 0), [policy]);
+  const codeText = useMemo(() => (view === "code" ? draftText(draft) : ""), [view, draft]);
+  const validation = useValidation(api, doc, sizeHint, policy !== null && draft.syntaxError === null);
   const issues = useMemo<LocatedIssue[]>(() => {
     const r = validation.report;
     return r ? locateIssues(r.errors, r.warnings, statementSet) : [];
@@ -212,7 +215,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
             )}
             {view === "code" && (
               <Suspense fallback={<p className="muted" style={{ padding: "1rem" }}>Opening the code view…</p>}>
-                <CodeView text={draft.text} onText={(t) => dispatch({ type: "text", text: t })} issues={issues} syntaxError={draft.syntaxError}
+                <CodeView text={codeText} onText={(t) => dispatch({ type: "text", text: t })} issues={issues} syntaxError={draft.syntaxError}
                   selected={sel} onCursor={selectStatement} onApply={onApply} canApply={canApply} />
               </Suspense>
             )}
@@ -269,7 +272,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
               )}
             </div>
             <div hidden={side !== "chat"} style={{ height: "100%" }}>
-              <ChatPane policyId={policy.id} version={policy.version} dirty={dirty} doc={doc} intents={intents} onJump={jumpTo} onPath={setPath} />
+              <ChatPane policyId={policy.id} version={policy.version} dirty={dirty} intents={intents} onJump={jumpTo} onPath={setPath} />
             </div>
           </div>
         </aside>

@@ -47,3 +47,22 @@ describe("outline edits", () => {
     expect(moveBefore(doc(), "/main/@do/2", "/main/@do/2/@fork/0")).toBeNull();
   });
 });
+
+import { hideCollapsed, outlineRows } from "./statements";
+
+describe("outline rows", () => {
+  it("lists statements in reading order with depth and parent list", () => {
+    const rows = outlineRows(doc());
+    expect(rows.map((r) => r.pointer)).toEqual([
+      "/main", "/main/@do/0", "/main/@do/1", "/main/@do/2", "/main/@do/2/@fork/0", "/main/@do/2/@fork/1", "/components/Q",
+    ]);
+    expect(rows[4]).toMatchObject({ depth: 2, parentList: "/main/@do/2/@fork", index: 0, inFork: true, effect: "@act" });
+    expect(rows[6]).toMatchObject({ depth: 0, root: "Q" });
+  });
+  it("hides the children of collapsed statements, the same way whether collapsing while walking or after", () => {
+    const collapsed = new Set(["/main/@do/2"]);
+    const hidden = hideCollapsed(outlineRows(doc()), collapsed);
+    expect(hidden.map((r) => r.pointer)).toEqual(["/main", "/main/@do/0", "/main/@do/1", "/main/@do/2", "/components/Q"]);
+    expect(outlineRows(doc(), collapsed)).toEqual(hidden);
+  });
+});

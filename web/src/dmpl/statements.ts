@@ -71,16 +71,44 @@ export interface OutlineRow {
 /** The document's statements in reading order, skipping the children of collapsed statements. */
 export function outlineRows(doc: Json, collapsed: ReadonlySet<string> = new Set()): OutlineRow[] {
   const rows: OutlineRow[] = [];
-  const visit = (pointer: string, depth: number, root: string, parentList: string | null, index: number, inFork: boolean): void => {
-    const stmt = getAt(doc, pointer);
-    const { list, items } = childLists(stmt, pointer);
-    rows.push({ pointer, depth, root, parentList, index, effect: effectOf(stmt), hasChildren: items.length > 0, inFork });
-    if (collapsed.has(pointer)) return;
-    const forkChildren = effectOf(stmt) === "@fork";
-    items.forEach((p, i) => visit(p, depth + 1, root, list, i, forkChildren));
+  // Walks the values directly (no pointer look-ups): this runs on every edit of a large policy.
+  const visit = (stmt: Json | undefined, pointer: string, depth: number, root: string, parentList: string | null, index: number, inFork: boolean): void => {
+    const effect = effectOf(stmt);
+    let list: string | null = null;
+    let items: Json[] = [];
+    let body = false;
+    if (effect === "@do" || effect === "@fork") {
+      const arr = (stmt as JsonObject)[effect];
+      if (Array.isArray(arr)) {
+        list = pointer + "/" + effect;
+        items = arr;
+      }
+    } else if (effect === "@def" && isObject((stmt as JsonObject).val)) {
+      body = true;
+    }
+    const hasChildren = items.length > 0 || body;
+    rows.push({ pointer, depth, root, parentList, index, effect, hasChildren, inFork });
+    if (!hasChildren || collapsed.has(pointer)) return;
+    if (body) visit((stmt as JsonObject).val, pointer + "/val", depth + 1, root, null, 0, false);
+    const forkChildren = effect === "@fork";
+    for (let i = 0; i < items.length; i++) visit(items[i], list + "/" + i, depth + 1, root, list, i, forkChildren);
   };
-  for (const r of rootsOf(doc)) visit(r.pointer, 0, r.label, null, 0, false);
+  for (const r of rootsOf(doc)) visit(getAt(doc, r.pointer), r.pointer, 0, r.label, null, 0, false);
   return rows;
+}
+
+/** The rows left when the children of `collapsed` statements are hidden (children follow their parent). */
+export function hideCollapsed(rows: OutlineRow[], collapsed: ReadonlySet<string>): OutlineRow[] {
+  if (collapsed.size === 0) return rows;
+  const out: OutlineRow[] = [];
+  let hiding: string | null = null;
+  for (const r of rows) {
+    if (hiding !== null && r.pointer.startsWith(hiding)) continue;
+    hiding = null;
+    out.push(r);
+    if (r.hasChildren && collapsed.has(r.pointer)) hiding = r.pointer + "/";
+  }
+  return out;
 }
 
 /** Starting statements for each kind, as a writer adds them. */

@@ -5,8 +5,11 @@ import { jsonSyntaxError } from "../dmpl/textpos";
 
 export interface Draft {
   history: History<Json>;
-  /** The code view's text; it parses to `history.present` unless `syntaxError` is set. */
-  text: string;
+  /**
+   * The code view's text as typed; null means "the present document, pretty-printed", made only
+   * when the code view asks (printing a 1 MB policy on every outline keystroke would stall typing).
+   */
+  text: string | null;
   syntaxError: { message: string; line: number; column: number; offset: number } | null;
   /** The last saved document, to tell whether there are unsaved changes. */
   saved: Json;
@@ -30,7 +33,7 @@ export function stringify(doc: Json): string {
 }
 
 export function initDraft(doc: Json): Draft {
-  return { history: initHistory(doc), text: stringify(doc), syntaxError: null, saved: doc, lastField: null, lastAt: 0 };
+  return { history: initHistory(doc), text: null, syntaxError: null, saved: doc, lastField: null, lastAt: 0 };
 }
 
 function merges(d: Draft, field: string | undefined, at: number): boolean {
@@ -42,7 +45,7 @@ export function draftReducer(d: Draft, a: DraftAction): Draft {
     case "edit": {
       const at = a.at ?? Date.now();
       const history = push(d.history, a.doc, merges(d, a.field, at));
-      return { ...d, history, text: stringify(a.doc), syntaxError: null, lastField: a.field ?? null, lastAt: at };
+      return { ...d, history, text: null, syntaxError: null, lastField: a.field ?? null, lastAt: at };
     }
     case "text": {
       const at = a.at ?? Date.now();
@@ -56,13 +59,18 @@ export function draftReducer(d: Draft, a: DraftAction): Draft {
     case "redo": {
       const history = a.type === "undo" ? undo(d.history) : redo(d.history);
       if (history === d.history && !d.syntaxError) return d;
-      return { ...d, history, text: stringify(history.present), syntaxError: null, lastField: null };
+      return { ...d, history, text: null, syntaxError: null, lastField: null };
     }
     case "saved":
       return { ...d, saved: a.doc };
     case "load":
       return initDraft(a.doc);
   }
+}
+
+/** The code view's text. */
+export function draftText(d: Draft): string {
+  return d.text ?? stringify(d.history.present);
 }
 
 export function isDirty(d: Draft): boolean {
