@@ -27,10 +27,9 @@ def per_decision(doc: Any, inputs: list[str]) -> float:
     times = []
     for _ in range(30):
         s = Session(program)
-        turns = [lambda: s.start()] + [lambda t=t: s.input(text=t) for t in inputs]
-        for run in turns:
+        for text in [None, *inputs]:
             t0 = time.perf_counter()
-            turn = run()
+            turn = s.start() if text is None else s.input(text=text)
             dt = time.perf_counter() - t0
             decisions = sum(1 for t in turn.trace if t["type"] == "plan")
             if decisions:
