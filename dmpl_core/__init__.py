@@ -13,6 +13,7 @@ from .limits import Limits
 from .nlu import ExampleClassifier, Nlu, normalize_text
 from .program import Program, load_program
 from .session import Session, SessionEnded, Turn
+from .utility import utility_of
 from .validation import ValidationReport, parse_json_text, validate
 
 __all__ = [
@@ -34,5 +35,6 @@ __all__ = [
     "load_program",
     "normalize_text",
     "parse_json_text",
+    "utility_of",
     "validate",
 ]

@@ -23,6 +23,7 @@ PUBLIC = [
     "load_program",
     "normalize_text",
     "parse_json_text",
+    "utility_of",
     "validate",
 ]
 
