@@ -107,9 +107,29 @@ class Program:
         self.utility = [
             UtilityRule(f"/utility/{i}", r) for i, r in enumerate(document.get("utility") or [])
         ]
+        self.learned: Any = None
+        if document.get("preferences"):
+            self._learn_from_preferences(document["preferences"])
         self.has_utility = bool(self.utility)
         self.uses_random = self._uses_random(document)
         self._classifier: Any = None
+
+    def _learn_from_preferences(self, preferences: list[Any]) -> None:
+        """§6.1/§6.4: the learned utility adds to the written rules (on top of them, so rules
+        that already order the preferences leave nothing to learn)."""
+        from .learning import learn_utility
+        from .utility import utility_of
+
+        explicit = bool(self.utility)
+        self.has_utility = explicit
+
+        def base(situation: Any) -> float:
+            return (utility_of(self, situation) or 0.0) if explicit else 0.0
+
+        self.learned = learn_utility(preferences, base_utility=base if explicit else None, seed=0)
+        self.utility = self.utility + [
+            UtilityRule("/preferences", rule) for rule in self.learned.rules
+        ]
 
     @staticmethod
     def _uses_random(doc: Any) -> bool:

@@ -109,3 +109,20 @@ def test_transposition_table_changes_no_choice_on_lcm_and_gcd() -> None:
 def test_utility_of_a_loaded_program() -> None:
     program = load_program(case_program("utility-gcd"))
     assert program.has_utility and len(program.utility) == 3
+
+
+def test_preferences_are_learned_into_utility_at_load() -> None:
+    doc = {"dmpl": "1.0", "fluents": {"known_type": False, "known_flavor": False},
+           "preferences": [
+               {"prefer": {"known_type": True}, "over": {"known_type": False}},
+               {"prefer": {"known_type": True, "known_flavor": True},
+                "over": {"known_type": True, "known_flavor": False}}],
+           "main": {"scheme": {"depth": 1}, "@fork": [
+               {"@act": "`small talk`"},
+               {"if": ["!", "known_type"], "@do": [{"@act": "`type?`"}, {"@set": "`known_type`", "val": True}]},
+               {"if": ["&&", "known_type", ["!", "known_flavor"]],
+                "@do": [{"@act": "`flavor?`"}, {"@set": "`known_flavor`", "val": True}]}]}}
+    program = load_program(doc)
+    assert program.has_utility
+    assert {r["fluent"] for r in program.learned.rules} == {"known_type", "known_flavor"}
+    assert session(doc).start().acts == ["type?", "flavor?"]
