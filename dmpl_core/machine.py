@@ -330,6 +330,10 @@ class Machine:
             self.frames[-1].stack.append([AWAIT_C, s])
             self.status = SUSPENDED
             return
+        self._fire(s)
+
+    def _fire(self, s: Stmt) -> None:
+        """§3.2 (4): mark ``once``, then run the effect."""
         if s.once:
             self.once.add(s.ident)
             self.frames[-1].progress = True
@@ -359,10 +363,7 @@ class Machine:
             stack.append(cur)
             self.status = SUSPENDED
             return
-        if s.once:
-            self.once.add(s.ident)
-            self.frames[-1].progress = True
-        _EFFECTS[s.kind](self, s)
+        self._fire(s)
 
     def _act(self, s: Stmt) -> None:
         payload = s.expr(self)

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
-from dmpl_core.errors import DmplError
+from dmpl_core.errors import DmplError, TextSyntaxError, TranscriptError, ValidationError
 from dmpl_core.validation import parse_json_text
 
 
@@ -23,3 +23,20 @@ def read_document(path: str) -> Any:
 
         return compile_text(text, source=path)
     return parse_json_text(text, source=path)
+
+
+def report(exc: DmplError, path: str, out: TextIO) -> int:
+    """Print where and why ``path`` failed, one line per problem; returns the exit code 1."""
+    if isinstance(exc, TextSyntaxError):
+        near = f" (near {exc.text!r})" if exc.text else ""
+        print(f"{exc.source or path}:{exc.line}:{exc.column}: {exc.message}{near}", file=out)
+    elif isinstance(exc, ValidationError):
+        for issue in exc.issues:
+            hint = f" (suggestion: {issue.suggestion})" if issue.suggestion else ""
+            print(f"{path}#{issue.pointer}: {issue.message}{hint}", file=out)
+    elif isinstance(exc, TranscriptError):
+        for p in exc.problems:
+            print(f"{p.location()}: {p.reason}", file=out)
+    else:
+        print(f"{path}: {exc}", file=out)
+    return 1

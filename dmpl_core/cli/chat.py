@@ -7,8 +7,8 @@ import json
 import sys
 from typing import Any, TextIO
 
-from dmpl_core.cli._load import read_document
-from dmpl_core.errors import DmplError, TextSyntaxError, ValidationError
+from dmpl_core.cli._load import read_document, report
+from dmpl_core.errors import DmplError
 from dmpl_core.limits import Limits
 from dmpl_core.program import Program, load_program
 from dmpl_core.session import Session, Turn
@@ -126,11 +126,6 @@ def _send(session: Session, out: TextIO, text: str | None, intent: str | None) -
 def run(args: argparse.Namespace) -> int:
     try:
         program = load(args.file)
-    except ValidationError as e:
-        for issue in e.issues:
-            print(f"error {issue.pointer or '/'}: {issue.message}", file=sys.stderr)
-        return 1
-    except TextSyntaxError as e:
-        print(f"{e.source or args.file}:{e.line}:{e.column}: {e.message}", file=sys.stderr)
-        return 1
+    except DmplError as e:
+        return report(e, args.file, sys.stderr)
     return converse(program, args.seed, sys.stdin, sys.stdout, sys.stdin.isatty())

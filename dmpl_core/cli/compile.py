@@ -10,7 +10,8 @@ import json
 import sys
 from pathlib import Path
 
-from dmpl_core.errors import DmplError, TextSyntaxError, ValidationError
+from dmpl_core.cli._load import report
+from dmpl_core.errors import DmplError, TextSyntaxError
 from dmpl_core.textsyntax import compile_text, format_document
 
 
@@ -35,17 +36,8 @@ def run(args: argparse.Namespace) -> int:
         return 1
     try:
         out = _format(text, str(path)) if args.to_text else _compile(text, str(path))
-    except TextSyntaxError as exc:
-        shown = f" (near {exc.text!r})" if exc.text else ""
-        print(f"{path}:{exc.line}:{exc.column}: {exc.message}{shown}", file=sys.stderr)
-        return 1
-    except ValidationError as exc:
-        for issue in exc.issues:
-            print(f"{path}#{issue.pointer}: {issue.message}", file=sys.stderr)
-        return 1
     except DmplError as exc:
-        print(f"{path}: {exc}", file=sys.stderr)
-        return 1
+        return report(exc, str(path), sys.stderr)
     if args.output:
         try:
             Path(args.output).write_text(out, encoding="utf-8")
