@@ -1,0 +1,84 @@
+"""Synthesis benchmark: per task, both metrics for the synthesized policy (run by the
+interpreter) and the 4-gram baseline, synthesis wall time and peak memory; then the
+time for 5..100 transcripts and the fitted growth exponent.
+
+    python bench/synthesis_bench.py CAKE_DIR STAR_DIR [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+import tracemalloc
+from pathlib import Path
+from typing import Any
+
+from dmpl_core import load_program
+from dmpl_core.synthesis import (
+    NGramModel,
+    NGramReplayer,
+    Options,
+    PolicyReplayer,
+    Transcript,
+    evaluate,
+    load_transcripts,
+    synthesize,
+)
+
+
+def _timed(train: list[Transcript]) -> tuple[dict[str, Any], float, float]:
+    """Wall time of an untraced run; peak Python heap from a second, traced run
+    (tracing slows Python down several times, so it must not be timed)."""
+    t0 = time.perf_counter()
+    doc = synthesize(train, seed=0).document
+    seconds = time.perf_counter() - t0
+    tracemalloc.start()
+    synthesize(train, seed=0, options=Options(iterations=50, chains=1))
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    return doc, seconds, peak
+
+
+def task(name: str, train: list[Transcript], test: list[Transcript]) -> tuple[float, ...]:
+    doc, seconds, peak = _timed(train)
+    ours = evaluate(PolicyReplayer(load_program(doc)), test)["summary"]
+    base = evaluate(NGramReplayer(NGramModel(train)), test)["summary"]
+    print(f"{name:16s} ours acc {ours['accuracy']:.3f} aln {ours['alignment']:+.3f} | "
+          f"4-gram acc {base['accuracy']:.3f} aln {base['alignment']:+.3f} | "
+          f"{seconds:5.2f}s {peak:6.1f} MiB  (n={len(train)}, scored {ours['n_scored']})")
+    return ours["accuracy"], ours["alignment"], base["accuracy"], base["alignment"]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("cake", type=Path)
+    ap.add_argument("star", type=Path)
+    ap.add_argument("--quick", action="store_true", help="skip the scaling runs")
+    args = ap.parse_args()
+    task("cake-vendor", load_transcripts([args.cake / "train"]), load_transcripts([args.cake / "test"]))
+    rows, pool = [], []
+    for d in sorted(p for p in args.star.iterdir() if p.is_dir()):
+        test = load_transcripts([d / "test"])
+        rows.append(task(d.name, load_transcripts([d / "train"]), test))
+        pool.extend(test)
+    mean = [sum(r[i] for r in rows) / len(rows) for i in range(4)]
+    print(f"{'star-dev mean':16s} ours acc {mean[0]:.3f} aln {mean[1]:+.3f} | "
+          f"4-gram acc {mean[2]:.3f} aln {mean[3]:+.3f}")
+    if args.quick:
+        return
+    sizes, times = [], []
+    for n in (5, 10, 20, 50, 100):
+        _, seconds, peak = _timed(pool[:n])
+        sizes.append(n)
+        times.append(seconds)
+        print(f"scaling n={n:3d}: {seconds:6.2f}s {peak:6.1f} MiB")
+    xs, ys = [math.log(n) for n in sizes], [math.log(t) for t in times]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys, strict=True)) / sum(
+        (x - mx) ** 2 for x in xs)
+    print(f"time grows like n^{slope:.2f}")
+
+
+if __name__ == "__main__":
+    main()
