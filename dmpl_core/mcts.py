@@ -29,10 +29,11 @@ ERROR_PENALTY = 1.0  # below the worst finite value seen: an erroring path ranks
 class _Node:
     """A planning decision: per branch, visits and the best value seen through it."""
 
-    __slots__ = ("best", "passes", "solved", "visits", "width")
+    __slots__ = ("best", "passes", "solved", "total", "visits", "width")
 
     def __init__(self) -> None:
         self.visits: dict[int, int] = {}
+        self.total: dict[int, float] = {}  # sum of normalised rollout values, for the mean
         self.best: dict[int, float] = {}
         self.passes: dict[int, float] = {}
         self.solved: set[int] = set()  # edges whose whole future is known: never sampled again
@@ -76,6 +77,7 @@ class _Policy:
         exact = self.random_after == 0
         for node, choice in reversed(self.path):
             node.visits[choice] = node.visits.get(choice, 0) + 1
+            node.total[choice] = node.total.get(choice, 0.0) + self.search.normalised(value)
             if choice not in node.best or value > node.best[choice]:
                 node.best[choice] = value
                 node.passes[choice] = passes
@@ -110,10 +112,19 @@ class _Search:
     def ucb(self, node: _Node, indexes: list[int]) -> int:
         total = sum(node.visits[i] for i in indexes)
         log_total = math.log(max(total, 1))
+        # Solved edges are exact: their best value is the value. Others are judged by the mean
+        # of their rollouts (noisy but unbiased). Values are rescaled among the siblings, so
+        # that small differences between good branches still steer the search.
+        exploit = {
+            i: self.normalised(node.best[i]) if i in node.solved else node.total[i] / node.visits[i]
+            for i in indexes
+        }
+        lo, hi = min(exploit.values()), max(exploit.values())
+        span = hi - lo if hi > lo else 1.0
 
         def score(i: int) -> tuple[float, int]:
             explore = self.exploration * math.sqrt(log_total / node.visits[i])
-            return (self.normalised(node.best[i]) + explore, -i)
+            return ((exploit[i] - lo) / span + explore, -i)
 
         return max(indexes, key=score)
 
@@ -125,8 +136,9 @@ class _Search:
 
 def decide_mcts(
     m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool]]
-) -> tuple[Outcome | None, list[Outcome], SimBudget]:
-    """Run UCT from the fork ``s``; returns the chosen outcome (or None), all root outcomes."""
+) -> tuple[Outcome | None, list[Outcome], SimBudget, dict[str, Any]]:
+    """Run UCT from the fork ``s``: the chosen outcome (or None), the root outcomes, the
+    simulation budget and the search's own figures (iterations run, nodes, solved)."""
     iterations = int(s.mcts.get("iterations", DEFAULT_ITERATIONS))
     horizon = int(s.mcts.get("depth", DEFAULT_DEPTH))
     deadline = time.perf_counter() + float(s.mcts.get("time_ms", DEFAULT_TIME_MS)) / 1000
@@ -135,9 +147,12 @@ def decide_mcts(
     u0 = _safe_utility(m)
     by_index = {c[0]: c for c in cands}
     root_outcomes: dict[int, Outcome] = {}
+    done = 0
+    solved = False
     for n in range(iterations):
         if budget.spent or (n and time.perf_counter() > deadline):
             break
+        done = n + 1
         policy = _Policy(search)
         index = policy.choose(m, s, cands)
         i, b, handler = by_index[index]
@@ -150,15 +165,17 @@ def decide_mcts(
         policy.backpropagate(o.utility, o.passes)
         root = policy.path[0][0]
         if len(root.solved) == root.width:
+            solved = True
             break  # the whole tree is known: the answer is exact
         prev = root_outcomes.get(i)
         if prev is None or (o.utility, -o.passes) > (prev.utility, -prev.passes):
             root_outcomes[i] = o
     m.rng = search.rng
+    stats = {"iterations": done, "nodes": len(search.nodes), "solved": solved}
     outcomes = [root_outcomes[i] for i in sorted(root_outcomes)]
     if not outcomes:
-        return None, [], budget
+        return None, [], budget, stats
     best = min(outcomes, key=Outcome.rank)
     if m.program.has_utility and not best.value > 0:
-        return None, outcomes, budget
-    return best, outcomes, budget
+        return None, outcomes, budget, stats
+    return best, outcomes, budget, stats

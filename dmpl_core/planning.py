@@ -176,8 +176,10 @@ def decide(m: Machine, s: Stmt) -> int | None:
         if s.scheme == MCTS:
             from .mcts import decide_mcts
 
-            chosen, outcomes, budget = decide_mcts(m, s, cands)
-            m.trace.append(_plan_trace(m, s, "choose", outcomes, chosen, budget, None))
+            chosen, outcomes, budget, stats = decide_mcts(m, s, cands)
+            entry = _plan_trace(m, s, "choose", outcomes, chosen, budget, None)
+            entry["mcts"] = stats
+            m.trace.append(entry)
             return None if chosen is None else chosen.index
         outcomes, _ = _evaluate(m, s, cands, budget, s.depth, 0)
     except Interrupted:

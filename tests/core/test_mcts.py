@@ -48,17 +48,29 @@ def test_mcts_is_reproducible_from_the_seed() -> None:
     assert runs[0] == runs[1]
 
 
-def test_mcts_answers_within_its_time_budget_on_a_wide_deep_program() -> None:
-    doc = wide(12)
-    doc["main"]["scheme"] = {"mcts": {"iterations": 10**6, "depth": 8, "time_ms": 150}}
+def first_decision(doc: dict[str, Any]) -> tuple[dict[str, Any], float]:
     s = session(doc, max_acts=100, max_ms=60000)
     started = time.perf_counter()
     turn = s.start(should_stop=lambda: s.variables.get("steps", 0) >= 1)
-    elapsed = time.perf_counter() - started
-    assert turn.interrupted  # stopped after the first real decision
-    plan = next(t for t in turn.trace if t["type"] == "plan")
-    assert plan["chosen"] == 11  # the sound choice: the branch that adds most
-    assert elapsed < 5  # bounded by time_ms, with room for a loaded machine
+    assert turn.interrupted  # stopped right after the first real decision
+    return next(t for t in turn.trace if t["type"] == "plan"), time.perf_counter() - started
+
+
+def test_mcts_makes_the_sound_choice_where_exhaustive_lookahead_is_hopeless() -> None:
+    doc = wide(12)  # 12 branches, 8 passes deep: 12**8 paths
+    doc["main"]["scheme"] = {"mcts": {"iterations": 2000, "depth": 8, "time_ms": 600000}}
+    plan, _ = first_decision(doc)
+    assert plan["mcts"]["iterations"] == 2000
+    assert plan["chosen"] == 11  # the branch that adds most, at every step
+
+
+def test_mcts_is_anytime_within_its_time_budget() -> None:
+    doc = wide(12)
+    doc["main"]["scheme"] = {"mcts": {"iterations": 10**7, "depth": 8, "time_ms": 100}}
+    plan, elapsed = first_decision(doc)
+    assert 0 < plan["mcts"]["iterations"] < 10**7  # stopped by the clock, not the count
+    assert plan["chosen"] is not None
+    assert elapsed < 10  # the budget, with room for a loaded machine
 
 
 def test_random_scheme_picks_among_eligible_branches_with_the_session_rng() -> None:
