@@ -96,6 +96,14 @@ def floor_app(db_path: str) -> Any:
 
 # -- clients ---------------------------------------------------------------------------------
 
+async def post(c: httpx.AsyncClient, path: str, body: dict[str, Any]) -> httpx.Response:
+    """POST, retried once on a connection the server closed as idle (keep-alive race)."""
+    try:
+        return await c.post(path, json=body)
+    except (httpx.ReadError, httpx.RemoteProtocolError):
+        return await c.post(path, json=body)
+
+
 async def dialogue_worker(c: httpx.AsyncClient, policies: dict[str, int], stop: float,
                           lat: list[float], k: int) -> None:
     names = list(DIALOGUES)
@@ -103,13 +111,13 @@ async def dialogue_worker(c: httpx.AsyncClient, policies: dict[str, int], stop: 
     while time.monotonic() < stop:
         name = names[n % len(names)]
         n += 1
-        r = await c.post("/api/sessions", json={"policy_id": policies[name], "seed": n})
+        r = await post(c, "/api/sessions", {"policy_id": policies[name], "seed": n})
         sid = r.json()["id"]
         for text in DIALOGUES[name]:
             if time.monotonic() >= stop:
                 return
             t = time.perf_counter()
-            r = await c.post(f"/api/sessions/{sid}/input", json={"text": text})
+            r = await post(c, f"/api/sessions/{sid}/input", {"text": text})
             lat.append(time.perf_counter() - t)
             if r.status_code != 200 or r.json()["status"] == "ended":
                 break
@@ -120,7 +128,7 @@ async def floor_worker(c: httpx.AsyncClient, stop: float, lat: list[float], k: i
     while time.monotonic() < stop:
         i += 1
         t = time.perf_counter()
-        await c.post("/turn", json={"sender": k, "text": f"m{i}"})
+        await post(c, "/turn", {"sender": k, "text": f"m{i}"})
         lat.append(time.perf_counter() - t)
 
 
@@ -143,11 +151,11 @@ async def barge_in(url: str, policy: int, n: int, rounds: int) -> list[float]:
     async with httpx.AsyncClient(base_url=url, headers=HEADERS, timeout=60, limits=limits) as c:
 
         async def one(k: int) -> None:
-            sid = (await c.post("/api/sessions", json={"policy_id": policy, "ack": True,
-                                                       "seed": k})).json()["id"]
+            sid = (await post(c, "/api/sessions", {"policy_id": policy, "ack": True,
+                                                   "seed": k})).json()["id"]
             for i in range(rounds):
                 t = time.perf_counter()
-                r = await c.post(f"/api/sessions/{sid}/input", json={"text": f"what flavors {i}"})
+                r = await post(c, f"/api/sessions/{sid}/input", {"text": f"what flavors {i}"})
                 dt = time.perf_counter() - t
                 events = r.json().get("events", [])
                 if events and events[0]["type"] == "cancelled" and any(
@@ -220,8 +228,8 @@ def main() -> int:
             ftps, flat = asyncio.run(run_level(furl, n, args.seconds, floor_worker))
             print(f"{n:>8} {tps:>9.1f} {ftps:>9.1f} {tps / ftps:>6.0%}  {fmt(lat)}   "
                   f"{fmt(flat)}   {peak_rss_mib(server.pid):6.1f}", flush=True)
-        cake = ids.get(next((n for n in ids if n.lower().startswith("cake")), ""))
-        for n in (1, 32) if cake else ():
+        cake: int = next(v for k, v in ids.items() if k.lower().startswith("cake"))
+        for n in (1, 32):
             blat = asyncio.run(barge_in(url, cake, n, 10))
             print(f"barge-in, {n} sessions ({len(blat)} cancellations): {fmt(blat)}")
         print(f"server peak memory {peak_rss_mib(server.pid):.1f} MiB (VmHWM)")

@@ -40,6 +40,7 @@ class ProgramCache:
                 self._items.move_to_end(digest)
                 return program
         program = dmpl_core.load_program(document)
+        _ = program.classifier  # built now, once, rather than inside someone's first turn
         with self._lock:
             self._items[digest] = program
             while len(self._items) > self._size:

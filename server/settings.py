@@ -29,7 +29,8 @@ class Settings(BaseSettings):
     input_burst: int = 40
     idle_unload_seconds: float = 300.0
     slice_ms: float = 20.0
-    turn_workers: int = 4
+    turn_workers: int = 2
+    io_workers: int = 4
     web_dir: str | None = Field(default=None, description="Built studio served at / when set.")
     print_token: bool = True
     load: list[str] = Field(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +35,7 @@ def make_engine(url: str) -> Engine:
             url, connect_args={"check_same_thread": False, "timeout": 30}, pool_size=20
         )
         event.listen(engine, "connect", _sqlite_pragmas)
-        event.listen(engine, "begin", _sqlite_begin)
+        _serialise_sqlite_writers(engine)
         return engine
     return create_engine(url, pool_size=10, max_overflow=40, pool_pre_ping=True)
 
@@ -50,11 +51,35 @@ def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     cur.close()
 
 
-def _sqlite_begin(conn: Any) -> None:
-    # A deferred transaction that reads and then writes can fail with SQLITE_BUSY when
-    # another writer committed in between; writers therefore begin IMMEDIATE.
-    immediate = conn.get_execution_options().get("write", False)
-    conn.exec_driver_sql("BEGIN IMMEDIATE" if immediate else "BEGIN")
+def _serialise_sqlite_writers(engine: Engine) -> None:
+    """Writers begin IMMEDIATE, one at a time per process.
+
+    A deferred transaction that reads and then writes can fail with SQLITE_BUSY when
+    another writer committed in between, hence IMMEDIATE. And SQLite's busy handler
+    waits by sleeping (up to 100 ms a try), which collapses throughput under many
+    concurrent writers; a process-wide lock makes them queue instead.
+    """
+    lock = threading.Lock()
+
+    def begin(conn: Any) -> None:
+        if conn.get_execution_options().get("write", False):
+            lock.acquire()
+            conn.info["holds_write_lock"] = True
+            try:
+                conn.exec_driver_sql("BEGIN IMMEDIATE")
+            except BaseException:
+                release(conn)
+                raise
+        else:
+            conn.exec_driver_sql("BEGIN")
+
+    def release(conn: Any) -> None:
+        if conn.info.pop("holds_write_lock", False):
+            lock.release()
+
+    event.listen(engine, "begin", begin)
+    event.listen(engine, "commit", release)
+    event.listen(engine, "rollback", release)
 
 
 class Database:

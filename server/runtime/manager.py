@@ -9,8 +9,6 @@ from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 from typing import Any, TypeVar
 
-from starlette.concurrency import run_in_threadpool
-
 from server._core import ProgramCache
 from server.db.engine import Database
 from server.runtime import _store
@@ -35,6 +33,9 @@ class SessionManager:
         self.executor = ThreadPoolExecutor(
             max_workers=max(1, settings.turn_workers), thread_name_prefix="dmpl-turn"
         )
+        self.io_executor = ThreadPoolExecutor(
+            max_workers=max(1, settings.io_workers), thread_name_prefix="dmpl-io"
+        )
 
     async def call(self, fn: Callable[..., T], *args: Any) -> T:
         """Run a turn's blocking step on the turn pool."""
@@ -42,8 +43,13 @@ class SessionManager:
         return await loop.run_in_executor(self.executor, fn, *args)
 
     async def io(self, fn: Callable[..., T], *args: Any) -> T:
-        """Run short blocking database work on the shared thread pool (not behind turns)."""
-        return await run_in_threadpool(fn, *args)
+        """Run short blocking database work on its own small pool (not behind turns).
+
+        Few threads on purpose: every runnable thread competes for the GIL with the
+        event loop, and a crowd of them makes the loop wait.
+        """
+        loop = asyncio.get_running_loop()
+        return await loop.run_in_executor(self.io_executor, fn, *args)
 
     def actor(self, session_id: str) -> Actor:
         actor = self.actors.get(session_id)
@@ -107,3 +113,4 @@ class SessionManager:
         if actors:
             await asyncio.wait([a.task for a in actors], timeout=timeout)
         self.executor.shutdown(wait=False, cancel_futures=True)
+        self.io_executor.shutdown(wait=False, cancel_futures=True)
