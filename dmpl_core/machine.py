@@ -152,6 +152,8 @@ class Machine:
         # Merge identical simulated situations (§6.3); off only to check it changes no choice.
         self.transpositions = True
         self.sim_policy: Any = None  # MCTS: who chooses at planning forks inside a rollout
+        # A caller's say over real fork choices (teacher forcing replays a transcript with it).
+        self.fork_chooser: Callable[[str, list[int], int | None], int | None] | None = None
         self.sim_horizon = 0
         self.sim_passes = 0
         self.sim_best = NEG_INF
@@ -516,11 +518,24 @@ class Machine:
             from .planning import decide
 
             choice = decide(self, s)
-        if choice is None:
+        if self.fork_chooser is not None and not self.sim and choice != -1:
+            choice = self._ask_chooser(s, choice)
+        if choice is None or choice < 0:
             return
         self.frames[-1].stack.append([FORK_C, s, choice])
         self.pending = s.children[choice]
         self.pending_skip = True
+
+    def _ask_chooser(self, s: Stmt, choice: int | None) -> int | None:
+        assert self.fork_chooser is not None
+        options = [i for i, b in enumerate(s.children) if self.eligible(b)[0]]
+        self.cur = s
+        picked = self.fork_chooser(s.pointer, options, choice)
+        if picked is not None and picked not in options:
+            raise DmplRuntimeError(
+                "type_error", f"the fork chooser picked branch {picked!r}, not one of {options}"
+            )
+        return picked
 
     def _use(self, s: Stmt) -> None:
         self._bind_imports(s, self._bind)

@@ -57,11 +57,19 @@ class Session(Machine):
     """One conversation with a program. Not thread-safe: drive it from one thread at a time."""
 
     def __init__(
-        self, program: Program, seed: int = 0, limits: Limits | None = None, nlu: Any = None
+        self,
+        program: Program,
+        seed: int = 0,
+        limits: Limits | None = None,
+        nlu: Any = None,
+        fork_chooser: Callable[[str, list[int], int | None], int | None] | None = None,
     ) -> None:
+        """``fork_chooser(pointer, eligible, chosen) -> index | None``, when given, is asked at
+        every real fork decision and may override the scheme's choice (e.g. teacher forcing)."""
         super().__init__(program, seed, limits)
         self.seed = seed
         self._nlu = nlu
+        self.fork_chooser = fork_chooser
         self.replan_from = IDLE
 
     # -- entry points ----------------------------------------------------------------------
@@ -239,13 +247,20 @@ class Session(Machine):
 
     @classmethod
     def from_state(
-        cls, program: Program, state: dict[str, Any], limits: Limits | None = None, nlu: Any = None
+        cls,
+        program: Program,
+        state: dict[str, Any],
+        limits: Limits | None = None,
+        nlu: Any = None,
+        fork_chooser: Callable[[str, list[int], int | None], int | None] | None = None,
     ) -> Session:
         """Resume a session persisted by ``to_state`` (in this or another process)."""
         if not isinstance(state, dict) or state.get("format") != STATE_FORMAT:
             raise DmplError("not a DMPL session state")
         try:
-            return cls._restore(program, state, limits, nlu)
+            s = cls._restore(program, state, limits, nlu)
+            s.fork_chooser = fork_chooser
+            return s
         except DmplError:
             raise
         except (KeyError, TypeError, ValueError, IndexError) as e:

@@ -169,3 +169,21 @@ def test_same_seed_same_session() -> None:
         s = session(prog, seed=11)
         runs.append([s.start().acts] + [s.input(text=str(i)).acts for i in range(5)])
     assert runs[0] == runs[1]
+
+
+def test_a_fork_chooser_can_override_every_real_choice() -> None:
+    prog = {"@do": [{"@act": "`q`"}, {"await": ["input"], "@fork": [
+        {"if": ["input", "`a`"], "@act": "`A`"}, {"@act": "`B`"}, {"@act": "`C`"}]}]}
+    asked: list[tuple[str, list[int], int | None]] = []
+
+    def chooser(pointer: str, options: list[int], chosen: int | None) -> int | None:
+        asked.append((pointer, options, chosen))
+        return options[-1]
+
+    s = Session(load_program(prog), fork_chooser=chooser)
+    s.start()
+    assert s.input(text="a").acts == ["C", "q"]
+    assert asked == [("/@do/1", [0, 1, 2], 0)]
+    bad = Session(load_program(prog), fork_chooser=lambda p, o, c: 7)
+    bad.start()
+    assert bad.input(text="x").events[0]["code"] == "type_error"
