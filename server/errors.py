@@ -9,7 +9,7 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import IntegrityError, OperationalError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 log = logging.getLogger("server")
@@ -98,6 +98,15 @@ async def _integrity(_request: Request, _exc: IntegrityError) -> JSONResponse:
     )
 
 
+async def _db_down(_request: Request, exc: OperationalError) -> JSONResponse:
+    log.error("database error: %s", exc)
+    return JSONResponse(
+        {"errors": [{"pointer": "", "message": "the database is unavailable; retry",
+                     "code": "unavailable"}]},
+        status_code=503, headers={"Retry-After": "1"},
+    )
+
+
 async def _unexpected(request: Request, exc: Exception) -> JSONResponse:
     log.exception("unexpected error on %s %s", request.method, request.url.path, exc_info=exc)
     return JSONResponse(
@@ -111,4 +120,5 @@ def install(app: FastAPI) -> None:
     app.add_exception_handler(ApiError, _api_error)  # type: ignore[arg-type]
     app.add_exception_handler(StarletteHTTPException, _http_error)  # type: ignore[arg-type]
     app.add_exception_handler(IntegrityError, _integrity)  # type: ignore[arg-type]
+    app.add_exception_handler(OperationalError, _db_down)  # type: ignore[arg-type]
     app.add_exception_handler(Exception, _unexpected)

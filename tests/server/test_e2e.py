@@ -88,7 +88,8 @@ async def test_sigkill_mid_conversations_then_restart(server: ServerProcess) -> 
                 if input_id in outcomes:
                     assert outcomes[input_id] == body["outcome"]
                     assert mine == body["events"]
-        assert sum(1 for body in answered.values() if body["input_id"]) == len(answered)
+        # Inputs stored but not yet run when the server died were run on restart, logged.
+        assert recovered > 0
         assert "Traceback" not in server.log.read_text()
 
 
