@@ -31,11 +31,13 @@ def _gain(b: dict[str, Any]) -> str:
     if v == "-inf":
         return "fails" if b.get("outcome") == "error" else "reaches nothing"
     if isinstance(v, int | float):
+        why = ", ".join(f"{g['delta']:+g} {g['rule']}" for g in b.get("gains") or [])
+        why = f" ({why})" if why else ""
         if v > 0:
-            return f"gains +{v:g}"
+            return f"gains +{v:g}{why}"
         if v == 0:
             return "gains nothing"
-        return f"loses {v:g}"
+        return f"loses {v:g}{why}"
     return str(v)
 
 

@@ -33,6 +33,7 @@ from .program import (
     USE,
     Program,
     Stmt,
+    UtilityRule,
 )
 from .values import BuiltinOp, Closure, contains_operator, describe, equal, truthy
 
@@ -163,6 +164,8 @@ class Machine:
         self.sim_error: str | None = None
         self.sim_pop: tuple[Stmt, Any] | None = None
         self.sim_pop_u = NEG_INF
+        self.sim_best_vars: dict[str, Any] | None = None  # the situation of the best pass end
+        self.sim_pop_vars: dict[str, Any] | None = None
         self.sim_acts: list[Any] = []
 
     # -- the context operators see ----------------------------------------------------------------
@@ -580,6 +583,7 @@ class Machine:
             if u > self.sim_best:
                 self.sim_best = u
                 self.sim_best_passes = self.sim_passes
+                self.sim_best_vars = dict(self.vars)
             if self.sim_passes >= self.sim_horizon or not again:
                 self._sim_finish("horizon" if again else "idle")
                 return
@@ -743,29 +747,31 @@ class Machine:
 
     def utility(self) -> float:
         """The utility of the current situation; raises DmplRuntimeError from a failing rule."""
-        total = 0.0
+        return sum(self.contributions())
+
+    def contributions(self) -> list[float]:
+        """What each utility rule adds in the current situation (§6.1), in document order."""
         saved = self.env
         self.env = self.vars
         try:
-            for rule in self.program.utility:
-                if rule.fluent is not None:
-                    total += _potential(rule.points, self.vars.get(rule.fluent), rule.pointer)
-                    continue
-                if rule.cond is not None and not truthy(rule.cond(self)):
-                    continue
-                r = rule.reward(self) if rule.reward is not None else 0
-                if type(r) is bool or type(r) not in (int, float):
-                    raise DmplRuntimeError(
-                        "type_error", f"a reward must be a number, got {describe(r)}", rule.pointer
-                    )
-                total += r
+            return [self._rule_value(rule) for rule in self.program.utility]
+        finally:
+            self.env = saved
+
+    def _rule_value(self, rule: UtilityRule) -> float:
+        try:
+            if rule.fluent is not None:
+                return _potential(rule.points, self.vars.get(rule.fluent), rule.pointer)
+            if rule.cond is not None and not truthy(rule.cond(self)):
+                return 0.0
+            r = rule.reward(self) if rule.reward is not None else 0
         except DmplRuntimeError as e:
             if e.pointer is None:
                 e.pointer = rule.pointer
             raise
-        finally:
-            self.env = saved
-        return total
+        if type(r) is bool or type(r) not in (int, float):
+            raise DmplRuntimeError("type_error", f"a reward must be a number, got {describe(r)}", rule.pointer)
+        return float(r)
 
     def _sim_utility(self) -> float:
         if not self.program.has_utility:
@@ -779,6 +785,7 @@ class Machine:
     def _sim_pop_out(self, s: Stmt, value: Any) -> None:
         """§6.3: a pop out of the deciding frame (or a session end) is valued just before it."""
         self.sim_pop_u = self._sim_utility()
+        self.sim_pop_vars = dict(self.vars)
         self.sim_pop = (s, value)
         self._sim_finish("pop" if len(self.frames) > 1 else "end")
 

@@ -36,6 +36,8 @@ class Outcome:
     error: str | None = None
     acts: list[Any] = field(default_factory=list)
     value: float = NEG_INF  # utility − the current utility
+    situation: dict[str, Any] | None = None  # the variables where the best value was found
+    gains: list[dict[str, Any]] = field(default_factory=list)  # which rules made the difference
 
     def rank(self) -> tuple[float, float, bool, int]:
         """§6.3 order: highest value, fewest passes, input handler, document order."""
@@ -52,6 +54,7 @@ class Outcome:
             "outcome": self.kind,
             "error": self.error,
             "acts": self.acts[:10],
+            "gains": self.gains,
         }
 
 
@@ -80,6 +83,8 @@ def spawn(m: Machine, budget: SimBudget, horizon: int, depth: int, passes: int) 
     c.sim_error = None
     c.sim_pop = None
     c.sim_pop_u = NEG_INF
+    c.sim_best_vars = None
+    c.sim_pop_vars = None
     c.sim_acts = []
     c.status = RUNNING
     return c
@@ -91,20 +96,22 @@ def _enter(c: Machine, s: Stmt, index: int) -> None:
     c.pending_skip = True
 
 
-def _total(c: Machine) -> tuple[float, float]:
-    """The value of a finished path: its best pass end, the valued pop, −∞ for an error."""
+def _total(c: Machine) -> tuple[float, float, dict[str, Any] | None]:
+    """A finished path's value, passes and situation: its best pass end, or the valued pop;
+    −∞ for an error."""
     if c.sim_kind == "error":
-        return NEG_INF, math.inf
-    best, passes = c.sim_best, c.sim_best_passes
+        return NEG_INF, math.inf, None
+    best, passes, situation = c.sim_best, c.sim_best_passes, c.sim_best_vars
     if c.sim_kind in ("pop", "end") and c.sim_pop_u > best:
-        best, passes = c.sim_pop_u, c.sim_passes + 1
-    return best, passes
+        best, passes, situation = c.sim_pop_u, c.sim_passes + 1, c.sim_pop_vars
+    return best, passes, situation
 
 
 def _outcome(c: Machine, index: int, b: Stmt, handler: bool, u0: float) -> Outcome:
-    best, passes = _total(c)
+    best, passes, situation = _total(c)
     o = Outcome(index, b.pointer, handler, best, passes, c.sim_kind, c.sim_error, list(c.sim_acts))
     o.value = best - u0 if best > NEG_INF else NEG_INF
+    o.situation = situation
     return o
 
 
@@ -249,21 +256,21 @@ def _decide_in_simulation(m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool
         assert child.sim_pop is not None
         m._do_pop(child.sim_pop[1])
         return HANDLED
-    best, passes = _total(child)
+    best, passes, situation = _total(child)
     if child.sim_kind == "error":
         m.sim_error = child.sim_error
         m.sim_best, m.sim_best_passes = NEG_INF, math.inf
         m._sim_finish("error")
         return HANDLED
-    _merge_best(m, best, passes + shift)
+    _merge_best(m, best, passes + shift, situation)
     m.sim_acts.extend(child.sim_acts)
     m._sim_finish("budget" if child.sim_kind == "budget" else "nested")
     return HANDLED
 
 
-def _merge_best(m: Machine, best: float, passes: float) -> None:
+def _merge_best(m: Machine, best: float, passes: float, situation: dict[str, Any] | None) -> None:
     if best > m.sim_best:
-        m.sim_best, m.sim_best_passes = best, passes
+        m.sim_best, m.sim_best_passes, m.sim_best_vars = best, passes, situation
 
 
 def _adopt(m: Machine, child: Machine, shift: int) -> None:
@@ -282,7 +289,7 @@ def _adopt(m: Machine, child: Machine, shift: int) -> None:
     m.force_pass = child.force_pass
     m.sim_passes = child.sim_passes + shift
     m.sim_acts.extend(child.sim_acts)
-    _merge_best(m, child.sim_best, child.sim_best_passes + shift)
+    _merge_best(m, child.sim_best, child.sim_best_passes + shift, child.sim_best_vars)
 
 
 # -- re-planning on input (§5.4) ----------------------------------------------------------------
@@ -414,6 +421,7 @@ def _plan_trace(
 ) -> dict[str, Any]:
     from .explain import explain
 
+    _attribute_gains(m, outcomes if continuing is None else [*outcomes, continuing])
     entry: dict[str, Any] = {
         "type": "plan" if mode == "choose" else "replan",
         "pointer": s.pointer,
@@ -429,3 +437,32 @@ def _plan_trace(
         entry["continuing"] = continuing.to_json()
     entry["reason"] = explain(entry, m.program)
     return entry
+
+
+def _attribute_gains(m: Machine, outcomes: list[Outcome]) -> None:
+    """For explanations: which utility rules change between now and each branch's best
+    situation, and by how much."""
+    if not m.program.has_utility:
+        return
+    rules = m.program.utility
+    try:
+        now = m.contributions()
+    except DmplRuntimeError:
+        return
+    saved = m.vars
+    try:
+        for o in outcomes:
+            if o.situation is None:
+                continue
+            m.vars = o.situation
+            try:
+                later = m.contributions()
+            except DmplRuntimeError:
+                continue
+            o.gains = [
+                {"rule": r.label, "pointer": r.pointer, "delta": b - a}
+                for r, a, b in zip(rules, now, later, strict=True)
+                if b != a
+            ]
+    finally:
+        m.vars = saved

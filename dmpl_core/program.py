@@ -78,16 +78,34 @@ def _null(m: Any) -> Any:
 class UtilityRule:
     """A rule of §6.1: a conditional reward or a piecewise-linear fluent potential."""
 
-    __slots__ = ("cond", "fluent", "pointer", "points", "reward")
+    __slots__ = ("cond", "fluent", "label", "pointer", "points", "reward")
 
     def __init__(self, pointer: str, source: dict[str, Any]) -> None:
         self.pointer = pointer
+        self.label = _rule_label(source)
         self.cond: Expr | None = compile_expr(source["if"]).fn if "if" in source else None
         self.reward: Expr | None = compile_expr(source["reward"]).fn if "reward" in source else None
         self.fluent: str | None = source.get("fluent")
         self.points: list[tuple[float, float]] = [
             (float(x), float(u)) for x, u in source.get("points", [])
         ]
+
+
+def _rule_label(source: dict[str, Any]) -> str:
+    """How explanations name a utility rule: its note, its fluent, or its condition."""
+    import json
+
+    if isinstance(source.get("note"), str) and source["note"]:
+        return str(source["note"])
+    if isinstance(source.get("fluent"), str):
+        return str(source["fluent"])
+    cond = source.get("if")
+    if cond is None:
+        return "always"
+    if isinstance(cond, str):
+        return cond[1:-1] if is_literal(cond) else cond
+    text = json.dumps(cond, ensure_ascii=False, separators=(",", ":"))
+    return text if len(text) <= 40 else text[:39] + "…"
 
 
 class Program:

@@ -67,8 +67,10 @@ def test_erroring_branch_is_minus_infinity_in_the_trace() -> None:
 def test_explanation_names_the_gain_of_each_branch() -> None:
     turn = session(case_program("utility-cake-vendor")).start()
     plan = plan_of(turn)
-    assert "gains +10" in plan["reason"]
+    assert "gains +10 (+10 greeted)" in plan["reason"]
     assert "greeting" in plan["reason"]
+    greet = plan["branches"][0]
+    assert greet["gains"] == [{"rule": "greeted", "pointer": "/utility/0", "delta": 10.0}]
 
 
 def test_simulation_budget_ends_paths_and_is_reported() -> None:
