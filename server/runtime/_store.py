@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import delete, insert, select, update
+from sqlalchemy import delete, select
 from sqlalchemy.orm import Session
 
 from server.db.engine import Database
-from server.db.models import EventRow, InputRow, SessionRow, utcnow
+from server.db.models import EVENTS, INPUTS, EventRow, InputRow, SessionRow, utcnow
 
 Entry = dict[str, Any]
 
@@ -51,7 +51,7 @@ def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: 
     """Number ``entries`` after the row's last event and add them to the log."""
     rows = number_entries(row.id, entries, row.last_event, input_id)
     if rows:
-        s.execute(insert(EventRow), rows)
+        s.execute(EVENTS.insert(), rows)
         row.last_event = rows[-1]["id"]
 
 
@@ -64,10 +64,10 @@ def insert_input(db: Database, session_id: str, text: str | None, intent: str | 
         if status == "ended":
             raise SessionEnded(session_id)
         new_id = s.scalar(
-            insert(InputRow)
+            INPUTS.insert()
             .values(session_id=session_id, text=text, intent=intent, status="pending",
                     received_at=utcnow())
-            .returning(InputRow.id)
+            .returning(INPUTS.c.id)
         )
         assert new_id is not None
         return int(new_id)
@@ -111,8 +111,8 @@ def events_of_input(db: Database, session_id: str, input_id: int) -> tuple[Input
 
 def mark_done(s: Session, input_id: int, outcome: str, entries: list[Entry]) -> None:
     s.execute(
-        update(InputRow)
-        .where(InputRow.id == input_id)
+        INPUTS.update()
+        .where(INPUTS.c.id == input_id)
         .values(status="done", outcome=outcome, done_at=utcnow(),
                 first_event=entries[0]["id"] if entries else None,
                 last_event=entries[-1]["id"] if entries else None)
@@ -159,7 +159,3 @@ def delete_session(db: Database, session_id: str) -> bool:
         s.execute(delete(InputRow).where(InputRow.session_id == session_id))
         gone = s.execute(delete(SessionRow).where(SessionRow.id == session_id))
         return bool(getattr(gone, "rowcount", 0))
-
-
-def touch(s: Session, session_id: str) -> None:
-    s.execute(update(SessionRow).where(SessionRow.id == session_id).values(updated_at=utcnow()))

@@ -14,14 +14,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from sqlalchemy import insert, select, update
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 import dmpl_core
 from dmpl_core.errors import DmplError
 from server._core import ProgramCache
 from server.db.engine import Database
-from server.db.models import EventRow, PolicyVersion, SessionRow, utcnow
+from server.db.models import EVENTS, SESSIONS, PolicyVersion, SessionRow, utcnow
 from server.runtime._store import (
     Entry,
     SessionGone,
@@ -223,7 +223,7 @@ class TurnWork:
                 raise SessionGone(self.session_id)
             last_event, ack_mode, last_act, settled, status = row
             rows = number_entries(self.session_id, entries, last_event, self._input.id)
-            s.execute(insert(EventRow), rows)
+            s.execute(EVENTS.insert(), rows)
             cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
             acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
             values: dict[str, Any] = {"last_event": rows[-1]["id"], "updated_at": utcnow()}
@@ -238,7 +238,7 @@ class TurnWork:
             if not ack_mode and status != "running":
                 settled = max(settled, last_act)
             values.update(last_act_seq=last_act, settled_seq=settled)
-            s.execute(update(SessionRow).where(SessionRow.id == self.session_id).values(**values))
+            s.execute(SESSIONS.update().where(SESSIONS.c.id == self.session_id).values(**values))
             mark_done(s, self._input.id, outcome, entries)
             s.commit()
             self.cache.turns = turns
