@@ -58,17 +58,25 @@ def main() -> None:
     print(f"LCM, depth-6 lookahead: {fmt_ms(merged)} (target < 500 ms); plain lookahead {fmt_ms(plain)}; "
           f"transposition table speedup x{plain / merged:.1f}")
 
-    wide = {"dmpl": "1.0", "fluents": {"score": 0}, "utility": [{"reward": "score"}],
-            "main": {"scheme": {"mcts": {"iterations": 1000, "depth": 4, "time_ms": 60000}},
-                     "@fork": [{"@set": "`score`", "val": ["+", "score", k]} for k in range(10)]}}
+    wide = {"dmpl": "1.0", "fluents": {"score": 0, "steps": 0}, "utility": [{"reward": "score"}],
+            "main": {"scheme": {"mcts": {"iterations": 1000, "depth": 8, "time_ms": 60000}},
+                     "@fork": [{"if": ["<", "steps", 8], "@do": [
+                         {"@set": "`score`", "val": ["+", "score", ["*", k, ["+", 1, ["%", "steps", 3]]]]},
+                         {"@set": "`steps`", "val": ["+", "steps", 1]}]} for k in range(10)]}}
     program = load_program(wide)
+
+    stats: list[Any] = []
 
     def one_decision() -> None:
         s = Session(program, limits=Limits(max_steps=10**6))
-        s.start(should_stop=lambda: s.variables.get("score", 0) > 0)
+        turn = s.start(should_stop=lambda: s.variables.get("score", 0) > 0)
+        stats.append(next(t for t in turn.trace if t["type"] == "plan")["mcts"])
 
-    print(f"MCTS, 1000 iterations on a 10-branch program: {fmt_ms(median_seconds(one_decision, repeat=5))}"
-          " per decision (target < 200 ms)")
+    secs = median_seconds(one_decision, repeat=5)
+    cpu = median_cpu_seconds(one_decision, repeat=5)
+    print(f"MCTS on a 10-branch, depth-8 program: {fmt_ms(secs)} per decision, {fmt_ms(cpu)} CPU (target < 200 ms "
+          f"for 1000 iterations); ran {stats[-1]['iterations']} iterations, {stats[-1]['nodes']} nodes, "
+          f"solved early: {stats[-1]['solved']}")
     lcm_mcts = copy.deepcopy(case("utility-lcm"))
     lcm_mcts["main"]["scheme"] = {"mcts": {"iterations": 2000, "depth": 6, "time_ms": 60000}}
     p = load_program(lcm_mcts)
