@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _util import fmt_ms, median_seconds
+from _util import fmt_ms, median_cpu_seconds, median_seconds
 
 from dmpl_core import Limits, Session, load_program
 
