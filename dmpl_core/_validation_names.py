@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dmpl_core.operators import BUILTIN_NAMES, READ_ONLY_SYMBOLS
+
 EFFECTS: frozenset[str] = frozenset(
     ["@act", "@set", "@def", "@run", "@use", "@pop", "@hop", "@do", "@fork"]
 )
@@ -28,15 +30,8 @@ DMPL_VERSION = "1.0"
 SCHEME_KEYS: tuple[str, ...] = ("greedy", "depth", "mcts", "random")
 MCTS_KEYS: tuple[str, ...] = ("iterations", "depth", "time_ms", "exploration")
 
-BUILTIN_OPERATORS: frozenset[str] = frozenset(
-    [
-        "to_str", "+", "-", "*", "/", "//", "%", "to_num", "len", "floor", "", "++",
-        "range", "enumFromTo", "map", "foldl", "sort", "reverse", "shuffle",
-        "==", "!=", ">", ">=", "<", "<=", "&&", "||", "!", "in", "input", "return",
-        "?", "exists", "get", "pick", "patch", "edit", "from_list", "|",
-    ]
-)
-BUILTIN_SYMBOLS: frozenset[str] = frozenset(["_args", "_input", "_return"])
+BUILTIN_OPERATORS: frozenset[str] = BUILTIN_NAMES
+BUILTIN_SYMBOLS: frozenset[str] = READ_ONLY_SYMBOLS
 # plain strings that never need a binding in expression position
 PREDEFINED: frozenset[str] = BUILTIN_OPERATORS | BUILTIN_SYMBOLS
 

@@ -433,9 +433,11 @@ BUILTINS["exists"] = BuiltinOp("exists", _exists, (1, 1))
 # Operators whose result depends on more than their arguments: never folded at compile time.
 CONTEXTUAL = frozenset({"input", "return", "?", "exists", "pick", "shuffle", "map", "foldl"})
 READ_ONLY_SYMBOLS = frozenset({"_args", "_input", "_return"})
+BUILTIN_NAMES = frozenset(BUILTINS)
 
 __all__ = [
     "BUILTINS",
+    "BUILTIN_NAMES",
     "CONTEXTUAL",
     "READ_ONLY_SYMBOLS",
     "BuiltinOp",

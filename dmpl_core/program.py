@@ -6,10 +6,10 @@ import copy
 from typing import Any
 
 from ._compile import Compiled, Expr, compile_expr, is_literal
+from ._validation_names import EFFECT_ORDER
 from .errors import DmplError, Issue, ValidationError
-from .operators import BUILTINS
 
-EFFECTS = ("@act", "@set", "@def", "@run", "@use", "@pop", "@hop", "@do", "@fork")
+EFFECTS = EFFECT_ORDER
 ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK = range(9)
 GREEDY, DEPTH, MCTS, RANDOM = range(4)
 KIND_NAMES = dict(enumerate(EFFECTS))
@@ -267,5 +267,3 @@ def load_program(doc: Any) -> Program:
     except (DmplError, KeyError, TypeError, ValueError, StopIteration, RecursionError) as e:
         raise ValidationError([Issue("", f"This program cannot be compiled: {e}")]) from e
 
-
-BUILTIN_NAMES = frozenset(BUILTINS)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dmpl_core.operators import BUILTIN_NAMES, READ_ONLY_SYMBOLS
 from dmpl_core.textsyntax._lexer import NAME_RE
 
 BLOCKS = ("Name", "Description", "Initialize", "Intent", "Utility", "Action", "Function", "Plan")
@@ -11,12 +12,8 @@ OPERATOR_WORDS = ("and", "or", "not", "in")
 RESERVED = frozenset(BLOCKS + STATEMENT_WORDS + VALUE_WORDS + OPERATOR_WORDS)
 
 # Built-in operators whose names are identifiers (semantics §2.6) and read-only symbols (§2.7).
-BUILTIN_OPERATORS = frozenset((
-    "to_str", "to_num", "len", "floor", "range", "enumFromTo", "map", "foldl", "sort",
-    "reverse", "shuffle", "in", "input", "return", "exists", "get", "pick", "patch", "edit",
-    "from_list",
-))
-READ_ONLY = frozenset(("_args", "_input", "_return"))
+BUILTIN_OPERATORS = frozenset(n for n in BUILTIN_NAMES if NAME_RE.fullmatch(n))
+READ_ONLY = READ_ONLY_SYMBOLS
 
 
 def is_plain_name(text: str) -> bool:
