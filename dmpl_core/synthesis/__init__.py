@@ -4,10 +4,11 @@ N-gram baseline that judge it."""
 from dmpl_core.synthesis.alignment import normalized_score, nw_align, nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, Pattern, build_graph
 from dmpl_core.synthesis.evaluate import evaluate, observed_acts
+from dmpl_core.synthesis.forcing import force, intent_of
 from dmpl_core.synthesis.mcmc import Options
 from dmpl_core.synthesis.model_replay import ModelReplayer
 from dmpl_core.synthesis.ngram import NGramModel, NGramReplayer
-from dmpl_core.synthesis.replay import PolicyReplayer, intent_of
+from dmpl_core.synthesis.replay import PolicyReplayer
 from dmpl_core.synthesis.synthesize import Synthesis, synthesize
 from dmpl_core.synthesis.transcripts import (
     Transcript,
@@ -30,6 +31,7 @@ __all__ = [
     "Turn",
     "build_graph",
     "evaluate",
+    "force",
     "intent_of",
     "load_files",
     "load_transcripts",

@@ -9,7 +9,7 @@ passes repeat while they make progress, at most ``MAX_BURST`` rule firings per i
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph
@@ -92,31 +92,56 @@ def run_groups(
 ) -> list[list[int]]:
     """The patterns fired at the start (group 0) and after each input (group k)."""
     groups: list[list[int]] = []
-    state = compiled.bit[START]
-    none_bit, at_all, fire_mask = compiled.bit[NONE], compiled.at_all, compiled.fire_mask
-    burst = 0
+    state, burst = compiled.bit[START], 0
     for label in [None, *inputs]:
-        fired: list[int] = []
+        fired, state, burst = run_segment(compiled, rules, state, burst, label)
         groups.append(fired)
-        vis = 0
-        sensed = False  # did the input's first pass make progress (DMPL §4.2)?
-        if label is not None:
-            vis, heard = compiled.input_masks(label)
-            sensed = True  # the input counter always changes: a second pass follows
-            state |= heard
-            burst = 0
-        first = True
-        while burst < MAX_BURST:
-            s = state | (vis if vis else none_bit)
-            vis = 0
-            for pid, must, mustnot in rules:
-                if s & must == must and not s & mustnot:
-                    fired.append(pid)
-                    state = (state & ~at_all) | fire_mask[pid]
-                    burst += 1
-                    break
-            else:
-                if not (first and sensed):
-                    break  # a pass without progress: the session is idle
-            first = False
     return groups
+
+
+Chooser = Callable[[list[int], int | None, Sequence[int]], int | None]
+
+
+def run_segment(
+    compiled: Compiled,
+    rules: Sequence[tuple[int, int, int]],
+    state: int,
+    burst: int,
+    label: str | None,
+    choose: Chooser | None = None,
+) -> tuple[list[int], int, int]:
+    """One start (``label`` None) or input: the patterns fired, the new state and burst.
+    ``choose(eligible rule indexes, default, patterns fired so far)`` may override a pass's
+    greedy choice, as ``Session(fork_chooser=...)`` does on the emitted document."""
+    none_bit, at_all, fire_mask = compiled.bit[NONE], compiled.at_all, compiled.fire_mask
+    fired: list[int] = []
+    vis = 0
+    sensed = False  # did the input's first pass make progress (DMPL §4.2)?
+    if label is not None:
+        vis, heard = compiled.input_masks(label)
+        sensed = True  # the input counter always changes: a second pass follows
+        state |= heard
+        burst = 0
+    first = True
+    while burst < MAX_BURST:
+        s = state | (vis if vis else none_bit)
+        vis = 0
+        pick: int | None = None
+        if choose is None:
+            for k, (_pid, must, mustnot) in enumerate(rules):
+                if s & must == must and not s & mustnot:
+                    pick = k
+                    break
+        else:
+            eligible = [k for k, (_p, must, mustnot) in enumerate(rules)
+                        if s & must == must and not s & mustnot]
+            pick = choose(eligible, eligible[0] if eligible else None, fired)
+        if pick is not None:
+            pid = rules[pick][0]
+            fired.append(pid)
+            state = (state & ~at_all) | fire_mask[pid]
+            burst += 1
+        elif not (first and sensed):
+            break  # a pass without progress: the session is idle
+        first = False
+    return fired, state, burst
