@@ -1,7 +1,8 @@
 """Chat load against a real server process on loopback (SQLite), with its floor.
 
 For 1, 8, 32 and 128 concurrent sessions running multi-turn dialogues (planet
-trivia and the cake vendor) it prints turns per second, p50/p95/p99 latency and
+trivia and the cake vendor; a turn is a session start or an input) it prints turns
+per second, p50/p95/p99 latency and
 the server's peak memory; then the same client and concurrency against a bare
 FastAPI endpoint that writes one SQLite row per request (the floor); then the
 barge-in latency (an input arriving while acts are pending → the cancellation
@@ -111,7 +112,9 @@ async def dialogue_worker(c: httpx.AsyncClient, policies: dict[str, int], stop: 
     while time.monotonic() < stop:
         name = names[n % len(names)]
         n += 1
+        t = time.perf_counter()
         r = await post(c, "/api/sessions", {"policy_id": policies[name], "seed": n})
+        lat.append(time.perf_counter() - t)  # the start is a turn too: it says the opening acts
         sid = r.json()["id"]
         for text in DIALOGUES[name]:
             if time.monotonic() >= stop:
