@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import json
 import os
 import secrets
 import socket
@@ -147,6 +148,37 @@ async def run_level(url: str, n: int, seconds: float, work: Any) -> tuple[float,
     return len(lat) / elapsed, lat
 
 
+def run_level_procs(url: str, n: int, seconds: float, kind: str, policies: dict[str, int],
+                    procs: int) -> tuple[float, list[float]]:
+    """The level's sessions split over ``procs`` client processes (one client process
+    saturates near 100 sessions here), throughputs summed, latencies pooled."""
+    parts = [n // procs + (1 if i < n % procs else 0) for i in range(procs)]
+    children = [
+        subprocess.Popen(
+            [sys.executable, __file__, "--client", url, kind, str(k), str(seconds),
+             json.dumps(policies)],
+            stdout=subprocess.PIPE, env={**os.environ, "BENCH_AUTH": HEADERS["Authorization"]})
+        for k in parts if k
+    ]
+    tps, lat = 0.0, []
+    for child in children:
+        out, _ = child.communicate(timeout=seconds + 120)
+        got = json.loads(out)
+        tps += got["tps"]
+        lat += got["lat"]
+    return tps, lat
+
+
+def client_main(url: str, kind: str, n: int, seconds: float, policies: dict[str, int]) -> None:
+    HEADERS["Authorization"] = os.environ["BENCH_AUTH"]
+
+    def work(c: httpx.AsyncClient, stop: float, lat: list[float], k: int) -> Any:
+        return dialogue_worker(c, policies, stop, lat, k)
+
+    tps, lat = asyncio.run(run_level(url, n, seconds, work if kind == "server" else floor_worker))
+    print(json.dumps({"tps": tps, "lat": lat}))
+
+
 async def barge_in(url: str, policy: int, n: int, rounds: int) -> list[float]:
     """Sessions in ack mode: acts stay pending, so every next input barges in."""
     lat: list[float] = []
@@ -183,7 +215,14 @@ def main() -> int:
     ap.add_argument("--dialogues", default=",".join(DIALOGUES),
                     help="which dialogues to run (default: all)")
     ap.add_argument("--floor-server", nargs=2, metavar=("PORT", "DB"), help=argparse.SUPPRESS)
+    ap.add_argument("--client-procs", type=int, default=2,
+                    help="client processes that share the sessions of a level (default 2)")
+    ap.add_argument("--client", nargs=5, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.client:
+        url, kind, n, seconds, pol = args.client
+        client_main(url, kind, int(n), float(seconds), json.loads(pol))
+        return 0
     if args.floor_server:
         import uvicorn
 
@@ -219,16 +258,14 @@ def main() -> int:
         policies = {key: next(v for n, v in ids.items() if n.lower().startswith(key.split("_")[0]))
                     for key in DIALOGUES}
 
-        def work(c: httpx.AsyncClient, stop: float, lat: list[float], k: int) -> Any:
-            return dialogue_worker(c, policies, stop, lat, k)
-
         print(f"chat load, {args.seconds:.0f} s per level, server on SQLite, "
-              f"{os.cpu_count()} cores")
+              f"{os.cpu_count()} cores, up to {args.client_procs} client processes")
         print(f"{'sessions':>8} {'turns/s':>9} {'floor/s':>9} {'ratio':>6}  latency (server)"
               f"{'':28} latency (floor){'':26} peak MiB")
         for n in levels:
-            tps, lat = asyncio.run(run_level(url, n, args.seconds, work))
-            ftps, flat = asyncio.run(run_level(furl, n, args.seconds, floor_worker))
+            procs = max(1, min(args.client_procs, n))
+            tps, lat = run_level_procs(url, n, args.seconds, "server", policies, procs)
+            ftps, flat = run_level_procs(furl, n, args.seconds, "floor", policies, procs)
             print(f"{n:>8} {tps:>9.1f} {ftps:>9.1f} {tps / ftps:>6.0%}  {fmt(lat)}   "
                   f"{fmt(flat)}   {peak_rss_mib(server.pid):6.1f}", flush=True)
         cake: int = next(v for k, v in ids.items() if k.lower().startswith("cake"))
