@@ -111,8 +111,9 @@ def run_segment(
     choose: Chooser | None = None,
 ) -> tuple[list[int], int, int]:
     """One start (``label`` None) or input: the patterns fired, the new state and burst.
-    ``choose(eligible rule indexes, default, patterns fired so far)`` may override a pass's
-    greedy choice, as ``Session(fork_chooser=...)`` does on the emitted document."""
+    ``choose(eligible branch indexes, default, patterns fired so far)`` may override a pass's
+    greedy choice, as ``Session(fork_chooser=...)`` does on the emitted document, whose last
+    branch (index ``len(rules)``, always eligible) waits."""
     none_bit, at_all, fire_mask = compiled.bit[NONE], compiled.at_all, compiled.fire_mask
     fired: list[int] = []
     vis = 0
@@ -135,8 +136,9 @@ def run_segment(
         else:
             eligible = [k for k, (_p, must, mustnot) in enumerate(rules)
                         if s & must == must and not s & mustnot]
-            pick = choose(eligible, eligible[0] if eligible else None, fired)
-        if pick is not None:
+            eligible.append(len(rules))  # the last branch waits: it changes nothing
+            pick = choose(eligible, eligible[0], fired)
+        if pick is not None and pick < len(rules):
             pid = rules[pick][0]
             fired.append(pid)
             state = (state & ~at_all) | fire_mask[pid]

@@ -8,7 +8,10 @@ Shape (its run-time behaviour is exactly ``_model.run``)::
       if burst < MAX_BURST: @fork (greedy) [ one branch per rule, grouped by topic ]
     ]
 
-A branch is ``{"if": conditions, "@do": [acts..., set step, set done fluent, burst+1]}``.
+A branch is ``{"if": conditions, "@do": [acts..., set step, set done fluent, burst+1]}``;
+the last branch is always eligible and does nothing (wait for more input): greedy order
+never reaches it while a rule applies, but a replay may choose it where a transcript shows
+the system silent.
 """
 
 from __future__ import annotations
@@ -148,6 +151,8 @@ def emit_document(
         sources = ", ".join(graph.sources.get(r.pattern, []))
         branches.append({"note": f"topic {p.topic}: {' + '.join(p.acts)} (from {sources})",
                          "if": cond, "@do": body})
+    branches.append({"note": "otherwise wait: the user may say more (changes nothing)",
+                     "@do": []})
     heard_keys = sorted(names.heard)
     sensing = [_sense(k, names) for k in heard_keys]
     fluents: dict[str, Any] = {"step": "start", "burst": 0, "inputs": 0}

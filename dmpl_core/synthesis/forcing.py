@@ -147,9 +147,13 @@ def force(t: Transcript, open_segment: Opener, max_runs: int = MAX_RUNS) -> list
         cur = seg.replay(())
         pattern: list[object] = []
         for i, turn in run:
-            if not (turn.labelled and turn.intent):
-                continue  # an unlabelled system turn neither scores nor moves the parse
             j = len(pattern)
+            if not (turn.labelled and turn.intent):
+                # the system said something unlabelled: not scored; whatever act the
+                # policy says there stands for it
+                if j < len(cur.acts):
+                    pattern.append(WILD)
+                continue
             predicted = cur.acts[j] if j < len(cur.acts) else None
             out.append((i, predicted, turn.intent))
             if j < len(cur.acts) and predicted == turn.intent:

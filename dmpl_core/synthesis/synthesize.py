@@ -8,7 +8,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dmpl_core.errors import TranscriptError, TranscriptProblem
-from dmpl_core.synthesis._model import Compiled, Rule, run
+from dmpl_core.synthesis._backoff import context_rules
+from dmpl_core.synthesis._model import ANY, NONE, Compiled, Rule, run
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
 from dmpl_core.synthesis.emit import emit_document
@@ -73,24 +74,12 @@ def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
     return rules
 
 
-def _with_backoff(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
-    """Append, lowest priority, a copy of each input-conditioned rule that accepts any
-    input (like an N-gram's back-off), kept only when the training replay does not get
-    worse: unseen or misclassified utterances then still move the dialogue on."""
-    out = list(rules)
-    base = sum(_train_scores(graph, out))
-    for r in rules:
-        keys = {k for k in r.must if k.startswith(("in:", "inp:"))}
-        if not keys:
-            continue
-        backoff = Rule(r.pattern, (r.must - keys) | {"input:any"}, r.mustnot)
-        if backoff in out:
-            continue
-        trial = [*out, backoff]
-        score = sum(_train_scores(graph, trial))
-        if score >= base:
-            out, base = trial, score
-    return out
+def _with_backoff(graph: AndOrGraph, rules: list[Rule], events: set[str]) -> list[Rule]:
+    """The searched rules that test something, then the context back-off rules, then the
+    searched rules that test nothing but whether there is an input (the least specific)."""
+    bare = [r for r in rules if r.must <= {ANY, NONE} and not r.mustnot]
+    keyed = [r for r in rules if r not in bare]
+    return [*keyed, *(r for r in context_rules(graph, events) if r not in rules), *bare]
 
 
 def _cross_labelled(transcripts: Sequence[Transcript]) -> list[Transcript]:
@@ -167,8 +156,8 @@ def synthesize(
         raise TranscriptError([TranscriptProblem("<input>", "no labelled system turn in any transcript")])
     opts = options or Options(iterations=_auto_iterations(graph))
     result = search(graph, seed=seed, options=opts, progress=progress, should_stop=should_stop)
-    rules = _with_backoff(graph, _group_by_topic(graph, result.rules))
     events = {x.intent for t in transcripts for x in t.turns if x.speaker == "event" and x.intent}
+    rules = _with_backoff(graph, _group_by_topic(graph, result.rules), events)
     doc = emit_document(graph, rules, events, _goals(graph))
     scores = _train_scores(graph, rules)
     report = {

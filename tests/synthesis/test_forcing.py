@@ -82,10 +82,12 @@ def test_an_act_no_fork_can_produce_is_replaced_by_the_policys_own_act() -> None
     assert preds == [(0, "greet", "greet"), (2, "q1", "other"), (4, "q2", "q2"), (5, None, "q1")]
 
 
-def test_unlabelled_system_turns_neither_score_nor_consume() -> None:
+def test_unlabelled_system_turns_are_not_scored_but_stand_for_an_act() -> None:
     prog = load_program(FIXED)
-    t = transcript(sys("custom"), sys("greet"), sys(None), user("hi"), sys("q1"))
-    assert PolicyReplayer(prog).teacher_forced(t) == [(1, "greet", "greet"), (4, "q1", "q1")]
+    # the first custom turn has no act of the policy left to stand for; the second one
+    # takes q1, the policy's act after "hi", so q1 then has nothing left to predict it
+    t = transcript(sys("greet"), sys("custom"), user("hi"), sys(None), sys("q1"))
+    assert PolicyReplayer(prog).teacher_forced(t) == [(0, "greet", "greet"), (4, None, "q1")]
 
 
 # After an input the policy says ack and then, in the next pass, q1. A branch that changes

@@ -68,7 +68,8 @@ def test_document_is_readable(data_dir: Path) -> None:
     acts = [s["@act"] for b in fork for s in b["@do"] if "@act" in s]
     assert {"`intent`", "`text`"} == set(acts[0])
     assert first_act is not None
-    assert all("from cake-0" in b["note"] for b in fork)
+    assert all("from cake-0" in b["note"] for b in fork[:-1])
+    assert fork[-1]["@do"] == [] and "if" not in fork[-1]  # the branch that waits
     assert doc["intents"]["answer.yes"]
     assert doc["utility"]
 
