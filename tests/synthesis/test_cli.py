@@ -8,6 +8,7 @@ import pytest
 
 from dmpl_core.cli import evaluate as evaluate_cmd
 from dmpl_core.cli import synth as synth_cmd
+from dmpl_core.synthesis import load_transcripts
 
 
 def _parse(argv: list[str]) -> argparse.Namespace:
@@ -43,3 +44,27 @@ def test_bad_transcripts_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[st
     args = _parse(["synth", str(bad), "-o", str(tmp_path / "p.json"), "--quiet"])
     assert args.func(args) == 2
     assert f"{bad}:2: unknown speaker" in capsys.readouterr().err
+
+
+def test_evaluate_reads_any_policy_and_checks_its_flags(
+    data_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cake = str(data_dir / "cake" / "cake-05.tsv")
+    text = Path(__file__).parents[2] / "examples" / "cake_vendor.dmpl"  # the text syntax
+    args = _parse(["evaluate", str(text), cake, "--json"])
+    assert args.func(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    labelled = [x for x in load_transcripts([cake])[0].turns if x.speaker == "system"]
+    assert out["summary"]["n_scored"] == len(labelled)
+    assert out["transcripts"][0]["free_run"]  # it spoke (text payloads: no intents to match)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"dmpl": "1.0", "main": {"@fork": 3}}', encoding="utf-8")
+    args = _parse(["evaluate", str(bad), cake])
+    assert args.func(args) == 2
+    assert f"{bad}#/main" in capsys.readouterr().err
+    args = _parse(["evaluate", str(bad), cake, "--train", cake])
+    assert args.func(args) == 2
+    assert "--baseline ngram4" in capsys.readouterr().err
+    args = _parse(["evaluate", str(tmp_path / "none.json"), cake])
+    assert args.func(args) == 2
+    assert "no such file" in capsys.readouterr().err
