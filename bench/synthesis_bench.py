@@ -2,7 +2,10 @@
 interpreter) and the 4-gram baseline, synthesis wall time and peak memory; then the
 time for 5..100 transcripts and the fitted growth exponent.
 
-    python bench/synthesis_bench.py CAKE_DIR STAR_DIR [--quick]
+    python bench/synthesis_bench.py CAKE_DIR STAR_DIR [--quick] [--seeds K]
+
+Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` also prints the
+synthesized policy's mean over seeds 0..K-1 (the search is seeded; results vary with it).
 """
 
 from __future__ import annotations
@@ -40,9 +43,23 @@ def _timed(train: list[Transcript]) -> tuple[dict[str, Any], float, float]:
     return doc, seconds, peak
 
 
-def task(name: str, train: list[Transcript], test: list[Transcript]) -> tuple[float, ...]:
+def _over_seeds(train: list[Transcript], test: list[Transcript], k: int) -> tuple[float, float]:
+    accs, alns = [], []
+    for seed in range(k):
+        doc = synthesize(train, seed=seed).document
+        s = evaluate(PolicyReplayer(load_program(doc)), test)["summary"]
+        accs.append(s["accuracy"])
+        alns.append(s["alignment"])
+    return sum(accs) / k, sum(alns) / k
+
+
+def task(name: str, train: list[Transcript], test: list[Transcript], seeds: int = 1
+         ) -> tuple[float, ...]:
     doc, seconds, peak = _timed(train)
     ours = evaluate(PolicyReplayer(load_program(doc)), test)["summary"]
+    if seeds > 1:
+        acc, aln = _over_seeds(train, test, seeds)
+        print(f"{name:16s} ours over seeds 0..{seeds - 1}: acc {acc:.3f} aln {aln:+.3f}")
     base = evaluate(NGramReplayer(NGramModel(train)), test)["summary"]
     print(f"{name:16s} ours acc {ours['accuracy']:.3f} aln {ours['alignment']:+.3f} | "
           f"4-gram acc {base['accuracy']:.3f} aln {base['alignment']:+.3f} | "
@@ -55,12 +72,14 @@ def main() -> None:
     ap.add_argument("cake", type=Path)
     ap.add_argument("star", type=Path)
     ap.add_argument("--quick", action="store_true", help="skip the scaling runs")
+    ap.add_argument("--seeds", type=int, default=1, help="also average ours over this many seeds")
     args = ap.parse_args()
-    task("cake-vendor", load_transcripts([args.cake / "train"]), load_transcripts([args.cake / "test"]))
+    task("cake-vendor", load_transcripts([args.cake / "train"]), load_transcripts([args.cake / "test"]),
+         args.seeds)
     rows, pool = [], []
     for d in sorted(p for p in args.star.iterdir() if p.is_dir()):
         test = load_transcripts([d / "test"])
-        rows.append(task(d.name, load_transcripts([d / "train"]), test))
+        rows.append(task(d.name, load_transcripts([d / "train"]), test, args.seeds))
         pool.extend(test)
     mean = [sum(r[i] for r in rows) / len(rows) for i in range(4)]
     print(f"{'star-dev mean':16s} ours acc {mean[0]:.3f} aln {mean[1]:+.3f} | "
