@@ -12,6 +12,8 @@ from dmpl_core.validation import parse_json_text
 def read_document(path: str) -> Any:
     """The program in ``path``: ``.dmpl`` files are compiled, anything else is parsed as JSON."""
     p = Path(path)
+    if not p.exists() and "/" not in path and "\\" not in path:
+        p = _bundled(path)
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -23,6 +25,15 @@ def read_document(path: str) -> Any:
 
         return compile_text(text, source=path)
     return parse_json_text(text, source=path)
+
+
+def _bundled(name: str) -> Path:
+    """A bundled example by name (``cake_vendor``, ``gcd.dmpl``), for installs without a checkout."""
+    from dmpl_core.examples import EXAMPLES_DIR, example_path
+
+    if name.endswith(".dmpl") and (EXAMPLES_DIR / name).is_file():
+        return EXAMPLES_DIR / name
+    return example_path(name)
 
 
 def report(exc: DmplError, path: str, out: TextIO) -> int:
