@@ -629,7 +629,11 @@ class Machine:
             self.sim_error = f"{e.code} at {pointer or '/'}: {e.message}"
             self._sim_finish("error")
             return
-        self.events.append({"type": "error", "code": e.code, "pointer": pointer, "message": e.message})
+        event = {"type": "error", "code": e.code, "pointer": pointer, "message": e.message}
+        stmt = self.program.by_pointer.get(pointer)
+        if stmt is not None and stmt.ident != pointer:
+            event["id"] = stmt.ident  # §1.2: the statement's own identity, when it has one
+        self.events.append(event)
         self._stop_pass()
 
     def _exhausted(self, which: str) -> None:
@@ -695,8 +699,9 @@ class Machine:
                 if r is not None:
                     return r
             return None
-        if k == FORK:
-            choice = self._random_eligible(s) if s.scheme == RANDOM else self._first_eligible(s)
+        if k == FORK:  # §3.3, §6.3: greedy in sandboxes; only operator bodies keep random forks
+            random = s.scheme == RANDOM and not sandbox
+            choice = self._random_eligible(s) if random else self._first_eligible(s)
             return None if choice is None else self._pure(s.children[choice], sandbox, True)
         if k == SET:
             self._assign(s, self._bind_local)

@@ -296,6 +296,8 @@ def _get(m: Context, a: list[Any]) -> Any:
     k, c = a
     t = type(c)
     if t is list:
+        if type(k) is float and k.is_integer():
+            k = int(k)  # 1 and 1.0 are the same JSON number
         if type(k) is not int:
             raise _type_error("get", f"a list index must be an integer, got {describe(k)}")
         return c[k] if 0 <= k < len(c) else None
@@ -327,6 +329,8 @@ def _edit(d: Any, v: Any, keys: list[Any]) -> Any:
     k = keys[0]
     rest = keys[1:]
     if type(d) is list:
+        if type(k) is float and k.is_integer():
+            k = int(k)
         if type(k) is not int or not 0 <= k < len(d):
             raise _type_error("edit", f"no element {k!r} in a list of {len(d)}")
         out_l = list(d)

@@ -140,3 +140,9 @@ def test_shuffle_and_pick_follow_the_seed() -> None:
     assert a == b
     assert a != c
     assert sorted(a[0]) == list(range(20))
+
+
+def test_integral_float_indexes_are_indexes() -> None:
+    assert evaluate(["get", 1.0, ["", "`a`", "`b`"]]) == "b"
+    assert evaluate(["edit", ["", 1, 2], 7, 0.0]) == [7, 2]
+    assert error_code(["get", 0.5, ["", 1]]) == "type_error"

@@ -167,3 +167,16 @@ def test_act_budget_counts_per_input() -> None:
     assert turn.acts == ["c", "a"]
     assert [e["budget"] for e in turn.events if e["type"] == "diagnostic"] == ["max_acts"]
     assert [e["seq"] for e in turn.events if e["type"] == "act"] == [3, 4]
+
+
+def test_errors_carry_the_statement_id_when_it_has_one() -> None:
+    turn = session({"@do": [{"id": "divide", "@act": ["/", 1, 0]}, WAIT]}).start()
+    err = next(e for e in turn.events if e["type"] == "error")
+    assert (err["pointer"], err["id"], err["code"]) == ("/@do/0", "divide", "zero_division")
+
+
+def test_use_sandbox_forks_are_greedy() -> None:
+    doc = {"dmpl": "1.0", "components": {"Lib": {"scheme": {"random": True}, "@fork": [
+        {"@set": "`v`", "val": 1}, {"@set": "`v`", "val": 2}]}},
+           "main": {"@do": [{"@use": "`Lib`"}, {"@act": "v"}, WAIT]}}
+    assert {session(doc, seed=k).start().acts[0] for k in range(12)} == {1}
