@@ -8,7 +8,9 @@ the scheme's own choice), so a script is a parse of the segment. At the j-th lab
 system turn of the run the policy's prediction is act j of the current parse; when it is
 not the observed act, the search looks for a script whose acts reproduce the run so far
 plus that act; failing that the policy's own act stands in for the observed one (or, when
-it said nothing, nothing is consumed). The full procedure is in docs/synthesis.md.
+it said nothing, nothing is consumed). An unlabelled system turn is not scored; the policy's
+act at its position, if any, stands for it. At the end of the run a parse that stops there is
+preferred. The full procedure is in docs/synthesis.md ("Teacher forcing, exactly").
 """
 
 from __future__ import annotations
