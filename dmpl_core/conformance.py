@@ -51,7 +51,8 @@ def run_case(case: dict[str, Any], source: str = "<case>") -> CaseResult:
                 turn = session.start()
             else:
                 inp = step["input"]
-                turn = session.input(text=inp.get("text"), intent=inp.get("intent"))
+                turn = session.input(text=inp.get("text"), intent=inp.get("intent"),
+                                     entities=inp.get("entities"))
         except DmplError as e:
             failures.append(f"{where}: raised {type(e).__name__}: {e}")
             break
