@@ -2,7 +2,7 @@
 interpreter) and the 4-gram baseline, synthesis wall time and peak memory; then the
 time for 5..100 transcripts and the fitted growth exponent.
 
-    python bench/synthesis_bench.py CAKE_DIR STAR_DIR [--quick] [--seeds K]
+    python bench/synthesis.py CAKE_DIR STAR_DIR [--quick] [--seeds K]
 
 Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` also prints the
 synthesized policy's mean over seeds 0..K-1 (the search is seeded; results vary with it).
