@@ -328,10 +328,31 @@ def replan(m: Machine, previous: str) -> bool:
                 continue
             s: Stmt = cursor[1]
             new = _reconsider(m, k, j, s, cursor[2], env_k, previous)
+            if m.fork_chooser is not None:
+                new = _ask_chooser_on_path(m, s, cursor[2], new, env_k)
             if new is not None:
                 switch(m, k, j, new)
                 return True
     return False
+
+
+def _ask_chooser_on_path(
+    m: Machine, s: Stmt, recorded: int, new: int | None, env: dict[str, Any]
+) -> int | None:
+    """A fork chooser also has its say at re-planning: keep the recorded branch, or switch."""
+    assert m.fork_chooser is not None
+    saved_env = m.env
+    m.env = env
+    try:
+        options = sorted({recorded, *(i for i, b, _ in candidates(m, s))})
+    finally:
+        m.env = saved_env
+    picked = m.fork_chooser(s.pointer, options, recorded if new is None else new)
+    if picked is not None and picked not in options:
+        raise DmplRuntimeError(
+            "type_error", f"the fork chooser picked branch {picked!r}, not one of {options}"
+        )
+    return None if picked is None or picked == recorded else picked
 
 
 def _reconsider(

@@ -187,3 +187,21 @@ def test_a_fork_chooser_can_override_every_real_choice() -> None:
     bad = Session(load_program(prog), fork_chooser=lambda p, o, c: 7)
     bad.start()
     assert bad.input(text="x").events[0]["code"] == "type_error"
+
+
+def test_the_fork_chooser_also_decides_switches_at_replanning() -> None:
+    prog = {"@fork": [{"if": ["input", "`quit`"], "@act": "`bye`"},
+                      {"@do": [{"@act": "`color?`"}, {"await": ["input"], "@act": "`noted`"}]}]}
+    veto = Session(load_program(prog), fork_chooser=lambda p, options, chosen: 1 if p == "" else chosen)
+    veto.start()
+    assert veto.input(text="quit").acts == ["noted", "color?"]  # the switch to the handler was vetoed
+    calls: list[tuple[list[int], int | None]] = []
+
+    def watch(pointer: str, options: list[int], chosen: int | None) -> int | None:
+        calls.append((options, chosen))
+        return chosen
+
+    s = Session(load_program(prog), fork_chooser=watch)
+    s.start()
+    assert s.input(text="quit").acts == ["bye", "color?"]
+    assert ([0, 1], 0) in calls
