@@ -10,12 +10,10 @@ WORKDIR /app
 COPY pyproject.toml README.md ./
 COPY dmpl_core ./dmpl_core
 COPY server ./server
-COPY migrations ./migrations
+# The Alembic migrations ship inside the package (server/migrations).
 RUN pip install ".[server]"
 
-# The migrations are not part of the wheel; the server finds them here.
-ENV DMPL_MIGRATIONS_DIR=/app/migrations \
-    DATABASE_URL=sqlite:////data/dmpl-studio.db
+ENV DATABASE_URL=sqlite:////data/dmpl-studio.db
 
 RUN useradd --create-home --uid 10001 dmpl && mkdir /data && chown dmpl:dmpl /data
 USER dmpl

@@ -33,6 +33,11 @@ class ProgramCache:
         self._items: OrderedDict[str, Any] = OrderedDict()
         self._lock = threading.Lock()
 
+    def peek(self, digest: str) -> Any:
+        """The compiled program for ``digest`` if cached, else ``None``."""
+        with self._lock:
+            return self._items.get(digest)
+
     def get(self, digest: str, document: Any) -> Any:
         with self._lock:
             program = self._items.get(digest)

@@ -11,7 +11,7 @@ from sqlalchemy import select
 from server._core import canonical_json, validate
 from server.db import policies as repo
 from server.db.models import Policy
-from server.deps import Svc, require_token
+from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
 
 router = APIRouter(prefix="/api", tags=["policies"], dependencies=[Depends(require_token)])
@@ -45,7 +45,7 @@ class ValidateBody(BaseModel):
     document: Any
 
 
-def _checked(svc: Svc, document: Any) -> None:
+def check_document(svc: Services, document: Any) -> None:
     """Raise 413 for an oversized document and 422 for an invalid one."""
     size = len(canonical_json(document).encode())
     if size > svc.settings.max_document_bytes:
@@ -69,7 +69,7 @@ def _get(svc: Svc, s: Any, policy_id: int) -> Policy:
 
 @router.post("/policies", status_code=201)
 def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
-    _checked(svc, body.document)
+    check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
         if repo.by_name(s, body.name) is not None:
             raise ApiError(409, f"a policy named {body.name!r} exists", code="conflict",
@@ -82,7 +82,7 @@ def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
 
 @router.put("/policies/{policy_id}")
 def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc) -> dict[str, Any]:
-    _checked(svc, body.document)
+    check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
         policy = _get(svc, s, policy_id)
         version, created = repo.add_version(

@@ -11,6 +11,7 @@ from fastapi import APIRouter, Depends, Header, Query, Request, Response
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from server.api.policies import check_document
 from server.db import sessions as reads
 from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
@@ -24,11 +25,23 @@ router = APIRouter(prefix="/api/sessions", tags=["sessions"],
 
 
 class SessionCreate(BaseModel):
+    """A stored policy (``policy_id``, ``version``?) or a draft ``document``."""
+
     model_config = ConfigDict(extra="forbid")
-    policy_id: int
+    policy_id: int | None = None
     version: int | None = Field(default=None, ge=1)
+    document: Any = Field(default=None, description="A draft: validated, stored by hash.")
     seed: int | None = Field(default=None, ge=0, lt=2**31)
     ack: bool = Field(default=False, description="Acts stay pending until acknowledged.")
+
+    @model_validator(mode="after")
+    def _one_source(self) -> SessionCreate:
+        draft = "document" in self.model_fields_set
+        if draft == (self.policy_id is not None):
+            raise ValueError("give either 'policy_id' (and 'version'?) or a draft 'document'")
+        if draft and self.version is not None:
+            raise ValueError("'version' belongs to 'policy_id'; a draft has none")
+        return self
 
 
 class InputBody(BaseModel):
@@ -82,9 +95,13 @@ async def submit_input(svc: Services, session_id: str, text: str | None,
 
 @router.post("", status_code=201)
 async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
+    draft = "document" in body.model_fields_set
+    if draft:
+        await svc.runtime.io(check_document, svc, body.document)
     try:
         started = await svc.runtime.start(body.policy_id, body.version, body.seed,
-                                          ack_mode=body.ack)
+                                          ack_mode=body.ack,
+                                          draft=body.document if draft else None)
     except PolicyMissing as exc:
         raise ApiError(404, exc.what, code="not_found", pointer="/policy_id") from None
     return {**started.row, "events": started.events}

@@ -4,21 +4,23 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 from alembic import command
 from alembic.config import Config
-from sqlalchemy import Engine, text
+from sqlalchemy import Connection, Engine, text
 
 # A fixed key so that server processes starting together migrate one at a time.
 _ADVISORY_LOCK = 4_242_017
 
 
 def migrations_dir() -> Path:
-    """The ``migrations/`` folder: ``DMPL_MIGRATIONS_DIR`` or the one beside the package."""
+    """Alembic's scripts: ``DMPL_MIGRATIONS_DIR``, else ``server/migrations`` (they ship
+    inside the package, so an installed server finds them)."""
     env = os.environ.get("DMPL_MIGRATIONS_DIR")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[2] / "migrations"
+    return Path(__file__).resolve().parents[1] / "migrations"
 
 
 def alembic_config() -> Config:
@@ -32,6 +34,12 @@ def upgrade(engine: Engine, revision: str = "head") -> None:
     cfg = alembic_config()
     with engine.connect() as conn:
         postgres = engine.dialect.name == "postgresql"
+        sqlite = engine.dialect.name == "sqlite"
+        if sqlite:
+            # A migration that recreates a table (SQLite's way to alter a column) drops
+            # the old one, and with foreign keys on, the drop would cascade into the
+            # log. The pragma only works outside a transaction, hence the raw connection.
+            _raw(conn).execute("PRAGMA foreign_keys=OFF")
         if postgres:
             conn.execute(text("SELECT pg_advisory_lock(:k)"), {"k": _ADVISORY_LOCK})
             conn.commit()
@@ -40,6 +48,13 @@ def upgrade(engine: Engine, revision: str = "head") -> None:
             command.upgrade(cfg, revision)
             conn.commit()
         finally:
+            if sqlite:
+                conn.commit()
+                _raw(conn).execute("PRAGMA foreign_keys=ON")
             if postgres:
                 conn.execute(text("SELECT pg_advisory_unlock(:k)"), {"k": _ADVISORY_LOCK})
                 conn.commit()
+
+
+def _raw(conn: Connection) -> Any:
+    return conn.connection.dbapi_connection

@@ -9,12 +9,14 @@ from sqlalchemy import (
     JSON,
     Boolean,
     DateTime,
+    Float,
     ForeignKey,
     Integer,
     String,
     Table,
     Text,
     UniqueConstraint,
+    false,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
@@ -70,14 +72,29 @@ class PolicyVersion(Base):
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
+class DocumentRow(Base):
+    """A document stored by its content hash (the drafts sessions run on)."""
+
+    __tablename__ = "documents"
+    hash: Mapped[str] = mapped_column(String(64), primary_key=True)
+    document: Mapped[Any] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
 class SessionRow(Base):
     """A conversation: its policy version, seed and the interpreter state (§9.2)."""
 
     __tablename__ = "sessions"
     __table_args__ = (UniqueConstraint("policy_id", "sender"),)
     id: Mapped[str] = mapped_column(String(64), primary_key=True)
-    policy_id: Mapped[int] = mapped_column(ForeignKey("policies.id", ondelete="CASCADE"))
-    version: Mapped[int] = mapped_column(Integer)
+    # Either a policy version (policy_id, version) or a draft (document_hash).
+    policy_id: Mapped[int | None] = mapped_column(
+        ForeignKey("policies.id", ondelete="CASCADE"), nullable=True
+    )
+    version: Mapped[int | None] = mapped_column(Integer, nullable=True)
+    document_hash: Mapped[str | None] = mapped_column(
+        ForeignKey("documents.hash", name="fk_sessions_document_hash"), nullable=True
+    )
     seed: Mapped[int] = mapped_column(Integer, default=0)
     state: Mapped[Any] = mapped_column(JSON, nullable=True)
     status: Mapped[str] = mapped_column(String(20), default="new")
@@ -138,7 +155,7 @@ class TranscriptSet(Base):
 
 
 class SynthesisJob(Base):
-    """A synthesis run over a transcript set (driven by the synthesis issue)."""
+    """A synthesis run over a transcript set, its progress and its outcome."""
 
     __tablename__ = "synthesis_jobs"
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
@@ -149,6 +166,11 @@ class SynthesisJob(Base):
     params: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
     result: Mapped[Any] = mapped_column(JSON, nullable=True)
     error: Mapped[Any] = mapped_column(JSON, nullable=True)
+    progress: Mapped[float] = mapped_column(Float, default=0.0, server_default="0")
+    best_costs: Mapped[list[Any] | None] = mapped_column(JSON, nullable=True)
+    message: Mapped[str | None] = mapped_column(Text, nullable=True)
+    cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False,
+                                                   server_default=false())
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
@@ -157,3 +179,4 @@ class SynthesisJob(Base):
 EVENTS: Table = EventRow.__table__  # type: ignore[assignment]
 SESSIONS: Table = SessionRow.__table__  # type: ignore[assignment]
 INPUTS: Table = InputRow.__table__  # type: ignore[assignment]
+JOBS: Table = SynthesisJob.__table__  # type: ignore[assignment]

@@ -19,13 +19,15 @@ def details(db: Database, programs: ProgramCache, session_id: str) -> dict[str, 
         row = s.get(SessionRow, session_id)
         if row is None:
             raise SessionGone(session_id)
-        program = load_program(s, programs, row.policy_id, row.version)
+        program = load_program(s, programs, row.policy_id, row.version, row.document_hash)
         session = dmpl_core.Session.from_state(program, row.state)
         return {
             "id": row.id,
             "status": row.status,
             "policy_id": row.policy_id,
             "version": row.version,
+            "draft": row.document_hash is not None,
+            "document_hash": row.document_hash,
             "seed": row.seed,
             "variables": session.variables,
             "path": list(session.path),
@@ -80,6 +82,7 @@ def list_sessions(db: Database, policy_id: int | None, limit: int) -> list[dict[
             q = q.where(SessionRow.policy_id == policy_id)
         return [
             {"id": r.id, "status": r.status, "policy_id": r.policy_id, "version": r.version,
-             "turns": r.turns, "updated_at": iso(r.updated_at)}
+             "draft": r.document_hash is not None, "turns": r.turns,
+             "updated_at": iso(r.updated_at)}
             for r in s.scalars(q)
         ]

@@ -20,6 +20,7 @@ from sqlalchemy.orm import Session
 import dmpl_core
 from dmpl_core.errors import DmplError
 from server._core import ProgramCache
+from server.db import documents
 from server.db.engine import Database
 from server.db.models import EVENTS, SESSIONS, PolicyVersion, SessionRow, utcnow
 from server.runtime._store import (
@@ -32,7 +33,19 @@ from server.runtime._store import (
     pending_seqs,
 )
 
-RESPONSE_TYPES = frozenset({"act", "cancelled", "error", "diagnostic", "end"})
+TRACE_TYPES = frozenset({"plan", "replan", "warning"})
+RESPONSE_TYPES = frozenset({"act", "cancelled", "error", "diagnostic", "end"}) | TRACE_TYPES
+
+
+def turn_entries(turn: Any) -> list[Entry]:
+    """A slice's log entries: its events, then its plan explanations and warnings.
+
+    The machine keeps events and trace apart, so their interleaving within one slice
+    is not known; a slice's trace follows its events.
+    """
+    out = [dict(e) for e in turn.events]
+    out.extend(dict(t) for t in turn.trace if t.get("type") in TRACE_TYPES)
+    return out
 
 
 @dataclass
@@ -73,7 +86,19 @@ def core_error(exc: DmplError) -> Entry:
     }
 
 
-def load_program(s: Session, programs: ProgramCache, policy_id: int, version: int) -> Any:
+def load_program(
+    s: Session, programs: ProgramCache, policy_id: int | None, version: int | None,
+    document_hash: str | None = None,
+) -> Any:
+    """The compiled program of a session: its policy version, or its draft document."""
+    if document_hash is not None:
+        cached = programs.peek(document_hash)
+        if cached is not None:
+            return cached
+        document = documents.get(s, document_hash)
+        if document is None:
+            raise SessionGone(f"document {document_hash}")
+        return programs.get(document_hash, document)
     found = s.execute(
         select(PolicyVersion.content_hash, PolicyVersion.document).where(
             PolicyVersion.policy_id == policy_id, PolicyVersion.number == version
@@ -85,7 +110,7 @@ def load_program(s: Session, programs: ProgramCache, policy_id: int, version: in
 
 
 _ROW = (SessionRow.status, SessionRow.turns, SessionRow.settled_seq, SessionRow.last_act_seq,
-        SessionRow.policy_id, SessionRow.version)
+        SessionRow.policy_id, SessionRow.version, SessionRow.document_hash)
 
 
 @dataclass
@@ -121,7 +146,7 @@ class TurnWork:
             row = s.execute(query).first()
             if row is None:
                 raise SessionGone(self.session_id)
-            status, turns, settled, last_act, policy_id, version = row
+            status, turns, settled, last_act, policy_id, version, document_hash = row
             inp = oldest_pending(s, self.session_id, self.target)
             if inp is None:
                 # Processed meanwhile (by another server process): report it from the log.
@@ -131,7 +156,7 @@ class TurnWork:
                 return True
             self._input = Arrived(*inp)
             if self.cache is None or self.cache.turns != turns:
-                program = load_program(s, self.programs, policy_id, version)
+                program = load_program(s, self.programs, policy_id, version, document_hash)
                 state = s.scalar(select(SessionRow.state).where(SessionRow.id == self.session_id))
                 self.cache = Loaded(dmpl_core.Session.from_state(program, state or {}), turns)
             if self._input.id in self.recovered:
@@ -189,7 +214,7 @@ class TurnWork:
             else:
                 self._started = True
                 turn = self._first_call(session, should_stop)
-            self._entries.extend(dict(e) for e in turn.events)
+            self._entries.extend(turn_entries(turn))
             self._turn_status = str(turn.status)
         except DmplError as exc:
             self._entries.append(core_error(exc))

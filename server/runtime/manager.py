@@ -67,11 +67,11 @@ class SessionManager:
         return len(self.actors)
 
     async def start(
-        self, policy_id: int, version: int | None, seed: int | None, *, ack_mode: bool = False,
-        sender: str | None = None,
+        self, policy_id: int | None, version: int | None, seed: int | None, *,
+        ack_mode: bool = False, sender: str | None = None, draft: Any = None,
     ) -> Started:
         started = await self.call(
-            partial(start_session, ack_mode=ack_mode, sender=sender),
+            partial(start_session, ack_mode=ack_mode, sender=sender, draft=draft),
             self.db, self.programs, policy_id, version, seed,
         )
         sid = started.row["id"]

@@ -24,6 +24,18 @@ from server.settings import Settings
 BACKENDS = [b for b in os.environ.get("DMPL_TEST_BACKENDS", "sqlite,postgresql").split(",") if b]
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Deselect (not skip) tests pinned to a backend that this run leaves out."""
+    keep, drop = [], []
+    for item in items:
+        spec = getattr(item, "callspec", None)
+        backend = spec.params.get("db_url") if spec is not None else None
+        (drop if backend is not None and backend not in BACKENDS else keep).append(item)
+    if drop:
+        config.hook.pytest_deselected(items=drop)
+        items[:] = keep
+
+
 @pytest.fixture
 def anyio_backend() -> str:
     return "asyncio"

@@ -161,9 +161,10 @@ async def test_stream_live_and_client_disconnect(server: ServerProcess) -> None:
         check_log(await _log(c, sid))
 
 
+# Several processes share a session only on PostgreSQL (SQLite is for one process).
+@pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)
 async def test_two_processes_share_one_postgres(db_url: str, tmp_path: Path) -> None:
-    if not db_url.startswith("postgresql"):
-        pytest.skip("several processes share a session only on PostgreSQL")
+    assert db_url.startswith("postgresql")
     a = ServerProcess(db_url, tmp_path / "a.log").start()
     b = ServerProcess(db_url, tmp_path / "b.log").start()
     try:

@@ -53,8 +53,8 @@ def test_docker_entry_command_outside_docker(tmp_path: Path) -> None:
     cmd[cmd.index("--port") + 1] = str(port)
     assert "DATABASE_URL=sqlite:////data/dmpl-studio.db" in dockerfile
     env = {k: v for k, v in os.environ.items() if k not in ("DMPL_API_TOKEN", "DATABASE_URL")}
-    env.update(DATABASE_URL=f"sqlite:///{tmp_path / 'data' / 'dmpl-studio.db'}",
-               DMPL_MIGRATIONS_DIR=str(ROOT / "migrations"))
+    env.pop("DMPL_MIGRATIONS_DIR", None)
+    env.update(DATABASE_URL=f"sqlite:///{tmp_path / 'data' / 'dmpl-studio.db'}")
     log = tmp_path / "log"
     with open(log, "wb") as out:
         proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=out, stderr=subprocess.STDOUT)
