@@ -18,7 +18,7 @@ from .machine import (
     SimBudget,
 )
 from .program import GREEDY, MCTS, RANDOM, Stmt
-from .values import freeze
+from .values import freeze, truthy
 
 HANDLED = -1  # a nested decision already settled the simulated path
 
@@ -125,11 +125,22 @@ def _safe_utility(m: Machine) -> float:
 
 
 def candidates(m: Machine, s: Stmt) -> list[tuple[int, Stmt, bool]]:
+    """The eligible branches with their input-handler flags (``Machine.eligible``, inlined:
+    planning evaluates every branch at every simulated fork)."""
     out = []
+    once = m.once
     for i, b in enumerate(s.children):
-        ok, handler = m.eligible(b)
-        if ok:
-            out.append((i, b, handler))
+        if b.once and b.ident in once:
+            continue
+        cond = b.if_
+        if cond is None:
+            out.append((i, b, False))
+            continue
+        m.cur = b
+        m.handler_hit = False
+        if truthy(cond(m)):
+            out.append((i, b, m.handler_hit))
+    m.handler_hit = False
     m.cur = s
     return out
 
