@@ -14,7 +14,7 @@ from starlette.concurrency import run_in_threadpool
 from server import errors
 from server._core import ProgramCache
 from server._loader import load_files
-from server.api import channel, health, policies, sessions, transcripts
+from server.api import channel, health, policies, sessions, textsyntax, transcripts
 from server.auth import setup_tokens
 from server.db.engine import Database
 from server.db.migrate import upgrade
@@ -57,8 +57,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     errors.install(app)
-    for router in (health.router, policies.router, sessions.router, transcripts.router,
-                   channel.router):
+    for router in (health.router, policies.router, textsyntax.router, sessions.router,
+                   transcripts.router, channel.router):
         app.include_router(router)
     if settings.cors_origins:
         app.add_middleware(

@@ -45,8 +45,8 @@ class ValidateBody(BaseModel):
     document: Any
 
 
-def check_document(svc: Services, document: Any) -> None:
-    """Raise 413 for an oversized document and 422 for an invalid one."""
+def check_size(svc: Services, document: Any) -> None:
+    """Raise 413 for a document over the size limit (canonical JSON)."""
     size = len(canonical_json(document).encode())
     if size > svc.settings.max_document_bytes:
         raise ApiError(
@@ -55,6 +55,11 @@ def check_document(svc: Services, document: Any) -> None:
             code="too_large",
             pointer="/document",
         )
+
+
+def check_document(svc: Services, document: Any) -> None:
+    """Raise 413 for an oversized document and 422 for an invalid one."""
+    check_size(svc, document)
     report = validate(document)
     if not report["valid"]:
         raise ApiError(422, "invalid document", errors=report["errors"])
@@ -141,8 +146,5 @@ def get_version(policy_id: int, number: int, svc: Svc) -> dict[str, Any]:
 
 @router.post("/validate")
 def validate_document(body: ValidateBody, svc: Svc) -> dict[str, Any]:
-    size = len(canonical_json(body.document).encode())
-    if size > svc.settings.max_document_bytes:
-        raise ApiError(413, f"document is {size} bytes, over the limit", code="too_large",
-                       pointer="/document")
+    check_size(svc, body.document)
     return validate(body.document)

@@ -48,3 +48,19 @@ FAULTY: dict[str, Any] = {
         {"await": ["input"], "@set": "`x`", "val": ["/", 1, 0]},
     ]},
 }
+
+
+# A planning fork (depth 1): every turn explains its plan; "help" preempts the recorded
+# branch (a replan); the first input reads `later` before it is set (a warning).
+PLANNER: dict[str, Any] = {
+    "dmpl": "1.0",
+    "name": "planner",
+    "main": {"scheme": {"depth": 1}, "@fork": [
+        {"note": "ask", "@do": [
+            {"@act": "`hi`"},
+            {"await": ["input"], "@act": "later"},
+            {"@set": "`later`", "val": 1},
+        ]},
+        {"note": "help", "if": ["input", "`help`"], "@act": "`help!`"},
+    ]},
+}

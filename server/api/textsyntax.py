@@ -1,0 +1,61 @@
+"""The appendix A text syntax: compile text to a document, format a document as text."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter, Depends
+from pydantic import BaseModel, ConfigDict, Field
+
+from dmpl_core.errors import DmplError, TextSyntaxError, ValidationError
+from dmpl_core.textsyntax import compile_text, format_document
+from server._core import validate
+from server.api.policies import check_size
+from server.deps import Svc, require_token
+from server.errors import ApiError
+
+router = APIRouter(prefix="/api", tags=["text syntax"], dependencies=[Depends(require_token)])
+
+
+class CompileBody(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    text: str
+    source: str = Field(default="<text>", max_length=500,
+                        description="Named in error messages (e.g. the file name).")
+
+
+class FormatBody(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    document: Any
+
+
+@router.post("/compile")
+def compile_(body: CompileBody, svc: Svc) -> dict[str, Any]:
+    """Text → ``{"document"}``; a syntax error is 422 with its line and column."""
+    size = len(body.text.encode())
+    if size > svc.settings.max_document_bytes:
+        raise ApiError(413, f"text is {size} bytes, over the limit of "
+                       f"{svc.settings.max_document_bytes}", code="too_large", pointer="/text")
+    try:
+        return {"document": compile_text(body.text, body.source)}
+    except TextSyntaxError as exc:
+        message = exc.message + (f" near {exc.text!r}" if exc.text else "")
+        raise ApiError(422, message, errors=[{
+            "pointer": "", "message": message, "line": exc.line, "column": exc.column,
+            "code": "text_syntax"}]) from None
+
+
+@router.post("/format")
+def format_(body: FormatBody, svc: Svc) -> dict[str, Any]:
+    """A valid document → ``{"text"}`` that compiles back to it; otherwise 422 with
+    pointers (validation errors, or the part that has no text form)."""
+    check_size(svc, body.document)
+    report = validate(body.document)
+    if not report["valid"]:
+        raise ApiError(422, "invalid document", errors=report["errors"])
+    try:
+        return {"text": format_document(body.document)}
+    except ValidationError as exc:
+        raise ApiError(422, "no text form", errors=[i.to_json() for i in exc.issues]) from None
+    except DmplError as exc:
+        raise ApiError(422, str(exc), code="not_text_syntax") from None
