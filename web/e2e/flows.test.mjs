@@ -49,6 +49,13 @@ describe("writing a policy", () => {
     const bad = row("/main/@do/1/@fork/0");
     await bad.locator(".badge.error").waitFor();
     assert.equal(await row("/main/@do/1/@fork/1").locator(".badge.error").count(), 0);
+    // Trying the broken draft says what is wrong and where.
+    await page.getByRole("tab", { name: "Try it" }).click();
+    await page.getByRole("button", { name: "Start conversation" }).click();
+    const refused = page.getByRole("alert").filter({ hasText: "The draft cannot run" });
+    await refused.getByText('Unknown key "@akt"').waitFor();
+    await refused.getByRole("button", { name: "show step" }).click();
+    assert.equal(await bad.getAttribute("aria-selected"), "true");
     await bad.click();
     await page.getByText('Unknown key "@akt"').first().waitFor();
     await shot(page, "04-outline-error-at-statement");
@@ -97,6 +104,23 @@ describe("writing a policy", () => {
     const cut = await page.locator(".bubble.bot.cut").count();
     assert.ok(cut >= 1, "the acts cut off by the barge-in are shown as cut off");
     await shot(page, "07-chat-barge-in");
+  });
+
+  test("Try it runs the unsaved draft; a restart takes the latest edits", async () => {
+    await page.getByLabel("Pace").selectOption({ label: "instant" });
+    await page.getByRole("tab", { name: "Step" }).click();
+    await row("/main/@do/0").click();
+    await page.getByLabel("Say", { exact: true }).fill("Hello from the draft!");
+    await page.getByText("unsaved changes").waitFor();
+    await page.getByRole("tab", { name: "Try it" }).click();
+    await page.getByText("You changed the policy since this conversation started").waitFor();
+    await page.getByLabel("Seed").fill("3");
+    await page.getByRole("button", { name: "Restart" }).click();
+    await page.locator(".bubble.bot", { hasText: "Hello from the draft!" }).waitFor();
+    assert.equal(await page.getByText("You changed the policy since").count(), 0);
+    await shot(page, "07b-chat-on-draft");
+    await page.getByRole("button", { name: "Undo" }).click();
+    await page.getByText("v2 · saved").waitFor();
   });
 
   test("save the conversation as a test and run it", async () => {

@@ -34,4 +34,40 @@ describe("API client", () => {
     const api = new ApiClient({ fetch: fakeFetch(200, { policies: [{ id: 2, name: "a", version: 3 }] }) });
     expect((await api.listPolicies())[0].version).toBe(3);
   });
+  it("starts a session on an unsaved draft, or on a stored version", async () => {
+    const seen: { url?: string; init?: RequestInit } = {};
+    const api = new ApiClient({ fetch: fakeFetch(201, { id: "s1", status: "idle", events: [] }, seen) });
+    await api.startSession({ document: { "@act": "`hi`" } }, { seed: 4, ack: true });
+    expect(JSON.parse(seen.init!.body as string)).toEqual({ document: { "@act": "`hi`" }, seed: 4, ack: true });
+    await api.startSession({ policyId: 7, version: 2 });
+    expect(JSON.parse(seen.init!.body as string)).toEqual({ policy_id: 7, version: 2 });
+  });
+  it("keeps a compile error's line and column", async () => {
+    const api = new ApiClient({ fetch: fakeFetch(422, { errors: [{ pointer: "", message: "expected 'end'", line: 3, column: 5, code: "syntax" }] }) });
+    const err = await api.compileText("Action (x)\n", "a.dmpl").catch((e) => e);
+    expect(err.issues[0]).toMatchObject({ line: 3, column: 5, message: "expected 'end'" });
+  });
+  it("follows a synthesis job's event stream", async () => {
+    const frames = ['data: {"id":"j","status":"running","progress":0.5,"best_costs":[3]}\n\n', ': keep-alive\n\n', 'data: {"id":"j","status":"done","progress":1,"best_costs":[3,2]}\n\n'];
+    const seen: { url?: string; init?: RequestInit } = {};
+    const api = new ApiClient({
+      token: "t",
+      fetch: async (url, init) => {
+        seen.url = url;
+        seen.init = init;
+        return new Response(frames.join(""), { status: 200, headers: { "Content-Type": "text/event-stream" } });
+      },
+    });
+    const jobs: string[] = [];
+    await api.streamSynthesis("j", (j) => jobs.push(`${j.status}:${j.best_costs?.join(",")}`));
+    expect(jobs).toEqual(["running:3", "done:3,2"]);
+    expect(seen.url).toBe("/api/synthesis/j/stream");
+    expect((seen.init!.headers as Record<string, string>).Authorization).toBe("Bearer t");
+  });
+  it("reports a stream the server refuses", async () => {
+    const api = new ApiClient({ fetch: fakeFetch(404, { detail: "no such synthesis job" }) });
+    const err = await api.streamSynthesis("x", () => undefined).catch((e) => e);
+    expect(err).toBeInstanceOf(ApiError);
+    expect(err.message).toBe("no such synthesis job");
+  });
 });

@@ -2,15 +2,21 @@
 import type {
   Issue,
   Json,
+  JsonObject,
   PolicyDetail,
   PolicySummary,
   SessionDetail,
   SessionEvent,
+  SynthesisJob,
   TurnResult,
   ValidationReport,
   VersionDetail,
   VersionSummary,
 } from "./types";
+import { readSse } from "./sse";
+
+/** What a session runs: a stored policy version (the latest when omitted) or an unsaved document. */
+export type SessionTarget = { policyId: PolicySummary["id"]; version?: number } | { document: Json };
 
 /** An HTTP error from the server, with its status and (for 422) the issues it named. */
 export class ApiError extends Error {
@@ -125,21 +131,31 @@ export class ApiClient {
   getVersion(id: PolicySummary["id"], n: number): Promise<VersionDetail> {
     return this.request("GET", `/api/policies/${id}/versions/${n}`);
   }
-  /** Compile an appendix A text file to a document (server-side textsyntax). */
-  compileText(text: string, source: string): Promise<{ document: Json }> {
-    return this.request("POST", "/api/compile", { text, source });
+  /** Compile an appendix A text file to a document; a 422 carries errors by line and column. */
+  compileText(text: string, source?: string): Promise<{ document: Json }> {
+    const body: Record<string, Json> = { text };
+    if (source) body.source = source;
+    return this.request("POST", "/api/compile", body);
+  }
+  /** The appendix A text of a document; a 422 when the document does not fit the text syntax. */
+  formatDocument(document: Json): Promise<{ text: string }> {
+    return this.request("POST", "/api/format", { document });
   }
   validate(document: Json, signal?: AbortSignal): Promise<ValidationReport> {
     return this.request("POST", "/api/validate", { document }, signal);
   }
 
-  /** Start a session; with `ack`, acts stay pending until acknowledged (so input can cut them off). */
-  startSession(
-    policyId: PolicySummary["id"],
-    options: { version?: number; seed?: number; ack?: boolean } = {},
-  ): Promise<TurnResult & { id: string }> {
-    const body: Record<string, Json> = { policy_id: policyId };
-    if (options.version !== undefined) body.version = options.version;
+  /**
+   * Start a session on a stored version or on an unsaved draft (`document`); with `ack`, acts stay
+   * pending until acknowledged (so input can cut them off).
+   */
+  startSession(target: SessionTarget, options: { seed?: number; ack?: boolean } = {}): Promise<TurnResult & { id: string }> {
+    const body: Record<string, Json> = {};
+    if ("document" in target) body.document = target.document;
+    else {
+      body.policy_id = target.policyId;
+      if (target.version !== undefined) body.version = target.version;
+    }
     if (options.seed !== undefined) body.seed = options.seed;
     if (options.ack) body.ack = true;
     return this.request("POST", "/api/sessions", body);
@@ -162,5 +178,40 @@ export class ApiClient {
   }
   endSession(sessionId: string): Promise<unknown> {
     return this.request("DELETE", `/api/sessions/${sessionId}`);
+  }
+
+  startSynthesis(body: { transcript_set_id: number | string; test_set_id?: number | string; seed?: number; options?: JsonObject }): Promise<SynthesisJob> {
+    return this.request("POST", "/api/synthesis", body as unknown as Json);
+  }
+  getSynthesis(id: SynthesisJob["id"], signal?: AbortSignal): Promise<SynthesisJob> {
+    return this.request("GET", `/api/synthesis/${id}`, undefined, signal);
+  }
+  cancelSynthesis(id: SynthesisJob["id"]): Promise<unknown> {
+    return this.request("DELETE", `/api/synthesis/${id}`);
+  }
+  /** Follow a synthesis job's server-sent events until the stream ends; each message is the job. */
+  async streamSynthesis(id: SynthesisJob["id"], onJob: (job: SynthesisJob) => void, signal?: AbortSignal): Promise<void> {
+    const headers: Record<string, string> = { Accept: "text/event-stream" };
+    if (this.token) headers.Authorization = `Bearer ${this.token}`;
+    const response = await this.fetchFn(`${this.baseUrl}/api/synthesis/${id}/stream`, { headers, signal });
+    if (!response.ok) {
+      const text = await response.text();
+      let parsed: unknown = text;
+      try {
+        parsed = JSON.parse(text);
+      } catch {
+        // not JSON: keep the text
+      }
+      const { message, issues } = messageOf(response.status, parsed);
+      throw new ApiError(response.status, message, issues, parsed);
+    }
+    await readSse(response, (m) => {
+      if (m.event !== "message" || !m.data) return;
+      try {
+        onJob(JSON.parse(m.data) as SynthesisJob);
+      } catch {
+        // A message that is not a job (a keep-alive with data) is not ours to show.
+      }
+    });
   }
 }

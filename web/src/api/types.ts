@@ -98,3 +98,57 @@ export interface SessionDetail {
   path?: string[];
   trace?: Json[];
 }
+
+/** One branch a planning fork weighed (semantics §6.3; `value` is "-inf" when it reaches nothing). */
+export interface PlanBranch {
+  index: number;
+  pointer: string;
+  value: number | string | null;
+  utility?: number | string | null;
+  passes?: number | null;
+  handler?: boolean;
+  outcome?: string | null;
+  error?: string | null;
+  acts?: Json[];
+  gains?: { rule: string; pointer?: string | null; delta: number }[];
+}
+
+/** A plan or replan trace entry: why a planning fork chose what it chose. */
+export interface PlanEntry {
+  type: "plan" | "replan";
+  pointer: string;
+  reason?: string;
+  chosen?: number | null;
+  branches?: PlanBranch[];
+  horizon?: number;
+  continuing?: PlanBranch;
+  [key: string]: unknown;
+}
+
+/** A compile error of the appendix A text syntax, by line and column. */
+export interface CompileError extends Issue {
+  line?: number | null;
+  column?: number | null;
+}
+
+export type SynthesisStatus = "queued" | "running" | "done" | "failed" | "cancelled" | "interrupted";
+
+export interface SynthesisScore {
+  name: string;
+  synthesized: number;
+  baseline: number;
+}
+
+export interface SynthesisJob {
+  id: string | number;
+  status: SynthesisStatus | string;
+  progress?: number;
+  best_costs?: number[];
+  message?: string | null;
+  result?: {
+    policy_id: number | string;
+    version?: number;
+    report?: Json;
+    scores?: SynthesisScore[];
+  } | null;
+}

@@ -1,7 +1,7 @@
 import { useCallback, useEffect, useId, useRef, useState, type FormEvent } from "react";
 import { ApiError } from "../api/client";
 import { useApi } from "../api/context";
-import type { Json, JsonObject, SessionEvent } from "../api/types";
+import type { Issue, Json, JsonObject, SessionEvent } from "../api/types";
 import {
   applyEvents,
   nextQueued,
@@ -11,13 +11,22 @@ import {
   type ChatItem,
   type TestTranscript,
 } from "../state/chat";
+import { plansOf, type PlanView } from "../state/plans";
 import { loadTests, runTests, saveTests } from "../state/tests";
 import type { TestOutcome } from "../state/chat";
+import { TestsPanel } from "./TestsPanel";
+import { WhyPanel } from "./WhyPanel";
+
+const actsOf = (events: SessionEvent[]): Json[] =>
+  events.filter((e) => e.type === "act").map((e) => (e as { payload: Json }).payload);
 
 interface Props {
+  /** Where saved test conversations are kept (per policy). */
   policyId: number | string;
-  version: number;
-  dirty: boolean;
+  /** The draft the conversation runs: unsaved edits included. */
+  document: Json;
+  /** False while the draft cannot be run as it stands (a JSON mistake in the code view). */
+  runnable: boolean;
   intents: string[];
   onJump: (pointer: string) => void;
   onPath: (path: ReadonlySet<string>) => void;
@@ -25,18 +34,11 @@ interface Props {
 
 const PACES: [string, number][] = [["relaxed", 1200], ["normal", 700], ["instant", 0]];
 
-interface PlanEntry {
-  type: string;
-  pointer?: string;
-  reason?: string;
-  chosen?: number | null;
-  branches?: { index: number; pointer: string; value: Json; passes: Json; outcome?: string; handler?: boolean }[];
-}
-
 type Tab = "vars" | "trace" | "why" | "tests";
+const TABS: [Tab, string][] = [["vars", "Variables"], ["trace", "Trace"], ["why", "Why"], ["tests", "Tests"]];
 
-/** Try the policy: a chat with bubbles, barge-in, live variables, a trace, plan explanations and tests. */
-export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: Props) {
+/** Try the draft: a chat with bubbles, barge-in, live variables, a trace, plan explanations and tests. */
+export function ChatPane({ policyId, document, runnable, intents, onJump, onPath }: Props) {
   const api = useApi();
   const [sessionId, setSessionId] = useState<string | null>(null);
   const [status, setStatus] = useState<string>("");
@@ -47,14 +49,16 @@ export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: 
   const [intent, setIntent] = useState("");
   const [variables, setVariables] = useState<JsonObject>({});
   const [changed, setChanged] = useState<ReadonlySet<string>>(new Set());
-  const [plans, setPlans] = useState<PlanEntry[]>([]);
+  const [plans, setPlans] = useState<PlanView[]>([]);
   const [tab, setTab] = useState<Tab>("vars");
-  const [error, setError] = useState<string | null>(null);
+  const [error, setError] = useState<{ text: string; issues: Issue[] } | null>(null);
   const [tests, setTests] = useState<TestTranscript[]>(() => loadTests(policyId));
   const [outcomes, setOutcomes] = useState<TestOutcome[] | null>(null);
   const [running, setRunning] = useState(false);
+  /** The document the current conversation runs (the draft when it started). */
+  const [ran, setRan] = useState<Json | null>(null);
   const record = useRef<TestTranscript | null>(null);
-  const logAfter = useRef(0);
+  const turn = useRef(0);
   const chain = useRef<Promise<unknown>>(Promise.resolve());
   const logBox = useRef<HTMLDivElement>(null);
   const ids = { seed: useId(), pace: useId(), text: useId(), intent: useId() };
@@ -77,10 +81,6 @@ export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: 
         return vars;
       });
       onPath(new Set(s.path ?? []));
-      const log = await api.sessionEvents(id, logAfter.current).catch(() => [] as SessionEvent[]);
-      for (const e of log as { id?: unknown }[]) if (typeof e.id === "number") logAfter.current = Math.max(logAfter.current, e.id);
-      const found = log.filter((e) => e.type === "plan" || e.type === "replan") as unknown as PlanEntry[];
-      if (found.length) setPlans((p) => [...p, ...found]);
     } catch {
       // The pane stays usable; variables are refreshed on the next turn.
     }
@@ -91,19 +91,24 @@ export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: 
     setItems([]);
     setPlans([]);
     setOutcomes(null);
-    logAfter.current = 0;
+    setVariables({});
+    turn.current = 0;
     if (sessionId) void api.endSession(sessionId).catch(() => undefined);
+    setSessionId(null);
+    const doc = document;
     try {
-      const r = await api.startSession(policyId, { version, seed, ack: true });
+      const r = await api.startSession({ document: doc }, { seed, ack: true });
       setSessionId(r.id);
+      setRan(doc);
       setStatus(r.status);
       setItems(applyEvents([], r.events));
-      record.current = { name: "", seed, start: r.events.filter((e) => e.type === "act").map((e) => (e as { payload: Json }).payload), steps: [] };
+      setPlans(plansOf(doc, r.events, 0, null));
+      record.current = { name: "", seed, start: actsOf(r.events), steps: [] };
       await refresh(r.id);
     } catch (e) {
-      setError(e instanceof ApiError ? e.message : String(e));
+      setError({ text: e instanceof ApiError ? `The draft cannot run: ${e.message}` : String(e), issues: e instanceof ApiError ? e.issues : [] });
     }
-  }, [api, policyId, version, seed, sessionId, refresh]);
+  }, [api, document, seed, sessionId, refresh]);
 
   // Reveal queued acts one by one, acknowledging each once shown (so later ones can be cut off).
   useEffect(() => {
@@ -129,12 +134,17 @@ export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: 
     if (!input.text && !input.intent) return;
     setText("");
     setItems((its) => [...its, { kind: "user", text: input.text ?? "", intent: input.intent ?? null }]);
+    const n = ++turn.current;
     try {
       const r = await serial(() => api.sendInput(sessionId, input));
       // Acts the server did not cancel were delivered: show them before the new turn's.
       setItems((its) => applyEvents(revealAll(applyEvents(its, r.events.filter((x) => x.type === "cancelled"))), r.events.filter((x) => x.type !== "cancelled")));
       setStatus(r.status);
-      record.current?.steps.push({ input, acts: r.events.filter((x) => x.type === "act").map((x) => (x as { payload: Json }).payload) });
+      if (ran !== null) {
+        const found = plansOf(ran, r.events, n, input.text ?? input.intent ?? null);
+        if (found.length) setPlans((p) => [...p, ...found]);
+      }
+      record.current?.steps.push({ input, acts: actsOf(r.events) });
       await refresh(sessionId);
     } catch (err) {
       setItems((its) => [...its, { kind: "sys", tone: "error", text: err instanceof Error ? err.message : String(err), pointer: null }]);
@@ -156,29 +166,44 @@ export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: 
     setRunning(true);
     setTab("tests");
     try {
-      setOutcomes(await runTests(api, policyId, version, tests));
+      setOutcomes(await runTests(api, { document }, tests));
     } finally {
       setRunning(false);
     }
+  };
+
+  const removeTest = (name: string) => {
+    const next = tests.filter((x) => x.name !== name);
+    setTests(next);
+    saveTests(policyId, next);
   };
 
   const queued = items.some((it) => it.kind === "bot" && it.state === "queued");
   return (
     <div className="chat" aria-label="Try the policy">
       <div>
-        {dirty && <div className="banner info small">You are trying the saved version v{version}; save to try your latest changes.</div>}
+        {sessionId && ran !== null && ran !== document && (
+          <div className="banner info small" role="status">You changed the policy since this conversation started; restart to try your changes.</div>
+        )}
         <div className="row" style={{ marginBottom: "0.5rem" }}>
           <label htmlFor={ids.seed} className="sr-only">Seed</label>
           <span className="small muted">Seed</span>
           <input id={ids.seed} type="number" min={0} value={seed} onChange={(e) => setSeed(Math.max(0, Number(e.target.value) || 0))} style={{ width: 80 }} />
-          <button className="primary" onClick={() => void start()}>{sessionId ? "Restart" : "Start conversation"}</button>
+          <button className="primary" onClick={() => void start()} disabled={!runnable} title={runnable ? "Run the current draft, unsaved changes included" : "Fix the JSON mistake first"}>{sessionId ? "Restart" : "Start conversation"}</button>
           <span className="grow" />
           <label htmlFor={ids.pace} className="small muted" style={{ margin: 0 }}>Pace</label>
           <select id={ids.pace} value={pace} onChange={(e) => setPace(Number(e.target.value))} style={{ width: 100 }}>
             {PACES.map(([l, ms]) => <option key={ms} value={ms}>{l}</option>)}
           </select>
         </div>
-        {error && <div className="banner error" role="alert">{error}</div>}
+        {error && (
+          <div className="banner error" role="alert">
+            {error.text}
+            {error.issues.length > 0 && (
+              <ul>{error.issues.map((i, k) => <li key={k}>{i.message} <button className="link small" onClick={() => onJump(i.pointer)}>show step</button></li>)}</ul>
+            )}
+          </div>
+        )}
       </div>
       <div className="chat-log" ref={logBox} role="log" aria-live="polite" aria-label="Conversation">
         {items.length === 0 && <p className="muted small" style={{ margin: "auto" }}>{sessionId ? "The bot has nothing to say yet." : "Start a conversation to try the policy."}</p>}
@@ -219,7 +244,7 @@ export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: 
           <button onClick={() => void run()} disabled={tests.length === 0 || running}>{running ? "Running…" : `Run tests (${tests.length})`}</button>
         </div>
         <div className="tabs" role="tablist" aria-label="Session details" style={{ padding: 0, background: "none" }}>
-          {([["vars", "Variables"], ["trace", "Trace"], ["why", "Why"], ["tests", "Tests"]] as [Tab, string][]).map(([t, l]) => (
+          {TABS.map(([t, l]) => (
             <button key={t} role="tab" aria-selected={tab === t} onClick={() => setTab(t)}>{l}</button>
           ))}
         </div>
@@ -249,63 +274,8 @@ export function ChatPane({ policyId, version, dirty, intents, onJump, onPath }: 
               ))}
             </ol>
           )}
-          {tab === "why" && (
-            plans.length === 0 ? <p className="muted small">No planning decisions yet. Forks that look ahead explain their choice here.</p> : (
-              plans.map((p, i) => (
-                <div key={i} className="explain">
-                  <div className="row">
-                    <strong className="grow">{p.type === "replan" ? "Re-planned" : "Planned"}</strong>
-                    {p.pointer && <button className="link small" onClick={() => onJump(p.pointer!)}>show fork</button>}
-                  </div>
-                  <p style={{ margin: "0.3rem 0" }}>{p.reason}</p>
-                  {p.branches && (
-                    <table className="kv"><tbody>
-                      {p.branches.map((b) => (
-                        <tr key={b.index}>
-                          <td><span className={b.index === p.chosen ? "won" : ""}>option {b.index + 1}{b.index === p.chosen ? " ✓" : ""}</span></td>
-                          <td>value {String(b.value)}{typeof b.passes === "number" ? `, ${b.passes} passes` : ""}{b.handler ? ", handles the input" : ""}</td>
-                        </tr>
-                      ))}
-                    </tbody></table>
-                  )}
-                </div>
-              ))
-            )
-          )}
-          {tab === "tests" && (
-            <div className="small">
-              {tests.length === 0 && <p className="muted">Save a conversation as a test; “Run tests” replays every saved test against the saved version.</p>}
-              {tests.map((t) => {
-                const o = outcomes?.find((x) => x.name === t.name);
-                return (
-                  <div key={t.name} className="explain" data-testid="test-result">
-                    <div className="row">
-                      <strong className="grow">{t.name}</strong>
-                      {o && <span className={`badge ${o.passed ? "" : "error"}`} style={o.passed ? { background: "var(--ok-soft)", color: "var(--ok)" } : undefined}>{o.passed ? "passes" : "diverges"}</span>}
-                      <button className="link" onClick={() => { const n = tests.filter((x) => x.name !== t.name); setTests(n); saveTests(policyId, n); }}>remove</button>
-                    </div>
-                    <div className="muted">{t.steps.length} input{t.steps.length === 1 ? "" : "s"}, seed {t.seed}</div>
-                    {o && !o.passed && (
-                      <>
-                        <div>{o.error ?? `Diverges ${o.at === -1 ? "at the start" : `after input ${(o.at ?? 0) + 1} (${JSON.stringify(t.steps[o.at ?? 0]?.input.text ?? t.steps[o.at ?? 0]?.input.intent)})`}:`}</div>
-                        <table className="diff" aria-label={`Divergence in ${t.name}`}>
-                          <thead><tr><th>expected</th><th>the bot now says</th></tr></thead>
-                          <tbody>
-                            {Array.from({ length: Math.max(o.expected.length, o.actual.length) }, (_, k) => (
-                              <tr key={k} className={JSON.stringify(o.expected[k]) === JSON.stringify(o.actual[k]) ? "" : "changed"}>
-                                <td>{k < o.expected.length ? payloadText(o.expected[k]) : "—"}</td>
-                                <td>{k < o.actual.length ? payloadText(o.actual[k]) : "—"}</td>
-                              </tr>
-                            ))}
-                          </tbody>
-                        </table>
-                      </>
-                    )}
-                  </div>
-                );
-              })}
-            </div>
-          )}
+          {tab === "why" && <WhyPanel plans={plans} onJump={onJump} />}
+          {tab === "tests" && <TestsPanel tests={tests} outcomes={outcomes} onRemove={removeTest} />}
         </div>
       </div>
     </div>

@@ -272,7 +272,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
               )}
             </div>
             <div hidden={side !== "chat"} style={{ height: "100%" }}>
-              <ChatPane policyId={policy.id} version={policy.version} dirty={dirty} intents={intents} onJump={jumpTo} onPath={setPath} />
+              <ChatPane policyId={policy.id} document={doc} runnable={draft.syntaxError === null} intents={intents} onJump={jumpTo} onPath={setPath} />
             </div>
           </div>
         </aside>

@@ -153,7 +153,10 @@ export function Outline(props: Props) {
     const i = indexOf.get(selected);
     if (i === undefined) return;
     const top = i * ROW_HEIGHT;
-    if (top < el.scrollTop) el.scrollTop = Math.max(0, top - ROW_HEIGHT);
+    const far = top < el.scrollTop - ROW_HEIGHT || top > el.scrollTop + el.clientHeight;
+    // A jump from elsewhere (the chat, the picture) lands mid-view; a step with the arrows scrolls one row.
+    if (far) el.scrollTop = Math.max(0, top - el.clientHeight / 2);
+    else if (top < el.scrollTop) el.scrollTop = Math.max(0, top - ROW_HEIGHT);
     else if (top + ROW_HEIGHT > el.scrollTop + el.clientHeight) el.scrollTop = top - el.clientHeight + 2 * ROW_HEIGHT;
   }, [selected, indexOf]);
 

@@ -1,4 +1,4 @@
-import { statementWords, wordsToString } from "./words";
+import { exprWords, statementWords, wordsToString } from "./words";
 
 const say = (s: unknown) => wordsToString(statementWords(s as never));
 
@@ -22,6 +22,11 @@ describe("plain words", () => {
     expect(say({ "@def": ["", "`double`", "`x`"], val: { "@pop": ["*", 2, "x"] } })).toBe("define double(x)");
     expect(say({ "@set": "`n`", val: ["+", "n", 1] })).toBe("remember n = n + 1");
     expect(say({ "@run": "`Question`", args: ["", 1] })).toBe("run Question with the list (1)");
+  });
+  it("reads a comparison with nothing as known / not known", () => {
+    expect(wordsToString(exprWords(["!=", ["get", "`flavor`", "order"], null]))).toBe("order’s flavor is known");
+    expect(wordsToString(exprWords(["==", "cavities", null]))).toBe("cavities is not known yet");
+    expect(wordsToString(exprWords(["!=", "cavities", 3]))).toBe("cavities is not 3");
   });
   it("says when a statement has no effect", () => {
     expect(say({ if: true })).toMatch(/nothing to do/);

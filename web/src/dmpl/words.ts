@@ -76,13 +76,17 @@ export function exprWords(e: Json | undefined, depth = 0): Words {
   if (typeof op === "string") {
     if (op === "input") return args.length === 0 ? [{ t: "the user said something" }] : [{ t: "the user says " }, ...sub(args[0])];
     if (op === "!" && args.length === 1) return [{ t: "not " }, ...sub(args[0])];
+    if ((op === "!=" || op === "==") && args.length === 2 && args[1] === null) {
+      return [...sub(args[0]), { t: op === "!=" ? " is known" : " is not known yet" }];
+    }
     if (op in COMPARE && args.length === 2) return [...sub(args[0]), { t: COMPARE[op] }, ...sub(args[1])];
     if (op in JOINERS && args.length >= 2) return join(args.map(sub), JOINERS[op]);
     if (op === "get" && args.length === 2) {
       if (args[1] === "_input" && (args[0] === "`text`" || args[0] === "`intent`")) {
         return [{ t: args[0] === "`text`" ? "the user’s words" : "the user’s intent" }];
       }
-      return [...sub(args[1]), { t: "’s " }, ...sub(args[0])];
+      const key: Words = isLiteral(args[0]) ? [{ t: literalText(args[0]), k: "n" }] : sub(args[0]);
+      return [...sub(args[1]), { t: "’s " }, ...key];
     }
     if (op === "in" && args.length === 2) return [...sub(args[0]), { t: " is in " }, ...sub(args[1])];
     if ((op === "?" || op === "exists") && args.length === 1) return [...sub(args[0]), { t: " is known" }];

@@ -1,5 +1,5 @@
-/** Saved test conversations (kept in this browser) and replaying them against a policy version. */
-import type { ApiClient } from "../api/client";
+/** Saved test conversations (kept in this browser) and replaying them against a draft or a version. */
+import type { ApiClient, SessionTarget } from "../api/client";
 import type { Json } from "../api/types";
 import { sameActs, type TestOutcome, type TestTranscript } from "./chat";
 
@@ -23,10 +23,10 @@ const actsOf = (events: { type: string; payload?: Json }[]): Json[] =>
   events.filter((e) => e.type === "act").map((e) => e.payload ?? null);
 
 /** Replay one test: same seed, same inputs, no barge-in; stop at the first step whose acts differ. */
-export async function replay(api: ApiClient, policyId: number | string, version: number, t: TestTranscript): Promise<TestOutcome> {
+export async function replay(api: ApiClient, target: SessionTarget, t: TestTranscript): Promise<TestOutcome> {
   let sessionId: string | null = null;
   try {
-    const started = await api.startSession(policyId, { version, seed: t.seed });
+    const started = await api.startSession(target, { seed: t.seed });
     sessionId = started.id;
     const first = actsOf(started.events as { type: string; payload?: Json }[]);
     if (!sameActs(first, t.start)) return { name: t.name, passed: false, at: -1, expected: t.start, actual: first };
@@ -43,8 +43,8 @@ export async function replay(api: ApiClient, policyId: number | string, version:
   }
 }
 
-export async function runTests(api: ApiClient, policyId: number | string, version: number, tests: TestTranscript[]): Promise<TestOutcome[]> {
+export async function runTests(api: ApiClient, target: SessionTarget, tests: TestTranscript[]): Promise<TestOutcome[]> {
   const out: TestOutcome[] = [];
-  for (const t of tests) out.push(await replay(api, policyId, version, t));
+  for (const t of tests) out.push(await replay(api, target, t));
   return out;
 }

@@ -1,0 +1,59 @@
+import type { PlanView } from "../state/plans";
+
+interface Props {
+  plans: PlanView[];
+  onJump: (pointer: string) => void;
+}
+
+function turnTitle(p: PlanView): string {
+  return p.turn === 0 ? "At the start" : `After input ${p.turn}${p.input ? ` (“${p.input}”)` : ""}`;
+}
+
+/** For every planning fork of the conversation: why the winning branch won, with the branches weighed. */
+export function WhyPanel({ plans, onJump }: Props) {
+  if (plans.length === 0) {
+    return <p className="muted small">No planning decisions yet. Forks that look ahead explain their choice here.</p>;
+  }
+  // The latest turn first (what the bot just did is what a writer asks about); in order within a turn.
+  const ordered = plans.map((p, i) => ({ p, i })).sort((a, b) => b.p.turn - a.p.turn || a.i - b.i);
+  return (
+    <div aria-label="Planning decisions">
+      {ordered.map(({ p, i }) => (
+        <section key={i} className="explain" data-testid="plan" aria-label={`${p.kind === "replan" ? "Re-planned" : "Planned"} ${turnTitle(p).toLowerCase()}`}>
+          <div className="row small muted">
+            <span className="grow">{turnTitle(p)} · {p.kind === "replan" ? "re-planned" : "planned"}{p.horizon !== null ? `, ${p.horizon} step${p.horizon === 1 ? "" : "s"} ahead` : ""}</span>
+          </div>
+          <div>
+            <button className="link" onClick={() => onJump(p.pointer)} title={`Show the fork ${p.pointer} in the outline`}>{p.forkLabel}</button>
+          </div>
+          {p.reason && <p className="reason">{p.reason}</p>}
+          {p.branches.length > 0 && (
+            <table className="plan-table" aria-label={`Branches weighed at ${p.forkLabel}`}>
+              <thead>
+                <tr><th scope="col">Option</th><th scope="col">Value</th><th scope="col">Passes</th><th scope="col">Then</th></tr>
+              </thead>
+              <tbody>
+                {p.branches.map((b) => (
+                  <tr key={`${b.index}-${b.continuing}`} className={b.chosen ? "won" : ""} aria-current={b.chosen ? "true" : undefined}>
+                    <td>
+                      <button className="link" onClick={() => onJump(b.pointer)} title={`Show ${b.pointer} in the outline`}>{b.label}</button>
+                      {b.chosen && <span className="chosen-mark"> ✓ chosen</span>}
+                      {b.continuing && <div className="muted">the branch already under way</div>}
+                      {b.handler && <div className="muted">handles the user’s input</div>}
+                    </td>
+                    <td>
+                      <strong>{b.value}</strong>
+                      {b.gains.map((g, k) => <div key={k} className="gain" title={g.pointer ?? undefined}>{g.text}</div>)}
+                    </td>
+                    <td>{b.passes}</td>
+                    <td>{b.outcome}{b.error && <div className="bad">{b.error}</div>}</td>
+                  </tr>
+                ))}
+              </tbody>
+            </table>
+          )}
+        </section>
+      ))}
+    </div>
+  );
+}
