@@ -1,8 +1,9 @@
 import { useCallback, useEffect, useRef, useState, type FormEvent } from "react";
 import { ApiError } from "../api/client";
 import { useApi } from "../api/context";
-import type { Json, PolicySummary } from "../api/types";
-import { downloadJson, starterDocument } from "../dmpl/starter";
+import type { CompileError, Json, PolicySummary } from "../api/types";
+import { downloadJson, downloadText, starterDocument } from "../dmpl/starter";
+import { placeErrors, type PlacedError } from "../dmpl/textErrors";
 import { go } from "../state/route";
 
 function when(iso?: string): string {
@@ -16,6 +17,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
   const [policies, setPolicies] = useState<PolicySummary[] | null>(null);
   const [error, setError] = useState<string | null>(null);
   const [problems, setProblems] = useState<{ pointer: string; message: string }[]>([]);
+  const [textErrors, setTextErrors] = useState<PlacedError[]>([]);
   const [name, setName] = useState("");
   const fileRef = useRef<HTMLInputElement>(null);
 
@@ -23,6 +25,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
     if (e instanceof ApiError && e.status === 401) return onAuthError();
     setError(e instanceof Error ? e.message : String(e));
     setProblems(e instanceof ApiError ? e.issues : []);
+    setTextErrors([]);
   }, [onAuthError]);
 
   const load = useCallback(() => {
@@ -33,6 +36,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
   const create = async (policyName: string, document: Json) => {
     setError(null);
     setProblems([]);
+    setTextErrors([]);
     try {
       const created = await api.createPolicy(policyName, document);
       go(`#/policies/${created.id}`);
@@ -50,6 +54,8 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
 
   const onImport = async (file: File) => {
     setError(null);
+    setProblems([]);
+    setTextErrors([]);
     const text = await file.text();
     const base = file.name.replace(/\.[^.]+$/, "");
     if (/\.json$/i.test(file.name)) {
@@ -62,12 +68,20 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
       const docName = doc && typeof doc === "object" && !Array.isArray(doc) && typeof doc.name === "string" ? doc.name : base;
       return create(docName, doc);
     }
+    let compiled: { document: Json };
     try {
-      const compiled = await api.compileText(text, file.name);
-      await create(base, compiled.document);
+      compiled = await api.compileText(text, file.name);
     } catch (e) {
-      fail(e);
+      if (e instanceof ApiError && e.status === 422 && e.issues.length) {
+        setError(`${file.name} has ${e.issues.length === 1 ? "a mistake" : `${e.issues.length} mistakes`}; nothing was imported.`);
+        setTextErrors(placeErrors(file.name, text, e.issues as CompileError[]));
+        return;
+      }
+      return fail(e);
     }
+    const d = compiled.document;
+    const docName = d && typeof d === "object" && !Array.isArray(d) && typeof d.name === "string" ? d.name : base;
+    await create(docName, d);
   };
 
   const duplicate = async (p: PolicySummary) => {
@@ -84,6 +98,22 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
       const full = await api.getPolicy(p.id);
       downloadJson(`${p.name}.json`, full.document);
     } catch (e) {
+      fail(e);
+    }
+  };
+
+  const exportText = async (p: PolicySummary) => {
+    setError(null);
+    try {
+      const full = await api.getPolicy(p.id);
+      const { text } = await api.formatDocument(full.document);
+      downloadText(`${p.name}.dmpl`, text);
+    } catch (e) {
+      if (e instanceof ApiError && e.status === 422) {
+        setError(`“${p.name}” does not fit the appendix A text syntax; export it as JSON instead.`);
+        setProblems(e.issues);
+        return;
+      }
       fail(e);
     }
   };
@@ -108,8 +138,20 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
         {error && (
           <div className="banner error" role="alert">
             {error}
-            {problems.length > 0 && (
+            {problems.length > 0 && textErrors.length === 0 && (
               <ul>{problems.map((p, i) => <li key={i}><code>{p.pointer || "(document)"}</code> {p.message}</li>)}</ul>
+            )}
+            {textErrors.length > 0 && (
+              <ul className="text-errors" aria-label="Mistakes in the file">
+                {textErrors.map((t, i) => (
+                  <li key={i}>
+                    <strong>{t.where}</strong>: {t.message}
+                    {t.excerpt !== null && (
+                      <pre aria-hidden="true">{t.excerpt}{t.caret !== null && "\n" + " ".repeat(t.caret) + "^"}</pre>
+                    )}
+                  </li>
+                ))}
+              </ul>
             )}
           </div>
         )}
@@ -135,6 +177,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
                     <div className="row" style={{ justifyContent: "flex-end" }}>
                       <button onClick={() => void duplicate(p)} aria-label={`Duplicate ${p.name}`}>Duplicate</button>
                       <button onClick={() => void exportJson(p)} aria-label={`Export ${p.name} as JSON`}>Export JSON</button>
+                      <button onClick={() => void exportText(p)} aria-label={`Export ${p.name} as text`}>Export text</button>
                     </div>
                   </td>
                 </tr>

@@ -22,7 +22,11 @@ export function starterDocument(name: string): Json {
 }
 
 export function downloadJson(filename: string, value: Json): void {
-  const blob = new Blob([JSON.stringify(value, null, 2) + "\n"], { type: "application/json" });
+  downloadText(filename, JSON.stringify(value, null, 2) + "\n", "application/json");
+}
+
+export function downloadText(filename: string, text: string, type = "text/plain"): void {
+  const blob = new Blob([text], { type });
   const url = URL.createObjectURL(blob);
   const a = document.createElement("a");
   a.href = url;
