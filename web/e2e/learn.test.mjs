@@ -1,4 +1,4 @@
-// Learning from transcripts: upload files, see them parsed or their problems, synthesize.
+// Learning from transcripts: upload the cake-vendor conversations, synthesize, open the result.
 import assert from "node:assert/strict";
 import { readdirSync } from "node:fs";
 import path from "node:path";
@@ -6,7 +6,9 @@ import { after, before, describe, test } from "node:test";
 import { openStudio, shot, startServer, webDir } from "./helpers.mjs";
 
 const data = path.join(webDir, "e2e", "data");
-const cake = readdirSync(path.join(data, "cake-vendor")).map((f) => path.join(data, "cake-vendor", f));
+const files = (sub) => readdirSync(path.join(data, "cake-vendor", sub)).sort().map((f) => path.join(data, "cake-vendor", sub, f));
+const train = files("train");
+const testSet = files("test");
 
 let server;
 let studio;
@@ -27,36 +29,62 @@ after(async () => {
 
 describe("learning from transcripts", () => {
   test("a broken file is reported by file and line", async () => {
-    await page.getByLabel("Choose transcript files").setInputFiles([path.join(data, "broken.tsv")]);
+    await page.getByLabel("Choose training transcript files").setInputFiles([path.join(data, "broken.tsv")]);
     await page.getByRole("alert").getByText('broken.tsv, line 3: unknown speaker "robot"').waitFor();
     assert.equal(await page.getByRole("button", { name: /^Upload/ }).isDisabled(), true);
     await shot(page, "11-learn-problems");
   });
 
-  test("the cake-vendor transcripts are read and uploaded as a transcript set", async () => {
+  test("the cake-vendor transcripts are read and uploaded as a training and a test set", async () => {
     await page.reload();
-    await page.getByLabel("Choose transcript files").setInputFiles(cake);
-    const table = page.getByRole("table", { name: "Uploaded files" });
-    await table.getByText("cake-07.tsv").waitFor();
-    assert.equal(await table.locator("tbody tr").count(), cake.length);
-    await page.getByRole("button", { name: `Upload ${cake.length} transcripts` }).click();
+    await page.getByLabel("Choose training transcript files").setInputFiles(train);
+    await page.getByLabel("Choose test transcript files").setInputFiles(testSet);
+    const trainTable = page.getByRole("table", { name: "Files: 1. Conversations to learn from" });
+    await trainTable.getByText("cake-04.tsv").waitFor();
+    assert.equal(await trainTable.locator("tbody tr").count(), train.length);
+    const testTable = page.getByRole("table", { name: "Files: 2. Conversations to test on (optional)" });
+    assert.equal(await testTable.locator("tbody tr").count(), testSet.length);
+    await page.getByRole("button", { name: `Upload ${train.length} + ${testSet.length} transcripts` }).click();
     await page.getByRole("button", { name: "Uploaded" }).waitFor();
     const sets = await server.api("GET", "/api/transcripts");
-    assert.equal(sets.length, 1);
-    assert.equal(sets[0].count, cake.length);
+    assert.deepEqual(sets.map((s) => s.count), [train.length, testSet.length]);
     await shot(page, "12-learn-uploaded");
   });
 
-  test("synthesis runs and opens the new policy", async (t) => {
-    const spec = await (await fetch(server.url + "/openapi.json")).json();
-    if (!Object.keys(spec.paths).some((p) => p.startsWith("/api/synthesis"))) {
-      t.skip("the server has no /api/synthesis endpoint yet");
-      return;
-    }
+  test("synthesis shows its progress and best cost live, then the scores and the new policy", async () => {
     await page.getByRole("button", { name: "Start synthesis" }).click();
-    await page.getByRole("button", { name: "Open the new policy" }).waitFor({ timeout: 120000 });
+    // Live: the progress bar moves before the job is done.
+    const bar = page.getByRole("progressbar", { name: "Synthesis progress" });
+    await page.waitForFunction(() => {
+      const b = document.querySelector('[aria-label="Synthesis progress"]');
+      return b && Number(b.getAttribute("aria-valuenow")) > 0;
+    });
+    const open = page.getByRole("button", { name: "Open the new policy" });
+    await open.waitFor({ timeout: 90000 });
+    assert.equal(await bar.getAttribute("aria-valuenow"), "100");
+    assert.ok(Number(await page.getByTestId("cost-plot").getAttribute("data-points")) >= 2, "the plot has the best cost over time");
+    const scores = page.getByRole("table", { name: "Scores against the 4-gram baseline" });
+    assert.ok((await scores.getByTestId("score").count()) >= 1);
+    assert.match(await scores.innerText(), /synthesized \d/);
+    assert.match(await scores.innerText(), /4-gram \d/);
     await shot(page, "13-learn-result");
-    await page.getByRole("button", { name: "Open the new policy" }).click();
+
+    const job = (await server.api("GET", "/api/synthesis"))[0];
+    assert.equal(job.status, "done");
+    await open.click();
     await page.getByRole("tree", { name: "Policy outline" }).waitFor();
+    await page.getByTestId("validity").getByText("No problems").waitFor({ timeout: 15000 });
+    assert.match(page.url(), new RegExp(`#/policies/${job.result.policy_id}$`));
+    await page.getByRole("heading", { name: "Learned policy" }).waitFor();
+    // The editor shows the learned policy's scores against the baseline as a chart.
+    await page.getByRole("button", { name: "Learned: scores…" }).click();
+    const chart = page.getByRole("dialog", { name: "Learned from transcripts" }).getByRole("table", { name: "Scores against the 4-gram baseline" });
+    assert.equal(await chart.getByTestId("score").count(), job.result.scores.length);
+    await shot(page, "13b-learn-opened-scores");
+    await page.keyboard.press("Escape");
+  });
+
+  test("no script errors on the page", () => {
+    assert.deepEqual(studio.errors, []);
   });
 });

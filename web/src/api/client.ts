@@ -183,6 +183,9 @@ export class ApiClient {
   startSynthesis(body: { transcript_set_id: number | string; test_set_id?: number | string; seed?: number; options?: JsonObject }): Promise<SynthesisJob> {
     return this.request("POST", "/api/synthesis", body as unknown as Json);
   }
+  listSynthesis(): Promise<SynthesisJob[]> {
+    return this.request<SynthesisJob[] | { jobs: SynthesisJob[] }>("GET", "/api/synthesis").then((r) => (Array.isArray(r) ? r : r.jobs));
+  }
   getSynthesis(id: SynthesisJob["id"], signal?: AbortSignal): Promise<SynthesisJob> {
     return this.request("GET", `/api/synthesis/${id}`, undefined, signal);
   }

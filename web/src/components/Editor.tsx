@@ -13,6 +13,7 @@ import { ChatPane } from "./ChatPane";
 import { DataPanels } from "./DataPanels";
 import { HistoryView } from "./HistoryView";
 import { Inspector } from "./Inspector";
+import { LearnedScores } from "./LearnedScores";
 import { Outline } from "./Outline";
 
 const GraphView = lazy(() => import("./GraphView"));
@@ -171,6 +172,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
             validation.report ? (errorCount ? `${errorCount} problem${errorCount > 1 ? "s" : ""}` : "No problems") : ""}
         </span>
         <span className="grow" />
+        <LearnedScores policyId={policy.id} />
         {notice && <span className={`banner ${notice.kind}`} role="status" style={{ margin: 0, padding: "0.2rem 0.6rem" }}>{notice.text}</span>}
         <button onClick={() => dispatch({ type: "undo" })} disabled={draft.history.past.length === 0 && !draft.syntaxError} title="Undo (Ctrl+Z)">Undo</button>
         <button onClick={() => dispatch({ type: "redo" })} disabled={draft.history.future.length === 0} title="Redo (Ctrl+Shift+Z)">Redo</button>
