@@ -4,4 +4,5 @@ import sys
 
 from server.cli import main
 
-sys.exit(main(sys.argv[1:]))
+if __name__ == "__main__":  # not when a spawned worker process imports it
+    sys.exit(main(sys.argv[1:]))

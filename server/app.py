@@ -14,11 +14,20 @@ from starlette.concurrency import run_in_threadpool
 from server import errors
 from server._core import ProgramCache
 from server._loader import load_files
-from server.api import channel, health, policies, sessions, textsyntax, transcripts
+from server.api import (
+    channel,
+    health,
+    policies,
+    sessions,
+    synthesis,
+    textsyntax,
+    transcripts,
+)
 from server.auth import setup_tokens
 from server.db.engine import Database
 from server.db.migrate import upgrade
 from server.deps import Services
+from server.jobs.runner import JobRunner
 from server.limits import BodyLimit, RateLimiter
 from server.runtime.manager import SessionManager
 from server.settings import Settings
@@ -38,16 +47,19 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             await run_in_threadpool(load_files, db, settings.load)
         programs = ProgramCache()
         runtime = SessionManager(settings, db, programs)
+        jobs = JobRunner(db, settings.synthesis_workers)
+        await run_in_threadpool(jobs.open)
         app.state.services = Services(
             settings=settings, db=db, tokens=tokens, programs=programs,
             limiter=RateLimiter(settings.inputs_per_second, settings.input_burst),
-            runtime=runtime,
+            runtime=runtime, jobs=jobs,
         )
         await runtime.recover()
         try:
             yield
         finally:
             await runtime.shutdown()
+            await jobs.shutdown()
             db.dispose()
 
     app = FastAPI(
@@ -58,7 +70,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     errors.install(app)
     for router in (health.router, policies.router, textsyntax.router, sessions.router,
-                   transcripts.router, channel.router):
+                   transcripts.router, synthesis.router, channel.router):
         app.include_router(router)
     if settings.cors_origins:
         app.add_middleware(

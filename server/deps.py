@@ -15,6 +15,7 @@ from server.limits import RateLimiter
 from server.settings import Settings
 
 if TYPE_CHECKING:
+    from server.jobs.runner import JobRunner
     from server.runtime.manager import SessionManager
 
 
@@ -26,6 +27,7 @@ class Services:
     programs: ProgramCache
     limiter: RateLimiter
     runtime: SessionManager
+    jobs: JobRunner
 
 
 def get_services(request: Request) -> Services:

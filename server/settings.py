@@ -31,6 +31,7 @@ class Settings(BaseSettings):
     slice_ms: float = 20.0
     turn_workers: int = 2
     io_workers: int = 4
+    synthesis_workers: int = Field(default=1, description="Worker processes for synthesis jobs.")
     web_dir: str | None = Field(default=None, description="Built studio served at / when set.")
     print_token: bool = True
     load: list[str] = Field(

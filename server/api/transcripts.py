@@ -1,45 +1,118 @@
-"""Transcript sets: stored inputs for synthesis."""
+"""Transcript sets: uploaded files (the formats of docs/transcripts), stored for synthesis.
+
+``POST /api/transcripts`` takes ``multipart/form-data`` with one or more ``files``
+(JSON, JSON Lines or TSV; mixed is fine) and an optional ``name``, or JSON
+``{"name", "transcripts": [...]}``. All or nothing: any problem in any file is a 422
+listing every problem with its file, line or pointer, and nothing is stored.
+"""
 
 from __future__ import annotations
 
+import json
+from pathlib import PurePath
 from typing import Any
 
-from fastapi import APIRouter, Depends, Response
-from pydantic import BaseModel, ConfigDict, Field
+from fastapi import APIRouter, Depends, Request, Response
 from sqlalchemy import select
+from starlette.datastructures import UploadFile
 
+from dmpl_core.errors import TranscriptError
+from dmpl_core.synthesis import Transcript, load_files
 from server.db.models import TranscriptSet, iso
 from server.deps import Svc, require_token
 from server.errors import ApiError, not_found
 
 router = APIRouter(prefix="/api/transcripts", tags=["transcripts"],
                    dependencies=[Depends(require_token)])
-
-
-class TranscriptSetBody(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    name: str = Field(min_length=1, max_length=200)
-    transcripts: list[Any] = Field(max_length=100_000)
+MAX_NAME = 200
 
 
 def _json(t: TranscriptSet, full: bool) -> dict[str, Any]:
     out: dict[str, Any] = {"id": t.id, "name": t.name, "count": len(t.transcripts),
+                           "turns": sum(len(x.get("turns", [])) for x in t.transcripts),
                            "created_at": iso(t.created_at)}
     if full:
         out["transcripts"] = t.transcripts
     return out
 
 
-@router.post("", status_code=201)
-def create(body: TranscriptSetBody, svc: Svc) -> dict[str, Any]:
+def _problems(exc: TranscriptError) -> ApiError:
+    errors = []
+    for p in exc.problems:
+        item: dict[str, Any] = {"pointer": p.pointer or "", "message": f"{p.location()}: {p.reason}",
+                                "code": "bad_transcript", "file": p.file}
+        if p.line is not None:
+            item["line"] = p.line
+        errors.append(item)
+    return ApiError(422, "bad transcripts", errors=errors)
+
+
+async def _files_of(request: Request) -> tuple[str | None, list[tuple[str, bytes]]]:
+    """``(name, [(file name, content)])`` from a multipart form or a JSON body."""
+    kind = request.headers.get("content-type", "")
+    if kind.startswith(("multipart/form-data", "application/x-www-form-urlencoded")):
+        form = await request.form()
+        name = form.get("name")
+        files = []
+        for key, value in form.multi_items():
+            if isinstance(value, UploadFile):
+                files.append((PurePath(value.filename or key).name, await value.read()))
+            elif key != "name":
+                raise ApiError(422, f"unexpected form field {key!r} (send files and a name)",
+                               code="invalid", pointer=f"/{key}")
+        return (name if isinstance(name, str) else None), files
+    try:
+        body = json.loads(await request.body())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ApiError(422, f"send multipart/form-data with files, or JSON: {exc}",
+                       code="malformed_json") from None
+    if not isinstance(body, dict) or not isinstance(body.get("transcripts"), list):
+        raise ApiError(422, "a JSON body is {\"name\", \"transcripts\": [...]}", code="invalid",
+                       pointer="/transcripts")
+    name = body.get("name")
+    if name is not None and not isinstance(name, str):
+        raise ApiError(422, "name must be a string", code="invalid", pointer="/name")
+    data = json.dumps(body["transcripts"], ensure_ascii=False).encode()
+    return name, [("transcripts.json", data)]
+
+
+def _store(svc: Svc, name: str, transcripts: list[Transcript]) -> dict[str, Any]:
     with svc.db.write() as s, s.begin():
-        if s.scalars(select(TranscriptSet).where(TranscriptSet.name == body.name)).first():
-            raise ApiError(409, f"a transcript set named {body.name!r} exists", code="conflict",
+        if s.scalars(select(TranscriptSet).where(TranscriptSet.name == name)).first():
+            raise ApiError(409, f"a transcript set named {name!r} exists", code="conflict",
                            pointer="/name")
-        t = TranscriptSet(name=body.name, transcripts=body.transcripts)
+        t = TranscriptSet(name=name, transcripts=[x.to_json() for x in transcripts])
         s.add(t)
         s.flush()
         return _json(t, False)
+
+
+_UPLOAD = {"requestBody": {"required": True, "content": {
+    "multipart/form-data": {"schema": {"type": "object", "required": ["files"], "properties": {
+        "name": {"type": "string"},
+        "files": {"type": "array", "items": {"type": "string", "format": "binary"}}}}},
+    "application/json": {"schema": {"type": "object", "required": ["transcripts"], "properties": {
+        "name": {"type": "string"}, "transcripts": {"type": "array", "items": {}}}}},
+}}}
+
+
+@router.post("", status_code=201, openapi_extra=_UPLOAD)
+async def create(request: Request, svc: Svc) -> dict[str, Any]:
+    """Upload a transcript set (see the module's description for the two forms)."""
+    name, files = await _files_of(request)
+    if not files:
+        raise ApiError(422, "no transcript files given (form field 'files')", code="invalid",
+                       pointer="/files")
+    if name is not None and not 1 <= len(name.strip()) <= MAX_NAME:
+        raise ApiError(422, f"name must have 1 to {MAX_NAME} characters", code="invalid",
+                       pointer="/name")
+    try:
+        transcripts = await svc.runtime.io(load_files, files)
+    except TranscriptError as exc:
+        raise _problems(exc) from None
+    name = name.strip() if name else PurePath(files[0][0]).stem or "transcripts"
+    out: dict[str, Any] = await svc.runtime.io(_store, svc, name, transcripts)
+    return out
 
 
 @router.get("")

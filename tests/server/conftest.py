@@ -26,7 +26,8 @@ BACKENDS = [b for b in os.environ.get("DMPL_TEST_BACKENDS", "sqlite,postgresql")
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Deselect (not skip) tests pinned to a backend that this run leaves out."""
-    keep, drop = [], []
+    keep: list[pytest.Item] = []
+    drop: list[pytest.Item] = []
     for item in items:
         spec = getattr(item, "callspec", None)
         backend = spec.params.get("db_url") if spec is not None else None

@@ -12,7 +12,8 @@ from typing import Any
 import httpx
 import pytest
 from srv_helpers import AUTH, acts, check_log
-from srv_policies import ECHO, slow
+from srv_jobs import LONG, TRAIN, is_running, upload, wait_job
+from srv_policies import ECHO, PLANNER, slow
 from srv_process import ServerProcess
 
 pytestmark = pytest.mark.anyio
@@ -188,3 +189,41 @@ async def test_two_processes_share_one_postgres(db_url: str, tmp_path: Path) -> 
     finally:
         a.stop()
         b.stop()
+
+
+async def test_sigkill_leaves_a_running_job_interrupted(server: ServerProcess) -> None:
+    async with api(server.url) as c:
+        set_id = await upload(c, "cake", TRAIN)
+        job_id = (await c.post("/api/synthesis", json={"transcript_set_id": set_id,
+                                                       "options": LONG})).json()["id"]
+        await wait_job(c, job_id, is_running)
+    server.kill()  # the worker process outlives its server for a moment
+    server.start()
+    async with api(server.url) as c:
+        job = (await c.get(f"/api/synthesis/{job_id}")).json()
+        assert job["status"] == "interrupted", job
+        await asyncio.sleep(0.8)  # the orphaned worker has looked at its row by now
+        assert (await c.get(f"/api/synthesis/{job_id}")).json() == job
+        assert (await c.get("/api/policies")).json() == []
+
+
+async def test_draft_session_streams_its_plans_across_a_restart(server: ServerProcess) -> None:
+    async with api(server.url) as c:
+        s = (await c.post("/api/sessions", json={"document": PLANNER, "seed": 0})).json()
+        await c.post(f"/api/sessions/{s['id']}/input", json={"text": "yo"})
+    server.kill()
+    server.start()
+    async with api(server.url) as c:
+        r = (await c.post(f"/api/sessions/{s['id']}/input", json={"text": "help"})).json()
+        assert acts(r["events"]) == ["help!", "hi"]
+        got: list[dict[str, Any]] = []
+        async with c.stream("GET", f"/api/sessions/{s['id']}/stream",
+                            params={"after": 0}) as resp:
+            async for line in resp.aiter_lines():
+                if line.startswith("data: "):
+                    got.append(json.loads(line[6:]))
+                    if got[-1]["type"] == "turn" and got[-1].get("input_id") == r["input_id"]:
+                        break
+        types = [e["type"] for e in got]
+        assert types.count("plan") == 3 and "replan" in types and "warning" in types
+        check_log(got)

@@ -38,10 +38,13 @@ def upgrade() -> None:
         batch.add_column(sa.Column("message", sa.Text(), nullable=True))
         batch.add_column(sa.Column("cancel_requested", sa.Boolean(), nullable=False,
                                    server_default=sa.false()))
+        # The server process that accepted the job (see server/jobs/runner.py).
+        batch.add_column(sa.Column("owner", sa.BigInteger(), nullable=True))
 
 
 def downgrade() -> None:
     with op.batch_alter_table("synthesis_jobs") as batch:
+        batch.drop_column("owner")
         batch.drop_column("cancel_requested")
         batch.drop_column("message")
         batch.drop_column("best_costs")

@@ -1,0 +1,136 @@
+"""Synthesis jobs: start one on a transcript set, follow it, cancel it."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from collections.abc import AsyncIterator
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Query, Request
+from fastapi.responses import StreamingResponse
+from pydantic import BaseModel, ConfigDict, Field
+
+from server.db.models import TranscriptSet
+from server.deps import Services, Svc, require_token
+from server.errors import ApiError, not_found
+from server.jobs import _store
+from server.jobs._store import FINAL, JobGone
+
+router = APIRouter(prefix="/api/synthesis", tags=["synthesis"],
+                   dependencies=[Depends(require_token)])
+POLL_SECONDS = 0.25
+
+
+class SynthesisOptions(BaseModel):
+    """Plan-MCMC settings (docs/synthesis.md); absent ones take the defaults of ``dmpl synth``."""
+
+    model_config = ConfigDict(extra="forbid")
+    iterations: int | None = Field(default=None, ge=1, le=1_000_000)
+    chains: int | None = Field(default=None, ge=1, le=64)
+    candidates: int | None = Field(default=None, ge=1, le=64)
+    bins: int | None = Field(default=None, ge=1, le=1000)
+    epsilon: float | None = Field(default=None, ge=0)
+    temperature: float | None = Field(default=None, gt=0)
+    literal_cost: float | None = Field(default=None, ge=0)
+    rule_cost: float | None = Field(default=None, ge=0)
+    progress_every: int | None = Field(default=None, ge=1)
+
+
+class SynthesisBody(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    transcript_set_id: int
+    test_set_id: int | None = None
+    seed: int = Field(default=0, ge=0, lt=2**31)
+    options: SynthesisOptions = Field(default_factory=SynthesisOptions)
+
+
+def _check_sets(svc: Services, body: SynthesisBody) -> None:
+    with svc.db.read() as s:
+        for field, set_id in (("transcript_set_id", body.transcript_set_id),
+                              ("test_set_id", body.test_set_id)):
+            if set_id is None:
+                continue
+            t = s.get(TranscriptSet, set_id)
+            if t is None:
+                raise ApiError(404, f"no transcript set with id {set_id}", code="not_found",
+                               pointer=f"/{field}")
+            if not t.transcripts:
+                raise ApiError(422, f"transcript set {set_id} is empty", code="empty_set",
+                               pointer=f"/{field}")
+            labelled = any(x.get("speaker") == "system" and x.get("intent") not in (None, "custom")
+                           for tr in t.transcripts for x in tr.get("turns", []))
+            if not labelled:
+                raise ApiError(422, f"transcript set {set_id} has no labelled system turn: "
+                               "there is nothing to learn or score", code="empty_set",
+                               pointer=f"/{field}")
+
+
+async def _job(svc: Services, job_id: int) -> dict[str, Any]:
+    try:
+        job: dict[str, Any] = await svc.runtime.io(_store.get, svc.db, job_id)
+    except JobGone:
+        raise not_found("synthesis job", job_id) from None
+    return job
+
+
+@router.post("", status_code=202)
+async def start(body: SynthesisBody, svc: Svc) -> dict[str, Any]:
+    """Queue a job; it runs in a worker process. Follow it at ``/api/synthesis/{id}``."""
+    await svc.runtime.io(_check_sets, svc, body)
+    params = {"seed": body.seed, "test_set_id": body.test_set_id,
+              "options": body.options.model_dump(exclude_none=True)}
+    job: dict[str, Any] = await svc.runtime.io(
+        _store.create, svc.db, body.transcript_set_id, params, svc.jobs.owner)
+    svc.jobs.submit(job["id"])
+    return job
+
+
+@router.get("")
+async def list_jobs(svc: Svc, limit: Annotated[int, Query(ge=1, le=1000)] = 100
+                    ) -> list[dict[str, Any]]:
+    jobs: list[dict[str, Any]] = await svc.runtime.io(_store.list_jobs, svc.db, limit)
+    return jobs
+
+
+@router.get("/{job_id}")
+async def get_job(job_id: int, svc: Svc) -> dict[str, Any]:
+    return await _job(svc, job_id)
+
+
+@router.delete("/{job_id}", status_code=202)
+async def cancel(job_id: int, svc: Svc) -> dict[str, Any]:
+    """Cancel a queued or running job (a running one stops within a fraction of a second)."""
+    job = await _job(svc, job_id)
+    if job["status"] in FINAL:
+        raise ApiError(409, f"the job has already ended ({job['status']})", code="job_ended")
+    out: dict[str, Any] = await svc.runtime.io(_store.cancel, svc.db, job_id)
+    return out
+
+
+@router.get("/{job_id}/stream")
+async def stream(job_id: int, request: Request, svc: Svc) -> StreamingResponse:
+    """Server-sent events: the job (as ``GET`` shows it) whenever it changes, ending
+    with its final state."""
+    first = await _job(svc, job_id)
+
+    async def gen() -> AsyncIterator[str]:
+        job, last = first, ""
+        while True:
+            data = json.dumps(job, separators=(",", ":"))
+            if data != last:
+                last = data
+                yield f"data: {data}\n\n"
+            if job["status"] in FINAL:
+                return
+            await asyncio.sleep(POLL_SECONDS)
+            if await request.is_disconnected():
+                return
+            try:
+                job = await svc.runtime.io(_store.get, svc.db, job_id)
+            except JobGone:
+                yield "event: closed\ndata: {}\n\n"
+                return
+
+    return StreamingResponse(gen(), media_type="text/event-stream",
+                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})

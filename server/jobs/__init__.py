@@ -1,0 +1,1 @@
+"""Synthesis jobs: stored in the database, run in worker processes."""

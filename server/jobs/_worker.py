@@ -1,0 +1,218 @@
+"""What a worker process does for one synthesis job (no event loop here).
+
+The worker talks to the database itself: it claims the job (queued → running),
+writes progress at most every ``WRITE_EVERY`` seconds, and finishes it in one
+transaction with the new policy. Every write is conditional on the job still being
+``running``, so a worker that outlived its server (SIGKILL) cannot overwrite the
+``interrupted`` that the next start wrote; such a worker also notices that its
+parent is gone and stops.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from dataclasses import fields
+from typing import Any
+
+from sqlalchemy import select
+
+from dmpl_core import load_program
+from dmpl_core.errors import DmplError, TranscriptError
+from dmpl_core.synthesis import (
+    NGramModel,
+    NGramReplayer,
+    Options,
+    PolicyReplayer,
+    Transcript,
+    evaluate,
+    parse_transcript_bytes,
+    synthesize,
+)
+from dmpl_core.synthesis.andor import build_graph
+from dmpl_core.synthesis.synthesize import _auto_iterations
+from server._core import validate
+from server.db import policies as repo
+from server.db.engine import Database
+from server.db.models import JOBS, SynthesisJob, TranscriptSet, utcnow
+from server.jobs._store import set_status
+
+log = logging.getLogger("server.jobs")
+WRITE_EVERY = 0.25  # seconds between progress writes
+POLL_EVERY = 0.2  # seconds between looks at the job's row (cancel, interrupted)
+MAX_COSTS = 400  # best-cost points kept for the progress chart
+OPTION_NAMES = frozenset(f.name for f in fields(Options))
+
+
+class Stopped(Exception):
+    """The job was cancelled, interrupted, or the server went away."""
+
+
+def transcripts_of(row: TranscriptSet) -> list[Transcript]:
+    """A stored set back in the core model (it was stored as the core's JSON)."""
+    data = json.dumps(row.transcripts, ensure_ascii=False).encode()
+    return parse_transcript_bytes(data, f"{row.name}.json")
+
+
+def options_for(train: list[Transcript], given: dict[str, Any]) -> Options:
+    """The request's options; iterations as ``dmpl synth`` chooses them when absent."""
+    values = {k: v for k, v in given.items() if k in OPTION_NAMES}
+    if "iterations" not in values:
+        values["iterations"] = _auto_iterations(build_graph(train))
+    return Options(**values)
+
+
+def scores(train: list[Transcript], test: list[Transcript], document: Any, seed: int
+           ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Both metrics for the policy and the 4-gram baseline trained on ``train``."""
+    mine = evaluate(PolicyReplayer(load_program(document), seed=seed), test)["summary"]
+    base = evaluate(NGramReplayer(NGramModel(train)), test)["summary"]
+    rows = [
+        {"name": "next-action accuracy", "synthesized": mine["accuracy"],
+         "baseline": base["accuracy"]},
+        {"name": "free-run alignment", "synthesized": mine["alignment"],
+         "baseline": base["alignment"]},
+    ]
+    return rows, {"synthesized": mine, "baseline": base}
+
+
+class _Job:
+    def __init__(self, db: Database, job_id: int, parent_pid: int) -> None:
+        self.db = db
+        self.id = job_id
+        self.parent_pid = parent_pid
+        self.costs: list[float] = []
+        self.fraction = 0.0
+        self.total = 1
+        self._wrote = 0.0
+        self._polled = 0.0
+        self.stop_reason: str | None = None
+
+    # -- progress and stopping (called from inside the search) --------------------
+    def progress(self, iteration: int, best_cost: float, _rate: float) -> None:
+        self.costs.append(float(best_cost))
+        if len(self.costs) > MAX_COSTS:
+            self.costs = self.costs[::2]
+        # The search is most of the work; evaluation takes the last 5%.
+        self.fraction = 0.95 * min(1.0, iteration / self.total)
+        now = time.monotonic()
+        if now - self._wrote >= WRITE_EVERY:
+            self._wrote = now
+            self.write(f"searching: iteration {iteration} of {self.total}")
+
+    def write(self, message: str, **values: Any) -> None:
+        with self.db.write() as s, s.begin():
+            s.execute(JOBS.update().where(JOBS.c.id == self.id, JOBS.c.status == "running")
+                      .values(progress=self.fraction, best_costs=list(self.costs),
+                              message=message, updated_at=utcnow(), **values))
+
+    def should_stop(self) -> bool:
+        now = time.monotonic()
+        if self.stop_reason is None and now - self._polled >= POLL_EVERY:
+            self._polled = now
+            self.stop_reason = self._look()
+        return self.stop_reason is not None
+
+    def _look(self) -> str | None:
+        if os.getppid() != self.parent_pid:
+            return "orphaned"
+        with self.db.read() as s:
+            row = s.execute(select(JOBS.c.status, JOBS.c.cancel_requested)
+                            .where(JOBS.c.id == self.id)).first()
+        if row is None:
+            return "deleted"
+        if row[1]:
+            return "cancelled"
+        return None if row[0] == "running" else "interrupted"
+
+    # -- the run --------------------------------------------------------------------
+    def run(self) -> str:
+        with self.db.write() as s, s.begin():
+            job = s.get(SynthesisJob, self.id)
+            if job is None or job.status != "queued":
+                return job.status if job is not None else "deleted"
+            params = dict(job.params)
+            train_row = s.get(TranscriptSet, job.transcript_set_id)
+            test_id = params.get("test_set_id")
+            test_row = s.get(TranscriptSet, test_id) if test_id is not None else None
+            if train_row is None or (test_id is not None and test_row is None):
+                set_status(s, self.id, "failed", "the transcript set was deleted", when="queued")
+                return "failed"
+            set_status(s, self.id, "running", "reading transcripts", when="queued")
+            name = train_row.name
+            train = transcripts_of(train_row)
+            test = transcripts_of(test_row) if test_row is not None else None
+        seed = int(params.get("seed", 0))
+        opts = options_for(train, params.get("options", {}))
+        self.total = max(1, opts.iterations * max(1, opts.chains))
+        found = synthesize(train, seed=seed, options=opts, progress=self.progress,
+                           should_stop=self.should_stop)
+        if self.stop_reason is not None:
+            raise Stopped(self.stop_reason)
+        self.fraction = 0.95
+        self.write("evaluating against the 4-gram baseline")
+        rows, evaluation = scores(train, test if test is not None else train, found.document,
+                                  seed)
+        report = {k: v for k, v in found.report.items() if k != "history"}
+        report["evaluation"] = {"on": "test set" if test is not None else "training set",
+                                **evaluation}
+        checked = validate(found.document)
+        if not checked["valid"]:
+            first = checked["errors"][0]
+            raise DmplError(f"the synthesized policy is invalid at {first['pointer']}: "
+                            f"{first['message']}")
+        return self._finish(name, found.document, rows, report)
+
+    def _finish(self, name: str, document: Any, rows: list[dict[str, Any]],
+                report: dict[str, Any]) -> str:
+        """Job done and policy stored in one transaction, or neither."""
+        with self.db.write() as s, s.begin():
+            if not set_status(s, self.id, "done", "storing the policy", when="running",
+                              progress=1.0, best_costs=list(self.costs)):
+                return "stopped"  # cancelled or interrupted meanwhile: no policy
+            policy_name = name
+            n = 1
+            while repo.by_name(s, policy_name) is not None:
+                n += 1
+                policy_name = f"{name} (job {self.id})" + ("" if n == 2 else f" {n}")
+            policy = repo.create(s, policy_name, document, public=False,
+                                 author="synthesis", message=f"synthesized by job {self.id}")
+            s.flush()
+            result = {"policy_id": policy.id, "version": 1, "report": report, "scores": rows}
+            s.execute(JOBS.update().where(JOBS.c.id == self.id).values(
+                result=result, message=f"done: policy {policy_name!r} version 1"))
+        return "done"
+
+    def stopped(self, reason: str) -> str:
+        if reason == "cancelled":
+            with self.db.write() as s, s.begin():
+                set_status(s, self.id, "cancelled", "cancelled", when="running",
+                           progress=self.fraction, best_costs=list(self.costs))
+        return reason  # orphaned or interrupted: the next server start says so
+
+    def failed(self, message: str) -> str:
+        with self.db.write() as s, s.begin():
+            set_status(s, self.id, "failed", message, when=("queued", "running"))
+        return "failed"
+
+
+def run_job(db_url: str, job_id: int, parent_pid: int) -> str:
+    """Run one job to its end; the final status (also written to the database)."""
+    db = Database(db_url)
+    job = _Job(db, job_id, parent_pid)
+    try:
+        return job.run()
+    except Stopped as exc:
+        return job.stopped(str(exc))
+    except TranscriptError as exc:
+        where = "; ".join(f"{p.location()}: {p.reason}" for p in exc.problems[:5])
+        return job.failed(f"bad transcripts: {where}")
+    except DmplError as exc:
+        return job.failed(str(exc))
+    except Exception as exc:
+        log.exception("synthesis job %s failed", job_id)
+        return job.failed(f"internal error: {type(exc).__name__}: {exc}")
+    finally:
+        db.dispose()

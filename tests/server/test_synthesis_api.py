@@ -1,0 +1,136 @@
+"""Transcript uploads and synthesis jobs (worker processes), with their bad inputs."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import httpx
+import pytest
+from srv_jobs import LONG, TEST, TRAIN, is_running, upload, wait_job
+
+from dmpl_core.synthesis import load_transcripts, synthesize
+from server.jobs._worker import options_for, scores
+
+pytestmark = pytest.mark.anyio
+FINAL = ("done", "failed", "cancelled", "interrupted")
+
+
+async def test_upload_is_all_or_nothing_with_located_errors(client: httpx.AsyncClient) -> None:
+    sid = await upload(client, "cake", TRAIN)
+    got = (await client.get(f"/api/transcripts/{sid}")).json()
+    assert got["count"] == 5 and got["transcripts"][0]["id"] == "cake-01"
+    bad_tsv = b"agent\tintent\tutterance\nsystem\thi\tHello\nrobot\tx\ty\n"
+    files = [("files", ("good.tsv", TRAIN[0].read_bytes())), ("files", ("bad.tsv", bad_tsv)),
+             ("files", ("bad.json", b'{"id": "j", "turns": [{"speaker": "user"'))]
+    r = await client.post("/api/transcripts", data={"name": "mixed"}, files=files)
+    assert r.status_code == 422
+    errors = r.json()["errors"]
+    assert {e["file"] for e in errors} == {"bad.tsv", "bad.json"}
+    assert any(e["file"] == "bad.tsv" and e["line"] == 3 for e in errors)
+    names = [s["name"] for s in (await client.get("/api/transcripts")).json()]
+    assert names == ["cake"]  # nothing of the failed upload was stored
+    dup = [("files", ("a.tsv", TRAIN[0].read_bytes())), ("files", ("a.tsv", TRAIN[0].read_bytes()))]
+    r = await client.post("/api/transcripts", files=dup)
+    assert r.status_code == 422 and "duplicate" in r.json()["errors"][0]["message"]
+    r = await client.post("/api/transcripts", data={"name": "none"})
+    assert r.status_code == 422 and r.json()["errors"][0]["pointer"] == "/files"
+    r = await client.post("/api/transcripts", data={"name": "cake"},
+                          files=[("files", ("x.tsv", TRAIN[1].read_bytes()))])
+    assert r.status_code == 409
+    r = await client.post("/api/transcripts", json={"name": "j", "transcripts": [
+        {"id": "t1", "turns": [{"speaker": "system", "intent": "hello", "text": "Hi"}]}]})
+    assert r.status_code == 201 and r.json()["count"] == 1
+
+
+async def test_real_job_on_the_cake_vendor(client: httpx.AsyncClient) -> None:
+    train_id = await upload(client, "cake vendor", TRAIN)
+    test_id = await upload(client, "cake vendor test", TEST)
+    options = {"iterations": 300}
+    r = await client.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                  "test_set_id": test_id, "seed": 4,
+                                                  "options": options})
+    assert r.status_code == 202, r.text
+    job_id = r.json()["id"]
+    assert r.json()["status"] in ("queued", "running")
+    seen: list[dict[str, Any]] = []
+    async with client.stream("GET", f"/api/synthesis/{job_id}/stream") as resp:
+        async for line in resp.aiter_lines():
+            if line.startswith("data: "):
+                seen.append(json.loads(line[6:]))
+    job = seen[-1]
+    assert job["status"] == "done", job
+    progress = [j["progress"] for j in seen]
+    assert progress == sorted(progress) and progress[-1] == 1.0
+    assert job["best_costs"] and job["best_costs"] == sorted(job["best_costs"], reverse=True)
+    result = job["result"]
+    # The same computation here gives the same policy and the same scores.
+    train, test = load_transcripts(TRAIN), load_transcripts(TEST)
+    found = synthesize(train, seed=4, options=options_for(train, options))
+    rows, _ = scores(train, test, found.document, 4)
+    assert result["scores"] == rows
+    assert [s["name"] for s in rows] == ["next-action accuracy", "free-run alignment"]
+    assert result["report"]["evaluation"]["on"] == "test set"
+    policy = (await client.get(f"/api/policies/{result['policy_id']}")).json()
+    assert policy["name"] == "cake vendor" and policy["version"] == result["version"] == 1
+    assert policy["document"] == found.document
+    versions = (await client.get(f"/api/policies/{result['policy_id']}/versions")).json()
+    assert versions[0]["message"] == f"synthesized by job {job_id}"
+    s = await client.post("/api/sessions", json={"policy_id": result["policy_id"], "seed": 0})
+    assert s.status_code == 201
+    # A second job on the same set: its policy gets a name of its own.
+    r = await client.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                  "options": {"iterations": 20}})
+    again = await wait_job(client, r.json()["id"], lambda j: j["status"] in FINAL)
+    assert again["status"] == "done"
+    assert again["result"]["report"]["evaluation"]["on"] == "training set"
+    second = (await client.get(f"/api/policies/{again['result']['policy_id']}")).json()
+    assert second["name"] == f"cake vendor (job {again['id']})"
+
+
+async def test_cancel_a_running_job(client: httpx.AsyncClient) -> None:
+    train_id = await upload(client, "cake", TRAIN)
+    r = await client.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                  "options": LONG})
+    job_id = r.json()["id"]
+    await wait_job(client, job_id, is_running)
+    r = await client.delete(f"/api/synthesis/{job_id}")
+    assert r.status_code == 202
+    job = await wait_job(client, job_id, lambda j: j["status"] in FINAL, timeout=10)
+    assert job["status"] == "cancelled" and job["result"] is None
+    assert (await client.get("/api/policies")).json() == []
+    assert (await client.delete(f"/api/synthesis/{job_id}")).status_code == 409
+
+
+async def test_restart_marks_running_jobs_interrupted(running: Any) -> None:
+    async with running() as (_app, c):
+        train_id = await upload(c, "cake", TRAIN)
+        job_id = (await c.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                       "options": LONG})).json()["id"]
+        await wait_job(c, job_id, is_running)
+    async with running() as (_app, c):
+        job = (await c.get(f"/api/synthesis/{job_id}")).json()
+        assert job["status"] == "interrupted" and "stopped" in job["message"]
+        assert (await c.get("/api/policies")).json() == []
+
+
+async def test_bad_synthesis_requests(client: httpx.AsyncClient) -> None:
+    r = await client.post("/api/synthesis", json={"transcript_set_id": 99})
+    assert r.status_code == 404 and r.json()["errors"][0]["pointer"] == "/transcript_set_id"
+    train_id = await upload(client, "cake", TRAIN[:1])
+    r = await client.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                  "test_set_id": 98})
+    assert r.status_code == 404 and r.json()["errors"][0]["pointer"] == "/test_set_id"
+    users = await client.post("/api/transcripts", json={"name": "users", "transcripts": [
+        {"id": "u", "turns": [{"speaker": "user", "intent": None, "text": "hello?"}]}]})
+    r = await client.post("/api/synthesis", json={"transcript_set_id": users.json()["id"]})
+    assert r.status_code == 422 and r.json()["errors"][0]["code"] == "empty_set"
+    for options, pointer in (({"iterations": 0}, "/options/iterations"),
+                             ({"colour": 1}, "/options/colour")):
+        r = await client.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                      "options": options})
+        assert r.status_code == 422 and r.json()["errors"][0]["pointer"] == pointer
+    assert (await client.get("/api/synthesis/77")).status_code == 404
+    assert (await client.delete("/api/synthesis/77")).status_code == 404
+    assert (await client.get("/api/synthesis/77/stream")).status_code == 404
+    assert (await client.get("/api/synthesis")).json() == []
