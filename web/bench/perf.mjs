@@ -29,18 +29,29 @@ function bigPolicy(targetBytes) {
   return doc;
 }
 
+/** Long main-thread tasks (over 50 ms) and input-to-paint latency (Event Timing) during `action`. */
 async function longTasks(page, action) {
   await page.evaluate(() => {
     window.__long = [];
+    window.__events = [];
     window.__obs = new PerformanceObserver((l) => { for (const e of l.getEntries()) window.__long.push(e.duration); });
     window.__obs.observe({ type: "longtask", buffered: false });
+    window.__eobs = new PerformanceObserver((l) => { for (const e of l.getEntries()) if (e.name === "keydown" || e.name === "keypress" || e.name === "input" || e.name === "keyup") window.__events.push(e.duration); });
+    window.__eobs.observe({ type: "event", durationThreshold: 16, buffered: false });
   });
   const t0 = Date.now();
   await action();
   const wall = Date.now() - t0;
   await page.waitForTimeout(1500); // let debounced validation and re-rendering finish
-  const long = await page.evaluate(() => { window.__obs.disconnect(); return window.__long; });
-  return { wall, count: long.length, max: long.length ? Math.max(...long) : 0, total: long.reduce((a, b) => a + b, 0) };
+  const { long, events } = await page.evaluate(() => {
+    window.__obs.disconnect();
+    window.__eobs.disconnect();
+    return { long: window.__long, events: window.__events };
+  });
+  return {
+    wall, count: long.length, max: long.length ? Math.max(...long) : 0, total: long.reduce((a, b) => a + b, 0),
+    slowestInput: events.length ? Math.max(...events) : 0,
+  };
 }
 
 const server = await startServer();
@@ -70,11 +81,15 @@ try {
 
   await page.locator('.orow[data-pointer="/main/@do/0"]').click();
   const field = page.getByLabel("Say", { exact: true });
-  const typing = await longTasks(page, async () => {
-    await field.click();
-    await page.keyboard.type(" and more words typed here", { delay: 40 });
-  });
-  console.log(`typing 26 characters in a form field: longest task ${typing.max.toFixed(0)} ms, ${typing.count} tasks over 50 ms (total ${typing.total.toFixed(0)} ms)`);
+  const rounds = Number(process.env.PERF_ROUNDS || 3);
+  for (let r = 0; r < rounds; r++) {
+    // Each round ends after the debounced validation of the last keystroke has come back.
+    const typing = await longTasks(page, async () => {
+      await field.click();
+      await page.keyboard.type(" and more words typed here", { delay: 40 });
+    });
+    console.log(`typing 26 characters in a form field (round ${r + 1}): longest task ${typing.max.toFixed(0)} ms, ${typing.count} tasks over 50 ms (total ${typing.total.toFixed(0)} ms), slowest keystroke to paint ${typing.slowestInput.toFixed(0)} ms`);
+  }
 
   await page.getByRole("tab", { name: "Code" }).click();
   await page.locator(".cm-content").waitFor();
@@ -85,7 +100,7 @@ try {
     await page.keyboard.press("Backspace");
     await page.keyboard.type("ok", { delay: 40 });
   });
-  console.log(`typing in the code view: longest task ${code.max.toFixed(0)} ms, ${code.count} tasks over 50 ms (total ${code.total.toFixed(0)} ms)`);
+  console.log(`typing in the code view: longest task ${code.max.toFixed(0)} ms, ${code.count} tasks over 50 ms (total ${code.total.toFixed(0)} ms), slowest keystroke to paint ${code.slowestInput.toFixed(0)} ms`);
 
   await page.getByRole("tab", { name: "Outline" }).click();
   const scroll = await longTasks(page, async () => {

@@ -4,7 +4,7 @@ import { useApi } from "../api/context";
 import type { Json, PolicyDetail } from "../api/types";
 import { canRemove, duplicate, insertAfter, insertInside, moveBefore, moveBy, remove, type EditResult } from "../dmpl/edits";
 import { getAt, setAt } from "../dmpl/pointer";
-import { hideCollapsed, isObject, isPolicyDocument, newStatement, outlineRows, type Effect } from "../dmpl/statements";
+import { hideCollapsed, isObject, isPolicyDocument, newStatement, outlineRowsSince, type Effect, type OutlineRow } from "../dmpl/statements";
 import { applySuggestion } from "../dmpl/suggest";
 import { draftReducer, draftText, initDraft, isDirty } from "../state/draft";
 import { groupByStatement, locateIssues, type LocatedIssue } from "../state/issues";
@@ -60,7 +60,14 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   }, [load]);
 
   const doc = draft.history.present;
-  const allRows = useMemo(() => (policy ? outlineRows(doc) : []), [doc, policy]);
+  // Typing in a form field keeps the outline's shape: reuse the rows rather than re-walk 1 MB.
+  const outlineCache = useRef<{ doc: Json; rows: OutlineRow[] } | null>(null);
+  const allRows = useMemo(() => {
+    if (!policy) return [];
+    const rows = outlineRowsSince(outlineCache.current, doc);
+    outlineCache.current = { doc, rows };
+    return rows;
+  }, [doc, policy]);
   const rows = useMemo(() => hideCollapsed(allRows, collapsed), [allRows, collapsed]);
   const statementSet = useMemo(() => new Set(allRows.map((r) => r.pointer)), [allRows]);
   const sizeHint = useMemo(() => (policy ? JSON.stringify(policy.document).length : 0), [policy]);

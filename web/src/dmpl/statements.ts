@@ -97,6 +97,46 @@ export function outlineRows(doc: Json, collapsed: ReadonlySet<string> = new Set(
   return rows;
 }
 
+/** The child statements a statement's outline rows come from (its @do/@fork items, or a @def body). */
+function outlineChildren(stmt: Json | undefined): { effect: Effect | null; items: Json[] | null; body: Json | undefined } {
+  const effect = effectOf(stmt);
+  if (effect === "@do" || effect === "@fork") {
+    const arr = (stmt as JsonObject)[effect];
+    return { effect, items: Array.isArray(arr) ? arr : null, body: undefined };
+  }
+  if (effect === "@def" && isObject((stmt as JsonObject).val)) return { effect, items: null, body: (stmt as JsonObject).val };
+  return { effect, items: null, body: undefined };
+}
+
+/** True when two statements give the same outline rows; shared subtrees are not walked. */
+function sameShape(a: Json | undefined, b: Json | undefined): boolean {
+  if (a === b) return true;
+  const x = outlineChildren(a);
+  const y = outlineChildren(b);
+  if (x.effect !== y.effect) return false;
+  if ((x.body === undefined) !== (y.body === undefined)) return false;
+  if (x.body !== undefined && !sameShape(x.body, y.body)) return false;
+  if (x.items === null || y.items === null) return x.items === y.items;
+  if (x.items.length !== y.items.length) return false;
+  if (x.items === y.items) return true;
+  for (let i = 0; i < x.items.length; i++) if (x.items[i] !== y.items[i] && !sameShape(x.items[i], y.items[i])) return false;
+  return true;
+}
+
+/**
+ * The outline rows of `doc`, reusing `prev.rows` (the same array) when the edit since `prev.doc`
+ * left the outline's shape alone, as typing in a form field does. Snapshots share unchanged
+ * subtrees, so the check walks only the edited path, not a 1 MB policy.
+ */
+export function outlineRowsSince(prev: { doc: Json; rows: OutlineRow[] } | null, doc: Json): OutlineRow[] {
+  if (prev === null) return outlineRows(doc);
+  if (prev.doc === doc) return prev.rows;
+  const a = rootsOf(prev.doc);
+  const b = rootsOf(doc);
+  const same = a.length === b.length && a.every((r, i) => r.pointer === b[i].pointer && sameShape(getAt(prev.doc, r.pointer), getAt(doc, r.pointer)));
+  return same ? prev.rows : outlineRows(doc);
+}
+
 /** The rows left when the children of `collapsed` statements are hidden (children follow their parent). */
 export function hideCollapsed(rows: OutlineRow[], collapsed: ReadonlySet<string>): OutlineRow[] {
   if (collapsed.size === 0) return rows;
