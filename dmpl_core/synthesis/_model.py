@@ -16,8 +16,10 @@ from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph
 
 MAX_BURST = 8
 START = "at:start"
+PREV_START = "prev:start"
 ANY = "input:any"
 NONE = "input:none"
+USER = "input:user"  # an input that is not one of the graph's events
 
 
 @dataclass(frozen=True)
@@ -50,22 +52,35 @@ class Compiled:
         labels = [x for x in graph.labels() if x != ANY_INPUT]
         prefs = sorted({p for x in labels for p in prefixes(x)})
         n = len(graph.patterns)
-        keys = [START, ANY, NONE]
+        keys = [START, ANY, NONE, USER, PREV_START]
         keys += [f"done:{i}" for i in range(n)] + [f"at:{i}" for i in range(n)]
+        keys += [f"prev:{i}" for i in range(n)]
         keys += [f"in:{x}" for x in labels] + [f"inp:{p}" for p in prefs]
         keys += [f"heard:{x}" for x in labels] + [f"heardp:{p}" for p in prefs]
         self.keys = keys
         self.bit = {k: 1 << i for i, k in enumerate(keys)}
         self.at_all = sum(self.bit[f"at:{i}"] for i in range(n)) | self.bit[START]
-        self.in_mask: dict[str, int] = {ANY_INPUT: self.bit[ANY]}
+        user = self.bit[ANY] | self.bit[USER]
+        self.in_mask: dict[str, int] = {ANY_INPUT: user}
         self.heard_mask: dict[str, int] = {ANY_INPUT: 0}
         for x in labels:
             ps = [p for p in prefs if matches_prefix(x, p)]
-            self.in_mask[x] = self.bit[ANY] | self.bit[f"in:{x}"] | sum(self.bit[f"inp:{p}"] for p in ps)
+            kind = self.bit[ANY] if x in graph.events else user
+            self.in_mask[x] = kind | self.bit[f"in:{x}"] | sum(self.bit[f"inp:{p}"] for p in ps)
             self.heard_mask[x] = self.bit[f"heard:{x}"] | sum(self.bit[f"heardp:{p}"] for p in ps)
+        self.prev_all = sum(self.bit[f"prev:{i}"] for i in range(n)) | self.bit[PREV_START]
         self.fire_mask = [self.bit[f"done:{i}"] | self.bit[f"at:{i}"] for i in range(n)]
+        # firing a pattern moves the current step into the previous one
+        self.at_to_prev = {self.bit[f"at:{i}"]: self.bit[f"prev:{i}"] for i in range(n)}
+        self.at_to_prev[self.bit[START]] = self.bit[PREV_START]
         self.labels = labels
         self.prefixes = prefs
+        self.initial = self.bit[START] | self.bit[PREV_START]
+
+    def fire(self, state: int, pid: int) -> int:
+        """The state after pattern ``pid`` fires: it becomes the step, the old step the previous."""
+        prev = self.at_to_prev.get(state & self.at_all, 0)
+        return (state & ~(self.at_all | self.prev_all)) | self.fire_mask[pid] | prev
 
     def mask(self, keys: frozenset[str]) -> int:
         return sum(self.bit[k] for k in keys)
@@ -75,7 +90,7 @@ class Compiled:
         if label in self.in_mask:
             return self.in_mask[label], self.heard_mask[label]
         ps = [p for p in self.prefixes if matches_prefix(label, p)]
-        vis = self.bit[ANY] | sum(self.bit[f"inp:{p}"] for p in ps)
+        vis = self.bit[ANY] | self.bit[USER] | sum(self.bit[f"inp:{p}"] for p in ps)
         return vis, sum(self.bit[f"heardp:{p}"] for p in ps)
 
 
@@ -92,7 +107,7 @@ def run_groups(
 ) -> list[list[int]]:
     """The patterns fired at the start (group 0) and after each input (group k)."""
     groups: list[list[int]] = []
-    state, burst = compiled.bit[START], 0
+    state, burst = compiled.initial, 0
     for label in [None, *inputs]:
         fired, state, burst = run_segment(compiled, rules, state, burst, label)
         groups.append(fired)
@@ -114,7 +129,7 @@ def run_segment(
     ``choose(eligible branch indexes, default, patterns fired so far)`` may override a pass's
     greedy choice, as ``Session(fork_chooser=...)`` does on the emitted document, whose last
     branch (index ``len(rules)``, always eligible) waits."""
-    none_bit, at_all, fire_mask = compiled.bit[NONE], compiled.at_all, compiled.fire_mask
+    none_bit = compiled.bit[NONE]
     fired: list[int] = []
     vis = 0
     sensed = False  # did the input's first pass make progress (DMPL §4.2)?
@@ -141,7 +156,7 @@ def run_segment(
         if pick is not None and pick < len(rules):
             pid = rules[pick][0]
             fired.append(pid)
-            state = (state & ~at_all) | fire_mask[pid]
+            state = compiled.fire(state, pid)
             burst += 1
         elif not (first and sensed):
             break  # a pass without progress: the session is idle

@@ -35,6 +35,9 @@ class ParseGraph:
 
     transcript: str
     steps: list[tuple[str, str | int]] = field(default_factory=list)  # ("input", label)|("act", i)
+    # indexes of act steps that follow an unlabelled system turn (said since the last act):
+    # what came before that turn is not their context
+    after_gap: set[int] = field(default_factory=set)
 
 
 @dataclass
@@ -46,6 +49,7 @@ class AndOrGraph:
     examples: dict[str, list[str]]  # input label -> user utterances
     sources: dict[int, list[str]]  # pattern index -> transcript ids
     edges: Counter[tuple[int | None, str | None, int]]  # (previous pattern, input, pattern)
+    events: set[str] = field(default_factory=set)  # the labels of event turns
 
     def labels(self) -> list[str]:
         """Every input label seen, in first-seen order."""
@@ -84,6 +88,11 @@ def _runs(t: Transcript, pseudo: bool) -> list[tuple[str, object]]:
         if turn.speaker == "system":
             if turn.labelled:
                 run.append(turn)
+            else:
+                if run:
+                    out.append(("run", run))
+                    run = []
+                out.append(("gap", None))
             continue
         if run:
             out.append(("run", run))
@@ -124,7 +133,11 @@ def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) 
         g = ParseGraph(t.id)
         prev: int | None = None
         pending_input: str | None = None
+        gap = False
         for kind, value in _runs(t, pseudo_intents):
+            if kind == "gap":
+                gap = True
+                continue
             if kind == "input":
                 assert isinstance(value, str)
                 g.steps.append(("input", value))
@@ -140,7 +153,11 @@ def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) 
                 if t.id not in sources[pid]:
                     sources[pid].append(t.id)
                 edges[(prev, pending_input, pid)] += 1
+                if gap:
+                    g.after_gap.add(len(g.steps))
+                    gap = False
                 g.steps.append(("act", pid))
                 prev, pending_input = pid, None
         graphs.append(g)
-    return AndOrGraph(patterns, graphs, dict(examples), dict(sources), edges)
+    events = {x.intent for t in transcripts for x in t.turns if x.speaker == "event" and x.intent}
+    return AndOrGraph(patterns, graphs, dict(examples), dict(sources), edges, events)

@@ -8,7 +8,7 @@ Shape (its run-time behaviour is exactly ``_model.run``)::
       if burst < MAX_BURST: @fork (greedy) [ one branch per rule, grouped by topic ]
     ]
 
-A branch is ``{"if": conditions, "@do": [acts..., set step, set done fluent, burst+1]}``;
+A branch is ``{"if": conditions, "@do": [acts..., set prev_act ← last_act, last_act ← pattern, set done fluent, burst+1]}``;
 the last branch is always eligible and does nothing (wait for more input): greedy order
 never reaches it while a rule applies, but a replay may choose it where a transcript shows
 the system silent.
@@ -20,10 +20,12 @@ import re
 from collections.abc import Sequence
 from typing import Any
 
-from dmpl_core.synthesis._model import ANY, MAX_BURST, NONE, START, Rule
+from dmpl_core.synthesis._model import ANY, MAX_BURST, NONE, PREV_START, START, USER, Rule
 from dmpl_core.synthesis.andor import AndOrGraph
 
 MAX_EXAMPLES = 20
+LAST, PREV = "last_act", "prev_act"  # the step fluents: the last pattern fired and the one before
+KIND, USER_KIND = "last_input", "user"  # the kind of the last input: "user" or the event's label
 
 
 def lit(s: str) -> str:
@@ -41,7 +43,7 @@ class Names:
     def __init__(self, graph: AndOrGraph, events: set[str]) -> None:
         self.graph = graph
         self.events = events
-        self.used: set[str] = {"step", "burst", "inputs"}
+        self.used: set[str] = {LAST, PREV, KIND, "burst", "inputs"}
         self.step: dict[int, str] = {}
         self.done: dict[int, str] = {}
         self.heard: dict[str, str] = {}
@@ -92,13 +94,19 @@ def _intent_contains(prefix: str) -> list[Any]:
 def _condition(key: str, names: Names) -> Any:
     kind, _, arg = key.partition(":")
     if key == START:
-        return ["==", "step", lit("start")]
+        return ["==", LAST, lit("start")]
+    if key == PREV_START:
+        return ["==", PREV, lit("start")]
     if key == ANY:
         return ["input"]
     if key == NONE:
         return ["!", ["input"]]
+    if key == USER:
+        return ["&&", ["input"], ["==", KIND, lit(USER_KIND)]]
     if kind == "at":
-        return ["==", "step", lit(names.step[int(arg)])]
+        return ["==", LAST, lit(names.step[int(arg)])]
+    if kind == "prev":
+        return ["==", PREV, lit(names.step[int(arg)])]
     if kind == "done":
         return names.done_fluent(int(arg))
     if kind == "in":
@@ -144,7 +152,8 @@ def emit_document(
         p = graph.patterns[r.pattern]
         cond = _conjunction(r, names)
         body: list[dict[str, Any]] = [_act(a, t) for a, t in zip(p.acts, p.texts, strict=True)]
-        body.append({"@set": lit("step"), "val": lit(names.step[r.pattern])})
+        body.append({"@set": lit(PREV), "val": LAST})
+        body.append({"@set": lit(LAST), "val": lit(names.step[r.pattern])})
         if r.pattern in names.done:
             body.append({"@set": lit(names.done[r.pattern]), "val": True})
         body.append({"@set": lit("burst"), "val": ["+", "burst", 1]})
@@ -155,7 +164,15 @@ def emit_document(
                      "@do": []})
     heard_keys = sorted(names.heard)
     sensing = [_sense(k, names) for k in heard_keys]
-    fluents: dict[str, Any] = {"step": "start", "burst": 0, "inputs": 0}
+    kinds: list[dict[str, Any]] = []
+    if any(USER in r.must | r.mustnot for r in rules):
+        kinds = [{"note": "the kind of the last input: the user's, or a backend event",
+                  "if": ["input"], "@set": lit(KIND), "val": lit(USER_KIND)}]
+        kinds += [{"if": ["input", lit(e)], "@set": lit(KIND), "val": lit(e)}
+                  for e in sorted(events)]
+    fluents: dict[str, Any] = {LAST: "start", PREV: "start", "burst": 0, "inputs": 0}
+    if kinds:
+        fluents[KIND] = "none"
     fluents.update({n: False for n in names.done.values()})
     fluents.update({names.heard[k]: False for k in heard_keys})
     utility = [{"if": names.done[g], "reward": 10} for g in goals]
@@ -164,6 +181,7 @@ def emit_document(
         {"note": "count inputs: every input is followed by one more pass",
          "if": ["input"], "@set": lit("inputs"), "val": ["+", "inputs", 1]},
         {"if": ["input"], "@set": lit("burst"), "val": 0},
+        *kinds,
         *sensing,
         {"note": f"at most {MAX_BURST} action patterns per input",
          "if": ["<", "burst", MAX_BURST], "@fork": branches},

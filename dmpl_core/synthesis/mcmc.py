@@ -64,7 +64,7 @@ class _Problem:
         c = self.c
         seen: dict[int, list[int]] = {}
         for g in self.graph.graphs:
-            state, vis = c.bit[START], 0
+            state, vis = c.initial, 0
             for kind, value in g.steps:
                 if kind == "input":
                     vis, heard = c.input_masks(str(value))
@@ -72,7 +72,7 @@ class _Problem:
                     continue
                 pid = int(value)
                 seen.setdefault(pid, []).append(state | (vis if vis else c.bit[NONE]))
-                state, vis = (state & ~c.at_all) | c.fire_mask[pid], 0
+                state, vis = c.fire(state, pid), 0
         must: dict[int, list[str]] = {}
         mustnot: dict[int, list[str]] = {}
         for pid, states in seen.items():
@@ -231,7 +231,7 @@ def search(
             if progress is not None:
                 progress(base + it, min(cost, low), rate)
 
-        res = _chain(prob, random.Random(seed * 7919 + chain), opts, relay, should_stop)
+        res = _chain(prob, initial_rules(graph), random.Random(seed * 7919 + chain), opts, relay, should_stop)
         done += res.iterations
         if best is None or res.cost < best.cost:
             best = Result(res.rules, res.cost, best.history if best else [], 0, 0)
@@ -246,12 +246,12 @@ def search(
 
 def _chain(
     prob: _Problem,
+    current: list[Rule],
     rng: random.Random,
     opts: Options,
     progress: Progress,
     should_stop: Callable[[], bool] | None,
 ) -> Result:
-    current = initial_rules(prob.graph)
     cur_w, cur_e = prob.weigh(current)
     best, best_e = current, cur_e
     result = Result(best, best_e)

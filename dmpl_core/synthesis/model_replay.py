@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from dmpl_core.synthesis._model import START, Compiled, Rule, run_groups, run_segment
+from dmpl_core.synthesis._model import Compiled, Rule, run_groups, run_segment
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph
 from dmpl_core.synthesis.evaluate import Prediction
 from dmpl_core.synthesis.forcing import MAX_RUNS, Call, Parse, Segment, force
@@ -20,7 +20,7 @@ class ModelSegment:
 
     def __init__(self, rep: ModelReplayer, state: tuple[int, int] | None, label: str | None):
         self.rep, self.label = rep, label
-        self.state = state if state is not None else (rep.c.bit[START], 0)
+        self.state = state if state is not None else (rep.c.initial, 0)
         self.runs = 0
         self._cache: dict[tuple[int | None, ...], Parse] = {}
 

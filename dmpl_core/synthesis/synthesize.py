@@ -8,8 +8,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dmpl_core.errors import TranscriptError, TranscriptProblem
-from dmpl_core.synthesis._backoff import context_rules
-from dmpl_core.synthesis._model import ANY, NONE, Compiled, Rule, run
+from dmpl_core.synthesis._backoff import context_rules, layered
+from dmpl_core.synthesis._model import Compiled, Rule, run
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
 from dmpl_core.synthesis.emit import emit_document
@@ -74,18 +74,11 @@ def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
     return rules
 
 
-def _with_backoff(graph: AndOrGraph, rules: list[Rule], events: set[str]) -> list[Rule]:
-    """The searched rules that test something, then the context back-off rules, then the
-    searched rules that test nothing but whether there is an input (the least specific)."""
-    bare = [r for r in rules if r.must <= {ANY, NONE} and not r.mustnot]
-    keyed = [r for r in rules if r not in bare]
-    return [*keyed, *(r for r in context_rules(graph, events) if r not in rules), *bare]
-
-
-def _cross_labelled(transcripts: Sequence[Transcript]) -> list[Transcript]:
+def _cross_labelled(transcripts: Sequence[Transcript]) -> tuple[list[Transcript], set[str]]:
     """Unlabelled user turns relabelled by an NLU trained on the *other* transcripts'
     pseudo-intents (leave one out): the search then sees the labels the policy will
-    really get on new text, and learns not to lean on pseudo-intents it cannot recover."""
+    really get on new text, and learns not to lean on pseudo-intents it cannot recover.
+    Also returns the labels so guessed."""
     from dmpl_core.nlu import ExampleClassifier
 
     per: list[list[tuple[int, str, str]]] = []
@@ -98,8 +91,9 @@ def _cross_labelled(transcripts: Sequence[Transcript]) -> list[Transcript]:
                     rows.append((i, label, turn.text))
         per.append(rows)
     if not any(per) or len(transcripts) < 2:
-        return list(transcripts)
+        return list(transcripts), set()
     out = []
+    guessed: set[str] = set()
     for k, t in enumerate(transcripts):
         examples: dict[str, list[str]] = {}
         for j, rows in enumerate(per):
@@ -110,9 +104,11 @@ def _cross_labelled(transcripts: Sequence[Transcript]) -> list[Transcript]:
         turns = list(t.turns)
         for i, _, text in per[k]:
             guess = nlu.classify(text)[0] if nlu is not None else None
+            if guess is not None:
+                guessed.add(guess)
             turns[i] = Turn("user", guess, text, turns[i].topic)
         out.append(Transcript(t.id, tuple(turns), t.meta, t.source))
-    return out
+    return out, guessed
 
 
 def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:
@@ -148,16 +144,18 @@ def synthesize(
     started = time.perf_counter()
     warnings = _warnings(transcripts)
     graph = build_graph(transcripts, pseudo_intents=pseudo_intents)
+    guessed: set[str] = set()
     if pseudo_intents:
         examples = graph.examples
-        graph = build_graph(_cross_labelled(transcripts), pseudo_intents=False)
+        relabelled, guessed = _cross_labelled(transcripts)
+        graph = build_graph(relabelled, pseudo_intents=False)
         graph.examples = examples
     if not graph.patterns:
         raise TranscriptError([TranscriptProblem("<input>", "no labelled system turn in any transcript")])
     opts = options or Options(iterations=_auto_iterations(graph))
     result = search(graph, seed=seed, options=opts, progress=progress, should_stop=should_stop)
-    events = {x.intent for t in transcripts for x in t.turns if x.speaker == "event" and x.intent}
-    rules = _with_backoff(graph, _group_by_topic(graph, result.rules), events)
+    events = graph.events
+    rules = layered(context_rules(graph, guessed), _group_by_topic(graph, result.rules))
     doc = emit_document(graph, rules, events, _goals(graph))
     scores = _train_scores(graph, rules)
     report = {
