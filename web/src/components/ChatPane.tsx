@@ -14,6 +14,7 @@ import {
 import { plansOf, type PlanView } from "../state/plans";
 import { loadTests, runTests, saveTests } from "../state/tests";
 import type { TestOutcome } from "../state/chat";
+import { TabList } from "./TabList";
 import { TestsPanel } from "./TestsPanel";
 import { WhyPanel } from "./WhyPanel";
 
@@ -243,12 +244,8 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
           <button onClick={saveAsTest} disabled={!sessionId}>Save as test</button>
           <button onClick={() => void run()} disabled={tests.length === 0 || running}>{running ? "Running…" : `Run tests (${tests.length})`}</button>
         </div>
-        <div className="tabs" role="tablist" aria-label="Session details" style={{ padding: 0, background: "none" }}>
-          {TABS.map(([t, l]) => (
-            <button key={t} role="tab" aria-selected={tab === t} onClick={() => setTab(t)}>{l}</button>
-          ))}
-        </div>
-        <div style={{ maxHeight: 260, overflow: "auto", paddingTop: "0.4rem" }} role="tabpanel">
+        <TabList label="Session details" tabs={TABS} value={tab} onChange={setTab} idPrefix="chat-tab" controls="chat-panel" style={{ padding: 0, background: "none" }} />
+        <div style={{ maxHeight: 260, overflow: "auto", paddingTop: "0.4rem" }} role="tabpanel" id="chat-panel" aria-labelledby={`chat-tab-${tab}`} tabIndex={0}>
           {tab === "vars" && (
             Object.keys(variables).length === 0 ? <p className="muted small">No variables yet.</p> : (
               <table className="kv" aria-label="Variables">

@@ -14,6 +14,7 @@ import { DataPanels } from "./DataPanels";
 import { HistoryView } from "./HistoryView";
 import { Inspector } from "./Inspector";
 import { LearnedScores } from "./LearnedScores";
+import { TabList } from "./TabList";
 import { Outline } from "./Outline";
 
 const GraphView = lazy(() => import("./GraphView"));
@@ -21,6 +22,8 @@ const GraphView = lazy(() => import("./GraphView"));
 const CodeView = lazy(() => import("./CodeView").then((m) => ({ default: m.CodeView })));
 
 type View = "outline" | "code" | "graph" | "data" | "history";
+type Side = "step" | "chat";
+const SIDES: [Side, string][] = [["step", "Step"], ["chat", "Try it"]];
 const VIEWS: [View, string][] = [
   ["outline", "Outline"],
   ["code", "Code"],
@@ -35,7 +38,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   const [loadError, setLoadError] = useState<string | null>(null);
   const [draft, dispatch] = useReducer(draftReducer, null, () => initDraft(null));
   const [view, setView] = useState<View>("outline");
-  const [side, setSide] = useState<"step" | "chat">("step");
+  const [side, setSide] = useState<Side>("step");
   const [selected, setSelected] = useState<string | null>(null);
   const [collapsed, setCollapsed] = useState<ReadonlySet<string>>(new Set());
   const [notice, setNotice] = useState<{ kind: "ok" | "error"; text: string } | null>(null);
@@ -187,11 +190,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
       </div>
       <div className="editor-body">
         <div className="editor-main">
-          <div className="tabs" role="tablist" aria-label="Views of the policy">
-            {VIEWS.map(([v, label]) => (
-              <button key={v} role="tab" id={`tab-${v}`} aria-selected={view === v} aria-controls="view-panel" onClick={() => setView(v)}>{label}</button>
-            ))}
-          </div>
+          <TabList label="Views of the policy" tabs={VIEWS} value={view} onChange={setView} idPrefix="tab" controls="view-panel" />
           <div className="view" id="view-panel" role="tabpanel" aria-labelledby={`tab-${view}`}>
             {view === "outline" && (
               draft.syntaxError ? (
@@ -253,10 +252,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
           )}
         </div>
         <aside className="side" aria-label="Step details and chat">
-          <div className="tabs" role="tablist" aria-label="Side panel">
-            <button role="tab" aria-selected={side === "step"} onClick={() => setSide("step")}>Step</button>
-            <button role="tab" aria-selected={side === "chat"} onClick={() => setSide("chat")}>Try it</button>
-          </div>
+          <TabList label="Side panel" tabs={SIDES} value={side} onChange={setSide} />
           <div className="side-body">
             <div hidden={side !== "step"}>
               {sel !== null ? (
