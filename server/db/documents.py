@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import select
+from sqlalchemy import Connection, select
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.orm import Session
 
@@ -22,6 +22,6 @@ def store(s: Session, digest: str, document: Any) -> None:
     )
 
 
-def get(s: Session, digest: str) -> Any:
+def get(s: Session | Connection, digest: str) -> Any:
     """The document stored under ``digest``, or ``None``."""
     return s.scalar(select(DocumentRow.document).where(DocumentRow.hash == digest))

@@ -6,7 +6,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from sqlalchemy import Engine, create_engine, event
+from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import sessionmaker
 
@@ -83,15 +83,22 @@ def _serialise_sqlite_writers(engine: Engine) -> None:
 
 
 class Database:
-    """The engine plus two session factories: readers and writers."""
+    """The engine plus two session factories (readers and writers), and the same two
+    as Core connections for the turn path (an ORM session costs more per transaction
+    than the statements of a turn)."""
 
     def __init__(self, url: str) -> None:
         self.engine = make_engine(url)
         self.postgres = is_postgres(self.engine)
+        self._writer = self.engine.execution_options(write=True)
         self.read = sessionmaker(self.engine, expire_on_commit=False)
-        self.write = sessionmaker(
-            self.engine.execution_options(write=True), expire_on_commit=False
-        )
+        self.write = sessionmaker(self._writer, expire_on_commit=False)
+
+    def read_conn(self) -> Connection:
+        return self.engine.connect()
+
+    def write_conn(self) -> Connection:
+        return self._writer.connect()
 
     def dispose(self) -> None:
         self.engine.dispose()

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import delete, select
+from sqlalchemy import Connection, delete, select
 from sqlalchemy.orm import Session
 
 from server.db.engine import Database
 from server.db.models import EVENTS, INPUTS, EventRow, InputRow, SessionRow, utcnow
 
 Entry = dict[str, Any]
+Conn = Session | Connection  # the turn path runs on Core connections
 
 
 class SessionGone(Exception):
@@ -57,7 +58,7 @@ def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: 
 
 def insert_input(db: Database, session_id: str, text: str | None, intent: str | None) -> int:
     """Record an input as received (before processing) and return its id."""
-    with db.write() as s, s.begin():
+    with db.write_conn() as s, s.begin():
         status = s.scalar(select(SessionRow.status).where(SessionRow.id == session_id))
         if status is None:
             raise SessionGone(session_id)
@@ -73,7 +74,7 @@ def insert_input(db: Database, session_id: str, text: str | None, intent: str | 
         return int(new_id)
 
 
-def oldest_pending(s: Session, session_id: str, upto: int) -> tuple[int, str | None, str | None] | None:
+def oldest_pending(s: Conn, session_id: str, upto: int) -> tuple[int, str | None, str | None] | None:
     """``(id, text, intent)`` of the session's oldest unprocessed input up to ``upto``."""
     row = s.execute(
         select(InputRow.id, InputRow.text, InputRow.intent)
@@ -85,7 +86,7 @@ def oldest_pending(s: Session, session_id: str, upto: int) -> tuple[int, str | N
     return None if row is None else (int(row[0]), row[1], row[2])
 
 
-def pending_seqs(s: Session, session_id: str, settled: int) -> list[int]:
+def pending_seqs(s: Conn, session_id: str, settled: int) -> list[int]:
     """Seqs of acts after ``settled``: emitted but not acknowledged, cancelled or delivered."""
     rows = s.scalars(
         select(EventRow.seq)
@@ -109,7 +110,7 @@ def events_of_input(db: Database, session_id: str, input_id: int) -> tuple[Input
         return inp, [entry_json(e) for e in rows]
 
 
-def mark_done(s: Session, input_id: int, outcome: str, entries: list[Entry]) -> None:
+def mark_done(s: Conn, input_id: int, outcome: str, entries: list[Entry]) -> None:
     s.execute(
         INPUTS.update()
         .where(INPUTS.c.id == input_id)

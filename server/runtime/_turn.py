@@ -14,8 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from sqlalchemy import select
-from sqlalchemy.orm import Session
+from sqlalchemy import Connection, select
 
 import dmpl_core
 from dmpl_core.errors import DmplError
@@ -24,6 +23,7 @@ from server.db import documents
 from server.db.engine import Database
 from server.db.models import EVENTS, SESSIONS, PolicyVersion, SessionRow, utcnow
 from server.runtime._store import (
+    Conn,
     Entry,
     SessionGone,
     events_of_input,
@@ -87,7 +87,7 @@ def core_error(exc: DmplError) -> Entry:
 
 
 def load_program(
-    s: Session, programs: ProgramCache, policy_id: int | None, version: int | None,
+    s: Conn, programs: ProgramCache, policy_id: int | None, version: int | None,
     document_hash: str | None = None,
 ) -> Any:
     """The compiled program of a session: its policy version, or its draft document."""
@@ -126,7 +126,7 @@ class TurnWork:
     slice_ms: float = 20.0
 
     result: TurnResult | None = None
-    _s: Session | None = None
+    _s: Connection | None = None
     _input: Arrived | None = None
     _entries: list[Entry] = field(default_factory=list)
     _cancelled: list[int] = field(default_factory=list)
@@ -137,7 +137,7 @@ class TurnWork:
     # -- step 1 -------------------------------------------------------------
     def begin(self) -> bool:
         """Lock and load; ``True`` when the result is already known (nothing to run)."""
-        s = self.db.write() if self.db.postgres else self.db.read()
+        s = self.db.write_conn() if self.db.postgres else self.db.read_conn()
         try:
             query = select(*_ROW).where(SessionRow.id == self.session_id)
             if self.db.postgres:
@@ -235,7 +235,7 @@ class TurnWork:
         closing = {"type": "turn", "input_id": self._input.id, "status": self._turn_status,
                    "outcome": outcome}
         entries = [*self._entries, closing]
-        s = self._s if self._s is not None else self.db.write()
+        s = self._s if self._s is not None else self.db.write_conn()
         try:
             if self._s is None:
                 s.begin()
@@ -285,6 +285,6 @@ class TurnWork:
             self._s = None
 
     @staticmethod
-    def _close(s: Session) -> None:
+    def _close(s: Connection) -> None:
         s.rollback()
         s.close()
