@@ -28,6 +28,10 @@ describe("plain words", () => {
     expect(wordsToString(exprWords(["==", "cavities", null]))).toBe("cavities is not known yet");
     expect(wordsToString(exprWords(["!=", "cavities", 3]))).toBe("cavities is not 3");
   });
+  it("reads an act with words and an intent", () => {
+    expect(say({ "@act": { "`intent`": "`acknowledgement`", "`text`": "`Sure.`" } })).toBe("say “Sure.” (acknowledgement)");
+    expect(say({ "@act": { "`text`": "`Hi`" } })).toBe("say “Hi”");
+  });
   it("says when a statement has no effect", () => {
     expect(say({ if: true })).toMatch(/nothing to do/);
   });

@@ -131,8 +131,16 @@ export function effectWords(stmt: Json | undefined): Words {
   if (!isObject(stmt) || effect === null) return [{ t: "a step with nothing to do (needs an action)" }];
   const v = stmt[effect];
   switch (effect) {
-    case "@act":
-      return isLiteral(v) ? [{ t: "say " }, { t: literalText(v), k: "q" }] : [{ t: "say " }, ...exprWords(v)];
+    case "@act": {
+      if (isLiteral(v)) return [{ t: "say " }, { t: literalText(v), k: "q" }];
+      // A payload with words and an intent (as synthesis writes them): the words, then the intent.
+      if (isObject(v) && isLiteral(v["`text`"])) {
+        const intent = v["`intent`"];
+        const tail: Words = isLiteral(intent) ? [{ t: " (" }, { t: literalText(intent), k: "n" }, { t: ")" }] : [];
+        return [{ t: "say " }, { t: literalText(v["`text`"]), k: "q" }, ...tail];
+      }
+      return [{ t: "say " }, ...exprWords(v)];
+    }
     case "@set":
       return [{ t: "remember " }, ...namesWords(v), { t: " = " }, ...exprWords(stmt.val)];
     case "@def": {
