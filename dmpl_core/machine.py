@@ -571,11 +571,7 @@ class Machine:
     # -- passes (§4) -----------------------------------------------------------------------------
 
     def _end_pass(self, frame: Frame) -> None:
-        self.inp = None
-        self.input_norm = None
-        self.input_consumed = False
-        self.ret_visible = False
-        self.ret_value = None
+        self._end_of_pass_hides()
         again = frame.progress or self.force_pass
         if self.sim:
             u = self._sim_utility()
@@ -597,6 +593,14 @@ class Machine:
             frame.in_pass = False
             self.status = IDLE
 
+    def _end_of_pass_hides(self) -> None:
+        """§5.2, §4.4: the end of a pass hides any input and any return value."""
+        self.inp = None
+        self.input_norm = None
+        self.input_consumed = False
+        self.ret_visible = False
+        self.ret_value = None
+
     def _start_pass_with_input(self) -> None:
         frame = self.frames[-1]
         frame.in_pass = True
@@ -614,11 +618,7 @@ class Machine:
         frame.progress = False
         self.pending = None
         self.force_pass = False
-        self.inp = None
-        self.input_norm = None
-        self.input_consumed = False
-        self.ret_visible = False
-        self.ret_value = None
+        self._end_of_pass_hides()
         self.env = self.vars
         self.depth = 0
         self.status = IDLE
