@@ -49,9 +49,14 @@ export function draftReducer(d: Draft, a: DraftAction): Draft {
     }
     case "text": {
       const at = a.at ?? Date.now();
-      const error = jsonSyntaxError(a.text);
-      if (error) return { ...d, text: a.text, syntaxError: error, lastField: "#code", lastAt: at };
-      const doc = JSON.parse(a.text) as Json;
+      // The native parser is fast; the scanner that says where the mistake is runs only on failure.
+      let doc: Json;
+      try {
+        doc = JSON.parse(a.text) as Json;
+      } catch {
+        const error = jsonSyntaxError(a.text) ?? { message: "not valid JSON", line: 1, column: 1, offset: 0 };
+        return { ...d, text: a.text, syntaxError: error, lastField: "#code", lastAt: at };
+      }
       const history = push(d.history, doc, merges(d, "#code", at));
       return { ...d, history, text: a.text, syntaxError: null, lastField: "#code", lastAt: at };
     }
