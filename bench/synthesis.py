@@ -4,8 +4,9 @@ time for 5..100 transcripts and the fitted growth exponent.
 
     python bench/synthesis.py CAKE_DIR STAR_DIR [--quick] [--seeds K]
 
-Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` also prints the
-synthesized policy's mean over seeds 0..K-1 (the search is seeded; results vary with it).
+Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` (default 3) makes
+every figure of ours the mean over seeds 0..K-1, and the star-dev mean line the headline:
+the search is seeded, and a single seed can be a lucky draw.
 """
 
 from __future__ import annotations
@@ -53,18 +54,16 @@ def _over_seeds(train: list[Transcript], test: list[Transcript], k: int) -> tupl
     return sum(accs) / k, sum(alns) / k
 
 
-def task(name: str, train: list[Transcript], test: list[Transcript], seeds: int = 1
+def task(name: str, train: list[Transcript], test: list[Transcript], seeds: int = 3
          ) -> tuple[float, ...]:
-    doc, seconds, peak = _timed(train)
-    ours = evaluate(PolicyReplayer(load_program(doc)), test)["summary"]
-    if seeds > 1:
-        acc, aln = _over_seeds(train, test, seeds)
-        print(f"{name:16s} ours over seeds 0..{seeds - 1}: acc {acc:.3f} aln {aln:+.3f}")
+    """Print and return (ours acc, ours aln, 4-gram acc, 4-gram aln); ours over ``seeds``."""
+    _, seconds, peak = _timed(train)
+    acc, aln = _over_seeds(train, test, seeds)
     base = evaluate(NGramReplayer(NGramModel(train)), test)["summary"]
-    print(f"{name:16s} ours acc {ours['accuracy']:.3f} aln {ours['alignment']:+.3f} | "
+    print(f"{name:16s} ours acc {acc:.3f} aln {aln:+.3f} | "
           f"4-gram acc {base['accuracy']:.3f} aln {base['alignment']:+.3f} | "
-          f"{seconds:5.2f}s {peak:6.1f} MiB  (n={len(train)}, scored {ours['n_scored']})")
-    return ours["accuracy"], ours["alignment"], base["accuracy"], base["alignment"]
+          f"{seconds:5.2f}s {peak:6.1f} MiB  (n={len(train)}, test {len(test)})", flush=True)
+    return acc, aln, base["accuracy"], base["alignment"]
 
 
 def main() -> None:
@@ -72,7 +71,7 @@ def main() -> None:
     ap.add_argument("cake", type=Path)
     ap.add_argument("star", type=Path)
     ap.add_argument("--quick", action="store_true", help="skip the scaling runs")
-    ap.add_argument("--seeds", type=int, default=1, help="also average ours over this many seeds")
+    ap.add_argument("--seeds", type=int, default=3, help="average ours over seeds 0..K-1")
     args = ap.parse_args()
     task("cake-vendor", load_transcripts([args.cake / "train"]), load_transcripts([args.cake / "test"]),
          args.seeds)
@@ -83,7 +82,7 @@ def main() -> None:
         pool.extend(test)
     mean = [sum(r[i] for r in rows) / len(rows) for i in range(4)]
     print(f"{'star-dev mean':16s} ours acc {mean[0]:.3f} aln {mean[1]:+.3f} | "
-          f"4-gram acc {mean[2]:.3f} aln {mean[3]:+.3f}")
+          f"4-gram acc {mean[2]:.3f} aln {mean[3]:+.3f}  (ours: mean over seeds 0..{args.seeds - 1})")
     if args.quick:
         return
     sizes, times = [], []

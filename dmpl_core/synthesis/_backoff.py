@@ -72,12 +72,25 @@ def _prev(p: Prev) -> str:
     return PREV_START if p is None else f"prev:{p}"
 
 
-def _majority(counts: Counter[tuple[object, int]], key: object) -> int | None:
+def _majority(counts: Counter[int] | None, minus: Counter[int] | None = None) -> int | None:
+    """The most frequent pattern (ties: the lowest index) of ``counts - minus``."""
+    if counts is None:
+        return None
     best: tuple[int, int] | None = None
-    for (k, pid), n in sorted(counts.items(), key=lambda x: x[0][1]):
-        if k == key and (best is None or n > best[0]):
-            best = (n, pid)
+    for pid, n in counts.items():
+        n -= minus[pid] if minus is not None else 0
+        if n > 0 and (best is None or (-n, pid) < best):
+            best = (-n, pid)
     return None if best is None else best[1]
+
+
+def _tally(rows: list[Context], key: Callable[[Context], object]) -> dict[object, Counter[int]]:
+    out: dict[object, Counter[int]] = {}
+    for c in rows:
+        k = key(c)
+        if k is not None:
+            out.setdefault(k, Counter())[c.pattern] += 1
+    return out
 
 
 def _label_key(c: Context) -> object:
@@ -92,21 +105,19 @@ def gains(per: list[list[Context]], fine: Callable[[Context], object],
           coarse: Callable[[Context], object]) -> Counter[object]:
     """Leave one transcript out: for each ``fine`` context, how many more of the held-out
     transcript's next patterns its majority predicts than its ``coarse`` context's does."""
+    everything = [c for rows in per for c in rows]
+    all_fine, all_coarse = _tally(everything, fine), _tally(everything, coarse)
     out: Counter[object] = Counter()
-    for k, held in enumerate(per):
-        by_fine: Counter[tuple[object, int]] = Counter()
-        by_coarse: Counter[tuple[object, int]] = Counter()
-        for j, rows in enumerate(per):
-            if j != k:
-                for c in rows:
-                    by_coarse[(coarse(c), c.pattern)] += 1
-                    if fine(c) is not None:
-                        by_fine[(fine(c), c.pattern)] += 1
+    for held in per:
+        own_fine, own_coarse = _tally(held, fine), _tally(held, coarse)
         for c in held:
             key = fine(c)
-            guess = None if key is None else _majority(by_fine, key)
+            if key is None:
+                continue
+            guess = _majority(all_fine.get(key), own_fine.get(key))
             if guess is not None:
-                fallback = _majority(by_coarse, coarse(c))
+                back = coarse(c)
+                fallback = _majority(all_coarse.get(back), own_coarse.get(back))
                 out[key] += (guess == c.pattern) - (fallback == c.pattern)
     return out
 

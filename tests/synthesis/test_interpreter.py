@@ -30,6 +30,8 @@ def test_document_replays_like_the_model(data_dir: Path, folder: str) -> None:
     test = load_transcripts([root / "test"]) if folder == "star" else train
     s = synthesize(train, seed=1, options=Options(iterations=200, chains=1))
     assert validate(s.document).valid
+    if folder == "star":  # the history fluents are in play
+        assert {"last_act", "prev_act", "last_input"} <= set(s.document["fluents"])
     real = PolicyReplayer(load_program(s.document))
     model = ModelReplayer(s.graph, s.rules, ExampleClassifier(s.document["intents"]))
     for data in (train, test):

@@ -1,0 +1,81 @@
+"""The context decision list: two acts back, the kind of input, gaps, leave-one-out labels."""
+
+from __future__ import annotations
+
+from dmpl_core.synthesis import ModelReplayer, build_graph
+from dmpl_core.synthesis._backoff import GAP, context_rules, contexts, gains
+from dmpl_core.synthesis._model import Compiled
+from dmpl_core.synthesis.transcripts import Transcript, Turn
+
+
+def _t(tid: str, *spec: str) -> Transcript:
+    """``a`` = system act ``a``, ``U`` = unlabelled user, ``U:x`` = user ``x``, ``E:x`` = event
+    ``x``, ``?`` = an unlabelled (custom) system turn."""
+    turns = []
+    for s in spec:
+        if s == "U":
+            turns.append(Turn("user", None, "hm"))
+        elif s.startswith("U:"):
+            turns.append(Turn("user", s[2:], s[2:]))
+        elif s.startswith("E:"):
+            turns.append(Turn("event", s[2:], None))
+        elif s == "?":
+            turns.append(Turn("system", "custom", "free text"))
+        else:
+            turns.append(Turn("system", s, s))
+    return Transcript(tid, tuple(turns))
+
+
+def test_firing_moves_the_step_into_prev_act() -> None:
+    g = build_graph([_t("a", "U", "x", "U", "y")], pseudo_intents=False)
+    c = Compiled(g)
+    x, y = (g.patterns.index(p) for p in g.patterns)
+    state = c.fire(c.fire(c.initial, x), y)
+    assert state & c.bit[f"at:{y}"] and state & c.bit[f"prev:{x}"]
+    assert not state & c.bit[f"at:{x}"] and not state & c.bit["prev:start"]
+
+
+def test_two_acts_back_decide_where_one_does_not() -> None:
+    # after "query" + success: "inform" when the query followed a user turn, "query" again
+    # when it followed another query: only prev_act tells them apart
+    train = [_t(f"t{i}", "U", "query", "E:ok", "query", "E:ok", "inform", "U", "query", "E:ok",
+                "inform") for i in range(3)]
+    g = build_graph(train, pseudo_intents=False)
+    rep = ModelReplayer(g, context_rules(g))
+    test = _t("n", "U", "query", "E:ok", "query", "E:ok", "inform")
+    assert [p for _, p, _ in rep.teacher_forced(test)] == ["query", "query", "inform"]
+
+
+def test_an_event_is_not_a_user_turn() -> None:
+    g = build_graph([_t("a", "U", "ask", "U", "query", "E:ok", "inform")], pseudo_intents=False)
+    rep = ModelReplayer(g, context_rules(g))
+    # the event after "ask" is unseen there: the user-turn rule (ask, user) -> query must not fire
+    assert rep.free_run(_t("b", "U", "E:ok")) == ["ask", "inform"]
+
+
+def test_an_unlabelled_system_turn_breaks_the_context() -> None:
+    g = build_graph([_t("a", "U", "m", "U", "?", "U", "query"), _t("b", "U", "m", "U", "pets")],
+                    pseudo_intents=False)
+    rows = list(contexts(g, g.graphs[0]))
+    assert [r.last for r in rows][-1] == GAP
+    rep = ModelReplayer(g, context_rules(g))
+    # "query" followed "m" only across the custom turn: after "m" the list says "pets"
+    assert [p for _, p, _ in rep.teacher_forced(_t("c", "U", "m", "U", "pets"))] == ["m", "pets"]
+
+
+def test_leave_one_out_keeps_labels_that_predict_and_drops_the_rest() -> None:
+    good = [_t(f"g{i}", "U", "hi", "U:yes", "go", "U:no", "stop") for i in range(3)]
+    g = build_graph(good, pseudo_intents=False)
+    per = [list(contexts(g, pg)) for pg in g.graphs]
+    hi = g.patterns.index(next(p for p in g.patterns if p.acts == ("hi",)))
+    gain = gains(per, lambda c: (c.last, c.label) if c.label else None, lambda c: (c.last, c.kind))
+    assert gain[(hi, "yes")] == 0  # the back-off already says "go" after "hi"
+    # a label whose next act varies across transcripts: guessed labels need a positive gain
+    noisy = [_t("n0", "U", "hi", "U:x", "a"), _t("n1", "U", "hi", "U:x", "b"),
+             _t("n2", "U", "hi", "U:y", "a")]
+    g = build_graph(noisy, pseudo_intents=False)
+    trusted = {r.must for r in context_rules(g)}
+    guessed = {r.must for r in context_rules(g, guessed={"x", "y"})}
+    label_keys = {k for m in trusted for k in m if k.startswith("in:")}
+    assert label_keys  # real labels are kept unless leaving transcripts out shows they hurt
+    assert not {k for m in guessed for k in m if k.startswith("in:")}
