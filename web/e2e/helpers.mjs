@@ -1,6 +1,6 @@
 // Shared setup for the studio's flow tests: a real server on a fresh SQLite file, and Chromium.
 import { spawn } from "node:child_process";
-import { mkdtempSync, mkdirSync, rmSync } from "node:fs";
+import { existsSync, mkdtempSync, mkdirSync, rmSync } from "node:fs";
 import { createServer } from "node:net";
 import { tmpdir } from "node:os";
 import path from "node:path";
@@ -18,8 +18,16 @@ const CHROMIUM_ARGS = [
   "--disable-background-networking", "--disable-component-update", "--disable-sync",
 ];
 
+/** CHROMIUM_PATH, else the first `chromium` or `chromium-browser` on PATH. */
 export function chromiumPath() {
-  return process.env.CHROMIUM_PATH || "/usr/bin/chromium";
+  if (process.env.CHROMIUM_PATH) return process.env.CHROMIUM_PATH;
+  for (const dir of (process.env.PATH || "").split(path.delimiter)) {
+    for (const name of ["chromium", "chromium-browser"]) {
+      const candidate = path.join(dir, name);
+      if (dir && existsSync(candidate)) return candidate;
+    }
+  }
+  throw new Error("Chromium is not installed: set CHROMIUM_PATH or put chromium on PATH");
 }
 
 export function python() {
