@@ -49,6 +49,7 @@ describe("the planner's explanation", () => {
     assert.match(await won.innerText(), /\+10/);
     assert.match(await won.innerText(), /\+10 cavities is known/);
     assert.match(await won.innerText(), /looked as far ahead as allowed/);
+    await won.scrollIntoViewIfNeeded();
     await shot(page, "14-why-tab");
 
     // The branch's name links to its statement in the outline.

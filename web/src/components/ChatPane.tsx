@@ -245,7 +245,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
           <button onClick={() => void run()} disabled={tests.length === 0 || running}>{running ? "Running…" : `Run tests (${tests.length})`}</button>
         </div>
         <TabList label="Session details" tabs={TABS} value={tab} onChange={setTab} idPrefix="chat-tab" controls="chat-panel" style={{ padding: 0, background: "none" }} />
-        <div style={{ maxHeight: 260, overflow: "auto", paddingTop: "0.4rem" }} role="tabpanel" id="chat-panel" aria-labelledby={`chat-tab-${tab}`} tabIndex={0}>
+        <div className="chat-details" role="tabpanel" id="chat-panel" aria-labelledby={`chat-tab-${tab}`} tabIndex={0}>
           {tab === "vars" && (
             Object.keys(variables).length === 0 ? <p className="muted small">No variables yet.</p> : (
               <table className="kv" aria-label="Variables">
