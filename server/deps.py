@@ -30,7 +30,9 @@ class Services:
     jobs: JobRunner
 
 
-def get_services(request: Request) -> Services:
+async def get_services(request: Request) -> Services:
+    # async on purpose: FastAPI runs a plain ``def`` dependency on a worker thread,
+    # a thread hop per request for a dictionary lookup.
     services: Services = request.app.state.services
     return services
 
@@ -47,7 +49,7 @@ def unauthorized() -> ApiError:
     )
 
 
-def require_token(
+async def require_token(
     svc: Svc, authorization: Annotated[str | None, Header()] = None
 ) -> None:
     if not svc.tokens.accepts(authorization):

@@ -10,6 +10,8 @@ from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
 from sqlalchemy.orm import sessionmaker
 
+from server.db.hot import HotSql
+
 
 def normalise_url(url: str) -> str:
     """Map ``postgres://``/``postgresql://`` to the psycopg 3 driver."""
@@ -83,13 +85,13 @@ def _serialise_sqlite_writers(engine: Engine) -> None:
 
 
 class Database:
-    """The engine plus two session factories (readers and writers), and the same two
-    as Core connections for the turn path (an ORM session costs more per transaction
-    than the statements of a turn)."""
+    """The engine plus two session factories (readers and writers), the same two as
+    Core connections, and the turn path's fixed statements (``hot``)."""
 
     def __init__(self, url: str) -> None:
         self.engine = make_engine(url)
         self.postgres = is_postgres(self.engine)
+        self.hot = HotSql(self.postgres)
         self._writer = self.engine.execution_options(write=True)
         self.read = sessionmaker(self.engine, expire_on_commit=False)
         self.write = sessionmaker(self._writer, expire_on_commit=False)

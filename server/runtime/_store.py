@@ -74,18 +74,6 @@ def insert_input(db: Database, session_id: str, text: str | None, intent: str | 
         return int(new_id)
 
 
-def oldest_pending(s: Conn, session_id: str, upto: int) -> tuple[int, str | None, str | None] | None:
-    """``(id, text, intent)`` of the session's oldest unprocessed input up to ``upto``."""
-    row = s.execute(
-        select(InputRow.id, InputRow.text, InputRow.intent)
-        .where(InputRow.session_id == session_id, InputRow.status == "pending",
-               InputRow.id <= upto)
-        .order_by(InputRow.id)
-        .limit(1)
-    ).first()
-    return None if row is None else (int(row[0]), row[1], row[2])
-
-
 def pending_seqs(s: Conn, session_id: str, settled: int) -> list[int]:
     """Seqs of acts after ``settled``: emitted but not acknowledged, cancelled or delivered."""
     rows = s.scalars(
@@ -108,16 +96,6 @@ def events_of_input(db: Database, session_id: str, input_id: int) -> tuple[Input
             .order_by(EventRow.id)
         )
         return inp, [entry_json(e) for e in rows]
-
-
-def mark_done(s: Conn, input_id: int, outcome: str, entries: list[Entry]) -> None:
-    s.execute(
-        INPUTS.update()
-        .where(INPUTS.c.id == input_id)
-        .values(status="done", outcome=outcome, done_at=utcnow(),
-                first_event=entries[0]["id"] if entries else None,
-                last_event=entries[-1]["id"] if entries else None)
-    )
 
 
 def pending_sessions(db: Database) -> dict[str, list[int]]:

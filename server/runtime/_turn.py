@@ -5,6 +5,13 @@ different threads. On PostgreSQL the turn holds its session's row lock
 (``FOR NO KEY UPDATE``) from ``begin`` to ``commit``, so a turn for the same session
 in another process waits behind it. On SQLite (one process) the state is read
 without a lock and written in one short ``BEGIN IMMEDIATE`` transaction.
+
+An input that arrives at an idle session (``arrival``) is not stored on its own
+first: on SQLite it is inserted, already ``done``, in the transaction that commits
+its turn, so it is durable exactly when the turn's effects are; only a turn that
+outlives its first slice stores the input first. On PostgreSQL it is stored in its
+own transaction in the same worker hop as the turn (ids must follow arrival across
+processes). The statements are the fixed SQL of ``server.db.hot``.
 """
 
 from __future__ import annotations
@@ -12,6 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from datetime import datetime
 from typing import Any
 
 from sqlalchemy import Connection, select
@@ -21,16 +29,15 @@ from dmpl_core.errors import DmplError
 from server._core import ProgramCache
 from server.db import documents
 from server.db.engine import Database
-from server.db.models import EVENTS, SESSIONS, PolicyVersion, SessionRow, utcnow
+from server.db.models import PolicyVersion
 from server.runtime._store import (
     Conn,
     Entry,
+    SessionEnded,
     SessionGone,
     events_of_input,
-    mark_done,
+    insert_input,
     number_entries,
-    oldest_pending,
-    pending_seqs,
 )
 
 TRACE_TYPES = frozenset({"plan", "replan", "warning"})
@@ -63,6 +70,15 @@ class Arrived:
     id: int
     text: str | None
     intent: str | None
+
+
+@dataclass(frozen=True)
+class Fresh:
+    """An input that has not been stored yet, and when it arrived."""
+
+    text: str | None
+    intent: str | None
+    received: datetime
 
 
 @dataclass
@@ -109,10 +125,6 @@ def load_program(
     return programs.get(found[0], found[1])
 
 
-_ROW = (SessionRow.status, SessionRow.turns, SessionRow.settled_seq, SessionRow.last_act_seq,
-        SessionRow.policy_id, SessionRow.version, SessionRow.document_hash)
-
-
 @dataclass
 class TurnWork:
     """Processes the oldest pending input of a session up to ``target``."""
@@ -124,8 +136,10 @@ class TurnWork:
     cache: Loaded | None
     recovered: set[int] = field(default_factory=set)
     slice_ms: float = 20.0
+    arrival: Fresh | None = None  # an input to store with its turn (``target`` is 0)
 
     result: TurnResult | None = None
+    stored = False  # the input has its id (``target``): later arrivals may be stored
     _s: Connection | None = None
     _input: Arrived | None = None
     _entries: list[Entry] = field(default_factory=list)
@@ -137,28 +151,24 @@ class TurnWork:
     # -- step 1 -------------------------------------------------------------
     def begin(self) -> bool:
         """Lock and load; ``True`` when the result is already known (nothing to run)."""
-        s = self.db.write_conn() if self.db.postgres else self.db.read_conn()
+        db, hot = self.db, self.db.hot
+        s = db.write_conn() if db.postgres else db.read_conn()
         try:
-            query = select(*_ROW).where(SessionRow.id == self.session_id)
-            if self.db.postgres:
+            if db.postgres:
                 s.begin()
-                query = query.with_for_update(key_share=True)
-            row = s.execute(query).first()
+            row = hot.row(s, self.session_id)
             if row is None:
                 raise SessionGone(self.session_id)
-            status, turns, settled, last_act, policy_id, version, document_hash = row
-            inp = oldest_pending(s, self.session_id, self.target)
-            if inp is None:
+            status, turns, settled, last_act, policy_id, version, document_hash = row[:7]
+            oldest = row[9]
+            if oldest is None or oldest > self.target:
                 # Processed meanwhile (by another server process): report it from the log.
                 self._close(s)
                 done, entries = events_of_input(self.db, self.session_id, self.target)
                 self.result = TurnResult(done.id, status, done.outcome or "done", entries)
                 return True
-            self._input = Arrived(*inp)
-            if self.cache is None or self.cache.turns != turns:
-                program = load_program(s, self.programs, policy_id, version, document_hash)
-                state = s.scalar(select(SessionRow.state).where(SessionRow.id == self.session_id))
-                self.cache = Loaded(dmpl_core.Session.from_state(program, state or {}), turns)
+            self._input = Arrived(*hot.input(s, oldest))
+            self._load(s, turns, policy_id, version, document_hash)
             if self._input.id in self.recovered:
                 self._entries.append({
                     "type": "recovered",
@@ -174,7 +184,7 @@ class TurnWork:
                 self._turn_status = "ended"
                 self._rejected = True
             elif last_act > settled:
-                self._cancelled = pending_seqs(s, self.session_id, settled)
+                self._cancelled = hot.pending_seqs(s, self.session_id, settled)
         except BaseException:
             self._close(s)
             raise
@@ -184,15 +194,66 @@ class TurnWork:
             self._close(s)
         return False
 
+    def _load(self, s: Connection, turns: int, policy_id: int | None, version: int | None,
+              document_hash: str | None) -> None:
+        """Make the cached interpreter reflect the stored turn ``turns``."""
+        if self.cache is None or self.cache.turns != turns:
+            program = load_program(s, self.programs, policy_id, version, document_hash)
+            state = self.db.hot.state(s, self.session_id)
+            self.cache = Loaded(dmpl_core.Session.from_state(program, state or {}), turns)
+
+    def _begin_fresh(self) -> bool:
+        """Begin an arrival's turn without storing it (SQLite, no older input pending);
+        ``False`` when it cannot be, and nothing was done."""
+        arrival = self.arrival
+        assert arrival is not None
+        if self.db.postgres:
+            return False
+        s = self.db.read_conn()
+        try:
+            row = self.db.hot.row(s, self.session_id)
+            if row is None:
+                raise SessionGone(self.session_id)
+            status, turns, settled, last_act, policy_id, version, document_hash = row[:7]
+            if status == "ended":
+                raise SessionEnded(self.session_id)
+            if row[9] is not None:
+                return False  # older inputs wait: this one is stored and queued behind them
+            self._load(s, turns, policy_id, version, document_hash)
+            if last_act > settled:
+                self._cancelled = self.db.hot.pending_seqs(s, self.session_id, settled)
+        finally:
+            self._close(s)
+        self._input = Arrived(0, arrival.text, arrival.intent)
+        # ``input_id`` is added when the entries are numbered, once the input has its id.
+        self._entries.append({"type": "input", "text": arrival.text, "intent": arrival.intent})
+        return True
+
+    def _store_arrival(self) -> None:
+        """Store the arrival as a pending input (it becomes an ordinary one)."""
+        arrival = self.arrival
+        assert arrival is not None
+        self.target = insert_input(self.db, self.session_id, arrival.text, arrival.intent)
+        self.arrival = None
+        self.stored = True
+        if self._input is not None:
+            self._input = Arrived(self.target, self._input.text, self._input.intent)
+            self._entries[0]["input_id"] = self.target
+
     def step(self, stop: Callable[[], bool]) -> TurnResult | None:
         """Begin (first call), run one slice, and commit when the turn finished.
 
         One call is one hop to a worker thread; ``None`` means the turn is still
         running (stopped by ``stop`` or at the end of its slice).
         """
-        if self._input is None and self.begin():
-            return self.result
+        if self._input is None:
+            if self.arrival is not None and not self._begin_fresh():
+                self._store_arrival()
+            if self.arrival is None and self.begin():
+                return self.result
         if self.run_slice(stop) == "running":
+            if self.arrival is not None and not stop():
+                self._store_arrival()  # a long turn: make the input durable before going on
             return None
         return self.commit("done")
 
@@ -231,40 +292,46 @@ class TurnWork:
     # -- step 3 -------------------------------------------------------------
     def commit(self, outcome: str) -> TurnResult:
         assert self._input is not None and self.cache is not None
+        hot = self.db.hot
         outcome = "rejected" if self._rejected else outcome
-        closing = {"type": "turn", "input_id": self._input.id, "status": self._turn_status,
-                   "outcome": outcome}
+        closing: Entry = {"type": "turn", "input_id": self._input.id,
+                          "status": self._turn_status, "outcome": outcome}
         entries = [*self._entries, closing]
         s = self._s if self._s is not None else self.db.write_conn()
         try:
             if self._s is None:
                 s.begin()
-            row = s.execute(
-                select(SessionRow.last_event, SessionRow.ack_mode, SessionRow.last_act_seq,
-                       SessionRow.settled_seq, SessionRow.status)
-                .where(SessionRow.id == self.session_id)
-            ).first()
+            row = hot.counters(s, self.session_id)
             if row is None:
                 raise SessionGone(self.session_id)
             last_event, ack_mode, last_act, settled, status = row
-            rows = number_entries(self.session_id, entries, last_event, self._input.id)
-            s.execute(EVENTS.insert(), rows)
+            input_id = self._input.id
+            if self.arrival is not None:  # stored now, with its turn
+                input_id = hot.insert_input(
+                    s, self.session_id, self._input.text, self._input.intent,
+                    hot.stamp(self.arrival.received), outcome, last_event + 1,
+                    last_event + len(entries))
+                closing["input_id"] = input_id
+            rows = number_entries(self.session_id, entries, last_event, input_id)
+            hot.insert_events(s, rows)
             cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
             acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
-            values: dict[str, Any] = {"last_event": rows[-1]["id"], "updated_at": utcnow()}
             turns = self.cache.turns
+            state = None
             if outcome != "rejected":
                 session = self.cache.session
                 status = str(session.status)
                 turns += 1
-                values.update(state=session.to_state(), status=status, turns=turns)
+                state = session.to_state()
             last_act = max(last_act, *acts) if acts else last_act
             settled = max(settled, *cancelled) if cancelled else settled
             if not ack_mode and status != "running":
                 settled = max(settled, last_act)
-            values.update(last_act_seq=last_act, settled_seq=settled)
-            s.execute(SESSIONS.update().where(SESSIONS.c.id == self.session_id).values(**values))
-            mark_done(s, self._input.id, outcome, entries)
+            hot.update_session(s, self.session_id, last_event=rows[-1]["id"],
+                               last_act=last_act, settled=settled, status=status,
+                               turns=turns, state=state)
+            if self.arrival is None:
+                hot.mark_done(s, input_id, outcome, entries[0]["id"], entries[-1]["id"])
             s.commit()
             self.cache.turns = turns
         except BaseException:
@@ -274,7 +341,10 @@ class TurnWork:
         finally:
             s.close()
             self._s = None
-        self.result = TurnResult(self._input.id, status, outcome, entries)
+        if self.arrival is not None:
+            self.target, self.arrival, self.stored = input_id, None, True
+        self._input = Arrived(input_id, self._input.text, self._input.intent)
+        self.result = TurnResult(input_id, status, outcome, entries)
         return self.result
 
     def abort(self) -> None:

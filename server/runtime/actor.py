@@ -5,10 +5,13 @@ from __future__ import annotations
 import asyncio
 import logging
 import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from datetime import UTC, datetime
 from typing import TYPE_CHECKING
 
 from server.runtime._store import SessionGone, insert_input
-from server.runtime._turn import Loaded, TurnResult, TurnWork
+from server.runtime._turn import Fresh, Loaded, TurnResult, TurnWork
 
 if TYPE_CHECKING:
     from server.runtime.manager import SessionManager
@@ -18,6 +21,19 @@ log = logging.getLogger("server.runtime")
 
 class ActorClosed(Exception):
     """The session was deleted (or the server is stopping) before the input ran."""
+
+
+@dataclass
+class Arrival:
+    """An input handed to the actor before it was stored (the session was idle).
+
+    ``stored`` resolves once the input has its id (or fails: nothing was stored);
+    until then its submitter holds the arrival lock, so ids follow arrival order.
+    """
+
+    fresh: Fresh
+    result: asyncio.Future[TurnResult]
+    stored: asyncio.Future[int]
 
 
 class Actor:
@@ -32,30 +48,48 @@ class Actor:
         self.manager = manager
         self.session_id = session_id
         self.cache = cache
-        self.queue: asyncio.Queue[int] = asyncio.Queue()
+        self.queue: asyncio.Queue[int | Arrival] = asyncio.Queue()
         self.waiters: dict[int, asyncio.Future[TurnResult]] = {}
         self.new_input = threading.Event()
         self.busy = False
         self.closed = False
         self._arrival = asyncio.Lock()
+        self._arriving = 0  # submitters whose input is not yet stored (or handed over)
         self.task = asyncio.get_running_loop().create_task(self._run())
 
     # -- arrivals -------------------------------------------------------------
     async def submit(self, text: str | None, intent: str | None) -> TurnResult:
+        received = datetime.now(UTC)
         if self.busy:
             self.new_input.set()  # stop the running turn now; the input is stored next
         loop = asyncio.get_running_loop()
         fut: asyncio.Future[TurnResult] = loop.create_future()
-        async with self._arrival:
-            if self.closed:
-                raise ActorClosed(self.session_id)
-            input_id = await self.manager.io(
-                insert_input, self.manager.db, self.session_id, text, intent
-            )
-            self.waiters[input_id] = fut
-            self.queue.put_nowait(input_id)
-            if self.busy:
-                self.new_input.set()
+        self._arriving += 1
+        counted = True
+        try:
+            async with self._arrival:
+                if self.closed:
+                    raise ActorClosed(self.session_id)
+                if not self.busy and self.queue.empty() and not self.waiters:
+                    # Idle: the input is stored with its turn, in one transaction.
+                    item = Arrival(Fresh(text, intent, received), fut, loop.create_future())
+                    self.queue.put_nowait(item)
+                    self._arriving -= 1  # handed over: from now on it is the turn
+                    counted = False
+                    await item.stored
+                else:
+                    input_id = await self.manager.io(
+                        insert_input, self.manager.db, self.session_id, text, intent
+                    )
+                    self.waiters[input_id] = fut
+                    self.queue.put_nowait(input_id)
+                    self._arriving -= 1
+                    counted = False
+                    if self.busy:
+                        self.new_input.set()
+        finally:
+            if counted:
+                self._arriving -= 1
         return await fut
 
     def enqueue(self, input_id: int) -> None:
@@ -63,7 +97,7 @@ class Actor:
         self.queue.put_nowait(input_id)
 
     def _input_waiting(self) -> bool:
-        return not self.queue.empty() or self._arrival.locked()
+        return not self.queue.empty() or self._arriving > 0
 
     # -- the loop -------------------------------------------------------------
     async def _run(self) -> None:
@@ -76,51 +110,100 @@ class Actor:
                     if not self._input_waiting() and not self.waiters:
                         break  # idle: unload (no await between this check and forget)
                     continue
-                if target < 0:
-                    continue  # wake-up sentinel
-                await self._process(target)
+                if isinstance(target, Arrival):
+                    await self._process_arrival(target)
+                elif target >= 0:  # (negative: a wake-up sentinel)
+                    await self._process(target)
         finally:
             self.manager.forget(self)
             for fut in self.waiters.values():
                 if not fut.done():
                     fut.set_exception(ActorClosed(self.session_id))
             self.waiters.clear()
+            while not self.queue.empty():
+                left = self.queue.get_nowait()
+                if isinstance(left, Arrival) and not left.stored.done():
+                    left.stored.set_exception(ActorClosed(self.session_id))
+
+    async def _process_arrival(self, item: Arrival) -> None:
+        """Run an input that is stored with its turn (or first, when it has to be)."""
+        if self.closed:
+            item.stored.set_exception(ActorClosed(self.session_id))
+            return
+        work = self._work(0)
+        work.arrival = item.fresh
+
+        def on_stored() -> None:
+            if work.stored and not item.stored.done():
+                self.waiters[work.target] = item.result
+                item.stored.set_result(work.target)
+
+        try:
+            result = await self._one_turn(work, on_stored)
+        except BaseException as exc:
+            if not item.stored.done():  # nothing was stored: the submitter gets the error
+                self.cache = work.cache
+                if not isinstance(exc, Exception):
+                    item.stored.cancel()
+                    raise
+                if not isinstance(exc, SessionGone):
+                    log.exception("turn failed for session %s", self.session_id)
+                item.stored.set_exception(exc)
+                return
+            self._failed(work.target, exc)
+            if not isinstance(exc, Exception):
+                raise
+            return
+        self._finish(work, result)
+        if result.input_id < work.target:  # older inputs were pending: run up to this one
+            await self._process(work.target)
+
+    def _work(self, target: int) -> TurnWork:
+        return TurnWork(self.manager.db, self.manager.programs, self.session_id, target,
+                        self.cache, self.manager.recovering, self.manager.settings.slice_ms)
+
+    def _failed(self, target: int, exc: BaseException) -> None:
+        if isinstance(exc, SessionGone):
+            self.closed = True
+            self._fail_all(exc)
+            return
+        log.exception("turn failed for session %s", self.session_id, exc_info=exc)
+        self.cache = None
+        fut = self.waiters.pop(target, None)
+        if fut is not None and not fut.done():
+            fut.set_exception(exc)
+
+    def _finish(self, work: TurnWork, result: TurnResult) -> None:
+        self.cache = work.cache
+        self.manager.recovering.discard(result.input_id)
+        if result.entries:
+            self.manager.bus.publish(self.session_id, result.entries)
+        fut = self.waiters.pop(result.input_id, None)
+        if fut is not None and not fut.done():
+            fut.set_result(result)
 
     async def _process(self, target: int) -> None:
         while not self.closed:
-            work = TurnWork(self.manager.db, self.manager.programs, self.session_id, target,
-                            self.cache, self.manager.recovering,
-                            self.manager.settings.slice_ms)
+            work = self._work(target)
             try:
                 result = await self._one_turn(work)
-            except SessionGone as exc:
-                self.closed = True
-                self._fail_all(exc)
-                return
             except Exception as exc:
-                log.exception("turn failed for session %s", self.session_id)
-                self.cache = None
-                fut = self.waiters.pop(target, None)
-                if fut is not None and not fut.done():
-                    fut.set_exception(exc)
+                self._failed(target, exc)
                 return
-            self.cache = work.cache
-            self.manager.recovering.discard(result.input_id)
-            if result.entries:
-                self.manager.bus.publish(self.session_id, result.entries)
-            fut = self.waiters.pop(result.input_id, None)
-            if fut is not None and not fut.done():
-                fut.set_result(result)
+            self._finish(work, result)
             if result.input_id >= target:
                 return
 
-    async def _one_turn(self, work: TurnWork) -> TurnResult:
+    async def _one_turn(self, work: TurnWork,
+                        after_hop: Callable[[], None] | None = None) -> TurnResult:
         call = self.manager.call
         self.busy = True
         self.new_input.clear()
         try:
             while True:
                 result = await call(work.step, self.new_input.is_set)
+                if after_hop is not None:
+                    after_hop()
                 if result is not None:
                     return result
                 if self._input_waiting() or self.closed:
@@ -130,6 +213,8 @@ class Actor:
             await asyncio.shield(call(work.abort))
             raise
         finally:
+            if after_hop is not None:
+                after_hop()
             self.busy = False
 
     def _fail_all(self, exc: Exception) -> None:

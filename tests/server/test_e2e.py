@@ -51,19 +51,24 @@ def _strip(e: dict[str, Any]) -> dict[str, Any]:
 
 async def test_sigkill_mid_conversations_then_restart(server: ServerProcess) -> None:
     async with api(server.url) as c:
-        pid = await _policy(c, slow(steps=4, n=10000), "slow")
+        # Turns of ~100 ms outlive their first slice, so their inputs are stored before
+        # they finish; a second talker on two sessions makes inputs arrive while a turn
+        # runs (stored at once, queued). Either kind is in flight at the kill.
+        pid = await _policy(c, slow(steps=4, n=20000), "slow")
         sids = [(await c.post("/api/sessions", json={"policy_id": pid})).json()["id"]
                 for _ in range(6)]
         answered: dict[int, dict[str, Any]] = {}
 
-        async def talk(sid: str) -> None:
+        async def talk(sid: str, who: str) -> None:
             for i in range(20):
-                r = await c.post(f"/api/sessions/{sid}/input", json={"text": f"{sid[:4]}-{i}"})
+                r = await c.post(f"/api/sessions/{sid}/input",
+                                 json={"text": f"{sid[:4]}-{who}{i}"})
                 body = r.json()
                 answered[body["input_id"]] = body
                 await asyncio.sleep(random.uniform(0, 0.05))
 
-        tasks = [asyncio.create_task(talk(s)) for s in sids]
+        talkers = [(s, "a") for s in sids] + [(s, "b") for s in sids[:2]]
+        tasks = [asyncio.create_task(talk(s, who)) for s, who in talkers]
         await asyncio.sleep(1.5)
         server.kill()
         await asyncio.gather(*tasks, return_exceptions=True)

@@ -1,0 +1,163 @@
+"""The turn path's statements, run on the DB-API cursor under a SQLAlchemy connection.
+
+A turn issues a handful of fixed statements. Building, caching and executing them
+through SQLAlchemy Core costs more than the interpreter's turn, so the hot path
+sends fixed SQL straight to the driver (``sqlite3`` or psycopg 3) while SQLAlchemy
+still owns the connection and its transaction (``BEGIN IMMEDIATE`` and the writer lock
+on SQLite come from its ``begin`` event). Values are written exactly as SQLAlchemy's
+column types would write them, so every other reader sees the same rows.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import Connection
+
+Params = dict[str, Any]
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(value, separators=(",", ":"))
+
+
+class HotSql:
+    """Fixed statements for one dialect; ``:name`` placeholders in the source."""
+
+    def __init__(self, postgres: bool) -> None:
+        self.postgres = postgres
+
+        def q(sql: str) -> str:
+            return re.sub(r":(\w+)", r"%(\1)s", sql) if postgres else sql
+
+        # On PostgreSQL the row is locked, and a statement's snapshot is taken before it
+        # waits for the lock: the pending inputs are read by a second statement, after.
+        pending = "SELECT MIN(id) FROM session_inputs WHERE session_id = :sid AND status = 'pending'"
+        self._row = q(
+            "SELECT status, turns, settled_seq, last_act_seq, policy_id, version, "
+            "document_hash, last_event, ack_mode"
+            + (" FROM sessions WHERE id = :sid FOR NO KEY UPDATE" if postgres
+               else f", ({pending}) FROM sessions WHERE id = :sid")
+        )
+        self._oldest = q(pending)
+        self._counters = q(
+            "SELECT last_event, ack_mode, last_act_seq, settled_seq, status "
+            "FROM sessions WHERE id = :sid"
+        )
+        self._input = q("SELECT id, text, intent FROM session_inputs WHERE id = :id")
+        self._state = q("SELECT state FROM sessions WHERE id = :sid")
+        self._pending_seqs = q(
+            "SELECT seq FROM session_events WHERE session_id = :sid AND type = 'act' "
+            "AND seq > :settled ORDER BY seq"
+        )
+        self._insert_input = q(
+            "INSERT INTO session_inputs (session_id, text, intent, status, outcome, "
+            "first_event, last_event, received_at, done_at) VALUES (:sid, :text, :intent, "
+            ":status, :outcome, :first, :last, :received, :done) RETURNING id"
+        )
+        self._insert_events = q(
+            "INSERT INTO session_events (session_id, id, input_id, type, seq, data, "
+            "created_at) VALUES (:session_id, :id, :input_id, :type, :seq, :data, :created_at)"
+        )
+        self._update_session = q(
+            "UPDATE sessions SET last_event = :last_event, updated_at = :now, "
+            "last_act_seq = :last_act, settled_seq = :settled, status = :status, "
+            "turns = :turns, state = COALESCE(:state, state) WHERE id = :sid"
+        )
+        self._mark_done = q(
+            "UPDATE session_inputs SET status = 'done', outcome = :outcome, done_at = :now, "
+            "first_event = :first, last_event = :last WHERE id = :id"
+        )
+
+    # -- values ---------------------------------------------------------------------
+    def stamp(self, t: datetime) -> Any:
+        """``t`` (UTC) as the ``DateTime(timezone=True)`` columns store it."""
+        # SQLAlchemy's SQLite DATETIME writes this text (no zone; readers add UTC).
+        return t if self.postgres else t.strftime("%Y-%m-%d %H:%M:%S.%f")
+
+    def now(self) -> Any:
+        return self.stamp(datetime.now(UTC))
+
+    # -- statements -----------------------------------------------------------------
+    @staticmethod
+    def _cursor(conn: Connection) -> Any:
+        return conn.connection.dbapi_connection.cursor()  # type: ignore[union-attr]
+
+    def row(self, conn: Connection, sid: str) -> tuple[Any, ...] | None:
+        """``(status, turns, settled, last_act, policy_id, version, document_hash,
+        last_event, ack_mode, oldest pending input id)``; locked on PostgreSQL."""
+        cur = self._cursor(conn)
+        cur.execute(self._row, {"sid": sid})
+        found = cur.fetchone()
+        if found is None:
+            return None
+        if not self.postgres:
+            return tuple(found)
+        cur.execute(self._oldest, {"sid": sid})
+        return (*found, cur.fetchone()[0])
+
+    def counters(self, conn: Connection, sid: str) -> tuple[Any, ...] | None:
+        """``(last_event, ack_mode, last_act, settled, status)``."""
+        cur = self._cursor(conn)
+        cur.execute(self._counters, {"sid": sid})
+        found = cur.fetchone()
+        return None if found is None else tuple(found)
+
+    def input(self, conn: Connection, input_id: int) -> tuple[int, str | None, str | None]:
+        """``(id, text, intent)`` of a stored input."""
+        cur = self._cursor(conn)
+        cur.execute(self._input, {"id": input_id})
+        found = cur.fetchone()
+        return int(found[0]), found[1], found[2]
+
+    def state(self, conn: Connection, sid: str) -> Any:
+        cur = self._cursor(conn)
+        cur.execute(self._state, {"sid": sid})
+        found = cur.fetchone()
+        value = None if found is None else found[0]
+        return json.loads(value) if isinstance(value, str) else value
+
+    def pending_seqs(self, conn: Connection, sid: str, settled: int) -> list[int]:
+        cur = self._cursor(conn)
+        cur.execute(self._pending_seqs, {"sid": sid, "settled": settled})
+        return [int(r[0]) for r in cur.fetchall() if r[0] is not None]
+
+    def insert_input(self, conn: Connection, sid: str, text: str | None, intent: str | None,
+                     received: Any, outcome: str | None = None, first: int | None = None,
+                     last: int | None = None) -> int:
+        """A new input: ``pending``, or already ``done`` with its ``outcome``."""
+        cur = self._cursor(conn)
+        done = outcome is not None
+        cur.execute(self._insert_input, {
+            "sid": sid, "text": text, "intent": intent,
+            "status": "done" if done else "pending", "outcome": outcome,
+            "first": first, "last": last, "received": received,
+            "done": self.now() if done else None,
+        })
+        return int(cur.fetchone()[0])
+
+    def insert_events(self, conn: Connection, rows: list[Params]) -> None:
+        now = self.now()
+        for r in rows:
+            r["data"] = _dumps(r["data"])
+            r["created_at"] = now
+        self._cursor(conn).executemany(self._insert_events, rows)
+
+    def update_session(self, conn: Connection, sid: str, *, last_event: int, last_act: int,
+                       settled: int, status: str, turns: int, state: Any) -> None:
+        """The row after a turn; ``state`` ``None`` keeps the stored state."""
+        self._cursor(conn).execute(self._update_session, {
+            "sid": sid, "last_event": last_event, "now": self.now(), "last_act": last_act,
+            "settled": settled, "status": status, "turns": turns,
+            "state": None if state is None else _dumps(state),
+        })
+
+    def mark_done(self, conn: Connection, input_id: int, outcome: str,
+                  first: int | None, last: int | None) -> None:
+        self._cursor(conn).execute(self._mark_done, {
+            "id": input_id, "outcome": outcome, "now": self.now(), "first": first,
+            "last": last,
+        })

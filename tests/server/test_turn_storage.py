@@ -1,0 +1,101 @@
+"""How an input is stored: with its turn when the session is idle, first otherwise."""
+
+from __future__ import annotations
+
+import asyncio
+from typing import Any
+
+import httpx
+import pytest
+from conftest import Running
+from fastapi import FastAPI
+from sqlalchemy import func, select
+from srv_helpers import acts, check_log, make_policy, make_session
+from srv_policies import ECHO, ENDER, slow
+
+from server.db.models import InputRow, iso
+from server.runtime._store import insert_input
+
+pytestmark = pytest.mark.anyio
+
+
+def _inputs(app: FastAPI, sid: str) -> list[InputRow]:
+    with app.state.services.db.read() as s:
+        return list(s.scalars(select(InputRow).where(InputRow.session_id == sid)
+                              .order_by(InputRow.id)))
+
+
+async def _log(client: httpx.AsyncClient, sid: str) -> list[dict[str, Any]]:
+    events: list[dict[str, Any]] = (
+        await client.get(f"/api/sessions/{sid}/events")).json()["events"]
+    return events
+
+
+async def test_idle_input_is_stored_done_with_its_turn(running: Running) -> None:
+    async with running() as (app, client):
+        s = await make_session(client, await make_policy(client, ECHO))
+        for text in ("one", "two"):
+            r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": text})
+            assert r.status_code == 200 and r.json()["outcome"] == "done"
+        log = await _log(client, s["id"])
+        check_log(log)
+        rows = _inputs(app, s["id"])
+        assert [(r.text, r.status, r.outcome) for r in rows] == [
+            ("one", "done", "done"), ("two", "done", "done")]
+        for row in rows:
+            mine = [e for e in log if e.get("input_id") == row.id]
+            assert (mine[0]["type"], mine[-1]["type"]) == ("input", "turn")
+            assert (row.first_event, row.last_event) == (mine[0]["id"], mine[-1]["id"])
+            assert row.done_at is not None and iso(row.received_at) <= iso(row.done_at)
+        assert [e["input_id"] for e in log if e["type"] == "input"] == [r.id for r in rows]
+
+
+async def test_older_pending_input_runs_first(running: Running) -> None:
+    async with running() as (app, client):
+        s = await make_session(client, await make_policy(client, ECHO))
+        # An input stored but not run (e.g. received by another process): it goes first.
+        early = await asyncio.to_thread(insert_input, app.state.services.db, s["id"],
+                                        "early", None)
+        r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "late"})
+        assert r.status_code == 200 and r.json()["input_id"] > early
+        assert acts(r.json()["events"]) == ["you said: late", "say something"]
+        log = await _log(client, s["id"])
+        outcomes = check_log(log)
+        assert list(outcomes) == [early, r.json()["input_id"]]
+        said = [e["payload"] for e in log if e["type"] == "act"]
+        assert said == ["say something", "you said: early", "say something",
+                        "you said: late", "say something"]
+
+
+async def test_long_turn_stores_its_input_before_it_ends(running: Running) -> None:
+    async with running(slice_ms=5) as (app, client):
+        s = await make_session(client, await make_policy(client, slow(steps=8, n=20000)))
+        post = asyncio.create_task(
+            client.post(f"/api/sessions/{s['id']}/input", json={"text": "go"}))
+        seen: list[InputRow] = []
+        for _ in range(400):
+            seen = _inputs(app, s["id"])
+            if seen or post.done():
+                break
+            await asyncio.sleep(0.005)
+        r = await post
+        assert r.status_code == 200 and acts(r.json()["events"])[-1] == "ready"
+        # Seen while the turn ran: stored, not yet processed.
+        assert [(x.text, x.status) for x in seen] == [("go", "pending")]
+        assert [(x.status, x.outcome) for x in _inputs(app, s["id"])] == [("done", "done")]
+        check_log(await _log(client, s["id"]))
+
+
+async def test_input_to_ended_session_stores_nothing(running: Running) -> None:
+    async with running() as (app, client):
+        s = await make_session(client, await make_policy(client, ENDER))
+        r = await client.post(f"/api/sessions/{s['id']}/input", json={"intent": "bye"})
+        assert r.json()["status"] == "ended"
+        late = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "more"})
+        assert late.status_code == 409
+        with app.state.services.db.read() as db:
+            count = db.scalar(select(func.count()).select_from(InputRow)
+                              .where(InputRow.session_id == s["id"]))
+        assert count == 1
+        missing = await client.post("/api/sessions/nope/input", json={"text": "x"})
+        assert missing.status_code == 404
