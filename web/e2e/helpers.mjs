@@ -114,6 +114,8 @@ export async function openStudio(server, { width = 1280, height = 800 } = {}) {
   const errors = [];
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(`${server.url}/#token=${TOKEN}`);
+  // The studio keeps the token and drops it from the address; a navigation before that loses it.
+  await page.waitForFunction(() => !window.location.hash.includes("token="));
   return {
     page,
     errors,

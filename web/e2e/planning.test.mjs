@@ -18,6 +18,8 @@ before(async () => {
   studio = await openStudio(server);
   page = studio.page;
   page.setDefaultTimeout(8000);
+  // Signed in (the token is taken from the first address) before going anywhere else.
+  await page.getByRole("heading", { name: "Policies", exact: true }).waitFor();
   await page.goto(`${server.url}/#/policies/${created.id}`);
   await page.getByRole("tree", { name: "Policy outline" }).waitFor();
 });
