@@ -2,14 +2,26 @@
 
 For 1, 8, 32 and 128 concurrent sessions running multi-turn dialogues (planet
 trivia and the cake vendor; a turn is a session start or an input) it prints turns
-per second, p50/p95/p99 latency and
-the server's peak memory; then the same client and concurrency against a bare
-FastAPI endpoint that writes one SQLite row per request (the floor); then the
-barge-in latency (an input arriving while acts are pending → the cancellation
-and the first new act). Every request loop is bounded in count and time and
-talks only to 127.0.0.1.
+per second, p50/p95/p99 latency and the server's peak memory, beside the same
+figures for a bare FastAPI endpoint that writes one SQLite row per request (the
+floor), driven by the same client at the same concurrency. Two modes:
 
-    python bench/chat_load.py [--seconds 4] [--levels 1,8,32,128]
+- closed loop: each session sends its next input as soon as the answer came. The
+  server is saturated at every level, so the mean latency is concurrency /
+  throughput (Little's law), for the floor as much as for us: the ``n/tput`` column
+  shows it beside the measured mean.
+- paced: each simulated user waits a think time between inputs (uniform around
+  ``--think-ms``, like a person typing); latencies are then response times at a load
+  the server can carry, which is where latency targets mean something.
+
+Then barge-in: ack-mode cake-vendor sessions whose every input arrives while the
+previous turn's acts are pending; the figure is from sending the barging input to
+the answer that carries the ``cancelled`` event and the first new act (the turn
+commits both at once), closed loop and paced. Every request loop is bounded in count
+and time and talks only to 127.0.0.1.
+
+    python bench/chat_load.py [--seconds 4] [--levels 1,8,32,128] [--think-ms 200]
+                              [--modes closed,paced]
 """
 
 from __future__ import annotations
@@ -18,6 +30,7 @@ import argparse
 import asyncio
 import json
 import os
+import random
 import secrets
 import socket
 import sqlite3
@@ -106,10 +119,20 @@ async def post(c: httpx.AsyncClient, path: str, body: dict[str, Any]) -> httpx.R
         return await c.post(path, json=body)
 
 
+THINK_S = 0.0  # mean think time between a user's inputs (paced mode); 0: closed loop
+
+
+async def think(rng: random.Random) -> None:
+    if THINK_S > 0:
+        await asyncio.sleep(rng.uniform(0.5, 1.5) * THINK_S)
+
+
 async def dialogue_worker(c: httpx.AsyncClient, policies: dict[str, int], stop: float,
                           lat: list[float], k: int) -> None:
     names = list(DIALOGUES)
+    rng = random.Random(k)
     n = k
+    await think(rng)  # users do not all start at once
     while time.monotonic() < stop:
         name = names[n % len(names)]
         n += 1
@@ -118,6 +141,7 @@ async def dialogue_worker(c: httpx.AsyncClient, policies: dict[str, int], stop: 
         lat.append(time.perf_counter() - t)  # the start is a turn too: it says the opening acts
         sid = r.json()["id"]
         for text in DIALOGUES[name]:
+            await think(rng)
             if time.monotonic() >= stop:
                 return
             t = time.perf_counter()
@@ -125,15 +149,19 @@ async def dialogue_worker(c: httpx.AsyncClient, policies: dict[str, int], stop: 
             lat.append(time.perf_counter() - t)
             if r.status_code != 200 or r.json()["status"] == "ended":
                 break
+        await think(rng)
 
 
 async def floor_worker(c: httpx.AsyncClient, stop: float, lat: list[float], k: int) -> None:
+    rng = random.Random(k)
     i = 0
+    await think(rng)
     while time.monotonic() < stop:
         i += 1
         t = time.perf_counter()
         await post(c, "/turn", {"sender": k, "text": f"m{i}"})
         lat.append(time.perf_counter() - t)
+        await think(rng)
 
 
 async def run_level(url: str, n: int, seconds: float, work: Any) -> tuple[float, list[float]]:
@@ -156,7 +184,7 @@ def run_level_procs(url: str, n: int, seconds: float, kind: str, policies: dict[
     children = [
         subprocess.Popen(
             [sys.executable, __file__, "--client", url, kind, str(k), str(seconds),
-             json.dumps(policies)],
+             json.dumps(policies), str(THINK_S)],
             stdout=subprocess.PIPE, env={**os.environ, "BENCH_AUTH": HEADERS["Authorization"]})
         for k in parts if k
     ]
@@ -169,8 +197,11 @@ def run_level_procs(url: str, n: int, seconds: float, kind: str, policies: dict[
     return tps, lat
 
 
-def client_main(url: str, kind: str, n: int, seconds: float, policies: dict[str, int]) -> None:
+def client_main(url: str, kind: str, n: int, seconds: float, policies: dict[str, int],
+                think_s: float) -> None:
+    global THINK_S
     HEADERS["Authorization"] = os.environ["BENCH_AUTH"]
+    THINK_S = think_s
 
     def work(c: httpx.AsyncClient, stop: float, lat: list[float], k: int) -> Any:
         return dialogue_worker(c, policies, stop, lat, k)
@@ -179,16 +210,19 @@ def client_main(url: str, kind: str, n: int, seconds: float, policies: dict[str,
     print(json.dumps({"tps": tps, "lat": lat}))
 
 
-async def barge_in(url: str, policy: int, n: int, rounds: int) -> list[float]:
+async def barge_in(url: str, policy: int, n: int, rounds: int, think_s: float) -> list[float]:
     """Sessions in ack mode: acts stay pending, so every next input barges in."""
     lat: list[float] = []
     limits = httpx.Limits(max_connections=n + 8)
     async with httpx.AsyncClient(base_url=url, headers=HEADERS, timeout=60, limits=limits) as c:
 
         async def one(k: int) -> None:
+            rng = random.Random(k)
             sid = (await post(c, "/api/sessions", {"policy_id": policy, "ack": True,
                                                    "seed": k})).json()["id"]
             for i in range(rounds):
+                if think_s > 0:
+                    await asyncio.sleep(rng.uniform(0.5, 1.5) * think_s)
                 t = time.perf_counter()
                 r = await post(c, f"/api/sessions/{sid}/input", {"text": f"what flavors {i}"})
                 dt = time.perf_counter() - t
@@ -205,7 +239,28 @@ HEADERS: dict[str, str] = {}
 
 
 def fmt(lat: list[float]) -> str:
-    return " ".join(f"p{q}={pct(lat, q) * 1000:6.1f}ms" for q in (50, 95, 99))
+    return " / ".join(f"{pct(lat, q) * 1000:.1f}" for q in (50, 95, 99))
+
+
+def mean_ms(lat: list[float]) -> float:
+    return 1000 * sum(lat) / len(lat) if lat else float("nan")
+
+
+def run_mode(title: str, levels: list[int], args: argparse.Namespace, urls: tuple[str, str],
+             policies: dict[str, int], server_pid: int) -> None:
+    """One table: per level, our figures beside the floor's."""
+    print(f"\n{title}")
+    print(f"{'sessions':>8} {'turns/s':>8} {'floor/s':>8} {'ratio':>6}  "
+          f"{'p50 / p95 / p99 ms':>22} {'mean':>6} {'n/tput':>6}  "
+          f"{'floor p50 / p95 / p99':>22} {'mean':>6} {'n/tput':>6}  peak MiB")
+    for n in levels:
+        procs = max(1, min(args.client_procs, n))
+        tps, lat = run_level_procs(urls[0], n, args.seconds, "server", policies, procs)
+        ftps, flat = run_level_procs(urls[1], n, args.seconds, "floor", policies, procs)
+        print(f"{n:>8} {tps:>8.1f} {ftps:>8.1f} {tps / ftps:>6.0%}  {fmt(lat):>22} "
+              f"{mean_ms(lat):>6.1f} {1000 * n / tps:>6.1f}  {fmt(flat):>22} "
+              f"{mean_ms(flat):>6.1f} {1000 * n / ftps:>6.1f}  "
+              f"{peak_rss_mib(server_pid):6.1f}", flush=True)
 
 
 def main() -> int:
@@ -217,11 +272,15 @@ def main() -> int:
     ap.add_argument("--floor-server", nargs=2, metavar=("PORT", "DB"), help=argparse.SUPPRESS)
     ap.add_argument("--client-procs", type=int, default=2,
                     help="client processes that share the sessions of a level (default 2)")
-    ap.add_argument("--client", nargs=5, help=argparse.SUPPRESS)
+    ap.add_argument("--think-ms", type=float, default=200.0,
+                    help="mean think time of a paced user (default 200)")
+    ap.add_argument("--modes", default="closed,paced", help="closed, paced or both")
+    ap.add_argument("--barge-rounds", type=int, default=10)
+    ap.add_argument("--client", nargs=6, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.client:
-        url, kind, n, seconds, pol = args.client
-        client_main(url, kind, int(n), float(seconds), json.loads(pol))
+        url, kind, n, seconds, pol, think_s = args.client
+        client_main(url, kind, int(n), float(seconds), json.loads(pol), float(think_s))
         return 0
     if args.floor_server:
         import uvicorn
@@ -259,19 +318,26 @@ def main() -> int:
                     for key in DIALOGUES}
 
         print(f"chat load, {args.seconds:.0f} s per level, server on SQLite, "
-              f"{os.cpu_count()} cores, up to {args.client_procs} client processes")
-        print(f"{'sessions':>8} {'turns/s':>9} {'floor/s':>9} {'ratio':>6}  latency (server)"
-              f"{'':28} latency (floor){'':26} peak MiB")
-        for n in levels:
-            procs = max(1, min(args.client_procs, n))
-            tps, lat = run_level_procs(url, n, args.seconds, "server", policies, procs)
-            ftps, flat = run_level_procs(furl, n, args.seconds, "floor", policies, procs)
-            print(f"{n:>8} {tps:>9.1f} {ftps:>9.1f} {tps / ftps:>6.0%}  {fmt(lat)}   "
-                  f"{fmt(flat)}   {peak_rss_mib(server.pid):6.1f}", flush=True)
+              f"{os.cpu_count()} cores, up to {args.client_procs} client processes; "
+              "latencies in ms")
+        global THINK_S
+        modes = args.modes.split(",")
+        if "closed" in modes:
+            THINK_S = 0.0
+            run_mode("closed loop (no think time)", levels, args, (url, furl), policies,
+                     server.pid)
+        if "paced" in modes:
+            THINK_S = args.think_ms / 1000
+            run_mode(f"paced (think time {args.think_ms * 0.5:.0f}-{args.think_ms * 1.5:.0f} ms)",
+                     levels, args, (url, furl), policies, server.pid)
         cake: int = next(v for k, v in ids.items() if k.lower().startswith("cake"))
-        for n in (1, 32):
-            blat = asyncio.run(barge_in(url, cake, n, 10))
-            print(f"barge-in, {n} sessions ({len(blat)} cancellations): {fmt(blat)}")
+        print("\nbarge-in (input while acts are pending -> cancelled + first new act), "
+              "p50 / p95 / p99 ms")
+        for think_s, label in ((0.0, "closed loop"), (args.think_ms / 1000, "paced")):
+            for n in (1, 32):
+                blat = asyncio.run(barge_in(url, cake, n, args.barge_rounds, think_s))
+                print(f"  {label:>11}, {n:>3} sessions ({len(blat)} cancellations): "
+                      f"{fmt(blat)}", flush=True)
         print(f"server peak memory {peak_rss_mib(server.pid):.1f} MiB (VmHWM)")
     finally:
         for p in (server, floor):

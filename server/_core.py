@@ -9,6 +9,7 @@ from collections import OrderedDict
 from typing import Any
 
 import dmpl_core
+from server import _gc
 
 
 def canonical_json(value: Any) -> str:
@@ -50,4 +51,5 @@ class ProgramCache:
             self._items[digest] = program
             while len(self._items) > self._size:
                 self._items.popitem(last=False)
+        _gc.settle()  # a compiled program lives long: out of the collector's full passes
         return program

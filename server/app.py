@@ -11,7 +11,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 
-from server import errors
+from server import _gc, errors
 from server._core import ProgramCache
 from server._loader import load_files
 from server.api import (
@@ -55,6 +55,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             runtime=runtime, jobs=jobs,
         )
         await runtime.recover()
+        _gc.settle(collect=True)
         try:
             yield
         finally:

@@ -11,9 +11,10 @@ from sqlalchemy.orm import Session
 from server.db.models import DocumentRow, utcnow
 
 
-def store(s: Session, digest: str, document: Any) -> None:
+def store(s: Session | Connection, digest: str, document: Any) -> None:
     """Store ``document`` under ``digest`` unless it is there (concurrent stores are fine)."""
-    dialect = postgresql if s.get_bind().dialect.name == "postgresql" else sqlite
+    name = s.dialect.name if isinstance(s, Connection) else s.get_bind().dialect.name
+    dialect = postgresql if name == "postgresql" else sqlite
     table = DocumentRow.__table__
     s.execute(
         dialect.insert(table)

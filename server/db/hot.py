@@ -48,6 +48,21 @@ class HotSql:
             "FROM sessions WHERE id = :sid"
         )
         self._input = q("SELECT id, text, intent FROM session_inputs WHERE id = :id")
+        self._policy_head = q(
+            "SELECT v.number, v.content_hash FROM policies p JOIN policy_versions v "
+            "ON v.policy_id = p.id AND v.number = COALESCE(:version, p.latest_version) "
+            "WHERE p.id = :pid"
+        )
+        self._document = q(
+            "SELECT document FROM policy_versions WHERE policy_id = :pid AND number = :number"
+        )
+        self._insert_session = q(
+            "INSERT INTO sessions (id, policy_id, version, document_hash, seed, state, status, "
+            "sender, ack_mode, acked_seq, settled_seq, last_act_seq, turns, last_event, "
+            "created_at, updated_at) VALUES (:id, :policy_id, :version, :document_hash, :seed, "
+            ":state, :status, :sender, :ack_mode, 0, :settled_seq, :last_act_seq, 1, "
+            ":last_event, :now, :now)"
+        )
         self._state = q("SELECT state FROM sessions WHERE id = :sid")
         self._pending_seqs = q(
             "SELECT seq FROM session_events WHERE session_id = :sid AND type = 'act' "
@@ -112,6 +127,25 @@ class HotSql:
         cur.execute(self._input, {"id": input_id})
         found = cur.fetchone()
         return int(found[0]), found[1], found[2]
+
+    def policy_head(self, conn: Connection, policy_id: int,
+                    version: int | None) -> tuple[int, str] | None:
+        """``(version number, content hash)``: ``version``, or the latest one."""
+        cur = self._cursor(conn)
+        cur.execute(self._policy_head, {"pid": policy_id, "version": version})
+        found = cur.fetchone()
+        return None if found is None else (int(found[0]), str(found[1]))
+
+    def document(self, conn: Connection, policy_id: int, number: int) -> Any:
+        cur = self._cursor(conn)
+        cur.execute(self._document, {"pid": policy_id, "number": number})
+        value = cur.fetchone()[0]
+        return json.loads(value) if isinstance(value, str) else value
+
+    def insert_session(self, conn: Connection, row: Params) -> None:
+        """A new session row (``turns`` 1, nothing acknowledged) from ``row``'s values."""
+        self._cursor(conn).execute(self._insert_session, {
+            **row, "state": _dumps(row["state"]), "now": self.now()})
 
     def state(self, conn: Connection, sid: str) -> Any:
         cur = self._cursor(conn)

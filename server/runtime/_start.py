@@ -12,8 +12,7 @@ from server._core import ProgramCache, content_hash
 from server.db import documents
 from server.db import policies as repo
 from server.db.engine import Database
-from server.db.models import SessionRow
-from server.runtime._store import Entry, append_entries
+from server.runtime._store import Entry, number_entries
 from server.runtime._turn import RESPONSE_TYPES, Loaded, core_error, turn_entries
 
 
@@ -34,17 +33,23 @@ class Started:
         return [e for e in self.entries if e["type"] in RESPONSE_TYPES]
 
 
-def _policy_version(db: Database, policy_id: int, version: int | None) -> tuple[int, int, str, Any]:
-    """``(policy id, version number, content hash, document)``."""
-    with db.read() as s:
-        policy = repo.find(s, policy_id)
+def _policy_version(db: Database, programs: ProgramCache, policy_id: int,
+                    version: int | None) -> tuple[int, str, Any]:
+    """``(version number, content hash, compiled program)``; the document is read only
+    when its program is not cached."""
+    with db.read_conn() as s:
+        head = db.hot.policy_head(s, policy_id, version)
+        if head is not None:
+            number, digest = head
+            program = programs.peek(digest)
+            if program is None:
+                program = programs.get(digest, db.hot.document(s, policy_id, number))
+            return number, digest, program
+    with db.read() as orm:  # say what is missing
+        policy = repo.find(orm, policy_id)
         if policy is None:
             raise PolicyMissing(f"no policy with id {policy_id!r}")
-        number = version if version is not None else policy.latest_version
-        pv = repo.get_version(s, policy.id, number)
-        if pv is None:
-            raise PolicyMissing(f"policy {policy.id} has no version {number}")
-        return policy.id, number, pv.content_hash, pv.document
+        raise PolicyMissing(f"policy {policy.id} has no version {version}")
 
 
 def start_session(
@@ -65,11 +70,11 @@ def start_session(
     draft_hash: str | None = None
     if policy_id is None:
         pid = number = None
-        digest = draft_hash = content_hash(draft)
-        document = draft
+        draft_hash = content_hash(draft)
+        program = programs.get(draft_hash, draft)
     else:
-        pid, number, digest, document = _policy_version(db, policy_id, version)
-    program = programs.get(digest, document)
+        pid = policy_id
+        number, _digest, program = _policy_version(db, programs, policy_id, version)
     seed = seed if seed is not None else secrets.randbelow(2**31)
     session = dmpl_core.Session(program, seed=seed)
     head: Entry = {"type": "start", "policy_id": pid, "version": number, "seed": seed}
@@ -88,20 +93,18 @@ def start_session(
     entries.append({"type": "turn", "input_id": None, "status": status, "outcome": "done"})
     acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
     last_act = max(acts, default=0)
-    sid = secrets.token_urlsafe(18)
-    with db.write() as s, s.begin():
+    row: dict[str, Any] = {
+        "id": secrets.token_urlsafe(18), "policy_id": pid, "version": number,
+        "document_hash": draft_hash, "seed": seed, "state": session.to_state(),
+        "status": status, "sender": sender, "ack_mode": ack_mode,
+        "settled_seq": 0 if ack_mode else last_act, "last_act_seq": last_act,
+        "last_event": len(entries),
+    }
+    with db.write_conn() as s, s.begin():
         if draft_hash is not None:
             documents.store(s, draft_hash, draft)
-        row = SessionRow(
-            id=sid, policy_id=pid, version=number, document_hash=draft_hash, seed=seed,
-            state=session.to_state(),
-            status=status, sender=sender, ack_mode=ack_mode, acked_seq=0,
-            settled_seq=0 if ack_mode else last_act, last_act_seq=last_act, turns=1,
-            last_event=0,
-        )
-        s.add(row)
-        s.flush()
-        append_entries(s, row, entries, None)
-        out = {"id": sid, "status": status, "policy_id": pid, "version": number, "seed": seed,
-               "draft": draft_hash is not None, "document_hash": draft_hash}
+        db.hot.insert_session(s, row)
+        db.hot.insert_events(s, number_entries(row["id"], entries, 0, None))
+    out = {"id": row["id"], "status": status, "policy_id": pid, "version": number,
+           "seed": seed, "draft": draft_hash is not None, "document_hash": draft_hash}
     return Started(out, entries, Loaded(session, 1))

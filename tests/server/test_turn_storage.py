@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import gc
 from typing import Any
 
 import httpx
@@ -99,3 +100,34 @@ async def test_input_to_ended_session_stores_nothing(running: Running) -> None:
         assert count == 1
         missing = await client.post("/api/sessions/nope/input", json={"text": "x"})
         assert missing.status_code == 404
+
+
+async def test_start_on_a_version_and_on_missing_ones(client: httpx.AsyncClient) -> None:
+    pid = await make_policy(client, ECHO)
+    changed = {**ECHO, "main": {"@do": [{"@act": "`v2`"}, {"await": ["input"], "@act": "`x`"}]}}
+    r = await client.put(f"/api/policies/{pid}", json={"document": changed})
+    assert r.status_code == 200
+    latest = await client.post("/api/sessions", json={"policy_id": pid})
+    assert latest.status_code == 201 and latest.json()["version"] == 2
+    assert acts(latest.json()["events"]) == ["v2"]
+    first = await client.post("/api/sessions", json={"policy_id": pid, "version": 1})
+    assert acts(first.json()["events"]) == ["say something"]
+    log = await _log(client, first.json()["id"])
+    assert log[0] == {**log[0], "type": "start", "policy_id": pid, "version": 1}
+    for body, message in (({"policy_id": pid, "version": 3}, f"policy {pid} has no version 3"),
+                          ({"policy_id": 999}, "no policy with id 999")):
+        r = await client.post("/api/sessions", json=body)
+        assert r.status_code == 404
+        assert r.json()["errors"][0]["message"] == message
+        assert r.json()["errors"][0]["pointer"] == "/policy_id"
+
+
+async def test_compiled_programs_leave_the_collectors_full_passes(
+    client: httpx.AsyncClient,
+) -> None:
+    frozen = gc.get_freeze_count()
+    assert frozen > 0  # the startup froze the framework's objects
+    draft = {**ECHO, "name": f"unique {frozen}"}  # a program not compiled before
+    r = await client.post("/api/sessions", json={"document": draft})
+    assert r.status_code == 201
+    assert gc.get_freeze_count() > frozen
