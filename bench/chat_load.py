@@ -165,14 +165,21 @@ async def floor_worker(c: httpx.AsyncClient, stop: float, lat: list[float], k: i
 
 
 async def run_level(url: str, n: int, seconds: float, work: Any) -> tuple[float, list[float]]:
-    limits = httpx.Limits(max_connections=n + 8, max_keepalive_connections=n + 8)
-    async with httpx.AsyncClient(base_url=url, headers=HEADERS, timeout=60, limits=limits) as c:
+    # One client (one connection) per simulated user, as browsers are: a shared httpx
+    # pool costs the client CPU that grows with its size and caps both servers near 100.
+    limits = httpx.Limits(max_connections=1, max_keepalive_connections=1)
+    clients = [httpx.AsyncClient(base_url=url, headers=HEADERS, timeout=60, limits=limits)
+               for _ in range(n)]
+    try:
         warm: list[float] = []
-        await asyncio.gather(*(work(c, time.monotonic() + 0.5, warm, k) for k in range(n)))
+        await asyncio.gather(*(work(c, time.monotonic() + 0.5, warm, k)
+                               for k, c in enumerate(clients)))
         lat: list[float] = []
         t0 = time.monotonic()
-        await asyncio.gather(*(work(c, t0 + seconds, lat, k) for k in range(n)))
+        await asyncio.gather(*(work(c, t0 + seconds, lat, k) for k, c in enumerate(clients)))
         elapsed = time.monotonic() - t0
+    finally:
+        await asyncio.gather(*(c.aclose() for c in clients))
     return len(lat) / elapsed, lat
 
 

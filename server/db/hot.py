@@ -20,8 +20,7 @@ from sqlalchemy import Connection
 Params = dict[str, Any]
 
 
-def _dumps(value: Any) -> str:
-    return json.dumps(value, separators=(",", ":"))
+_dumps = json.JSONEncoder(separators=(",", ":")).encode  # one encoder, not one per call
 
 
 class HotSql:
