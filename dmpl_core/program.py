@@ -92,20 +92,42 @@ class UtilityRule:
 
 
 def _rule_label(source: dict[str, Any]) -> str:
-    """How explanations name a utility rule: its note, its fluent, or its condition."""
-    import json
-
+    """How explanations name a utility rule: its note, its fluent, or its condition in words."""
     if isinstance(source.get("note"), str) and source["note"]:
         return str(source["note"])
     if isinstance(source.get("fluent"), str):
         return str(source["fluent"])
-    cond = source.get("if")
-    if cond is None:
+    if "if" not in source:
         return "always"
-    if isinstance(cond, str):
-        return cond[1:-1] if is_literal(cond) else cond
-    text = json.dumps(cond, ensure_ascii=False, separators=(",", ":"))
-    return text if len(text) <= 40 else text[:39] + "…"
+    text = _in_words(source["if"])
+    return text if len(text) <= 60 else text[:59] + "…"
+
+
+_COMPARISONS = {"==": "=", "!=": "≠", "<": "<", "<=": "≤", ">": ">", ">=": "≥"}
+
+
+def _in_words(e: Any) -> str:
+    """A short reading of a condition: ``["!=", "cavities", null]`` → ``cavities is known``."""
+    import json
+
+    if isinstance(e, str):
+        return f"“{e[1:-1]}”" if is_literal(e) else e
+    if isinstance(e, list) and e and isinstance(e[0], str):
+        op, args = e[0], e[1:]
+        if op in ("!=", "==") and len(args) == 2 and None in args:
+            subject = _in_words(args[0] if args[1] is None else args[1])
+            return f"{subject} is {'known' if op == '!=' else 'unknown'}"
+        if op in _COMPARISONS and len(args) == 2:
+            return f"{_in_words(args[0])} {_COMPARISONS[op]} {_in_words(args[1])}"
+        if op in ("&&", "||") and args:
+            return f" {'and' if op == '&&' else 'or'} ".join(_in_words(a) for a in args)
+        if op == "|" and len(args) == 2:
+            return f"{_in_words(args[0])} divides {_in_words(args[1])}"
+        if op == "!" and len(args) == 1:
+            return f"not {_in_words(args[0])}"
+        if op == "get" and len(args) == 2:
+            return f"{_in_words(args[1])}’s {_in_words(args[0]).strip('“”')}"
+    return json.dumps(e, ensure_ascii=False, separators=(",", ":"))
 
 
 class Program:

@@ -128,3 +128,12 @@ def test_preferences_are_learned_into_utility_at_load() -> None:
     assert program.has_utility
     assert {r["fluent"] for r in program.learned.rules} == {"known_type", "known_flavor"}
     assert session(doc).start().acts == ["type?", "flavor?"]
+
+
+def test_rules_are_named_in_words_in_explanations() -> None:
+    from dmpl_core.program import _rule_label
+
+    assert _rule_label({"if": ["!=", "cavities", None], "reward": 10}) == "cavities is known"
+    assert _rule_label({"if": ["&&", ["|", "a0", "c"], ["==", "b", 2]], "reward": 1}) == "a0 divides c and b = 2"
+    assert _rule_label({"note": "the order is complete", "if": "done", "reward": 1}) == "the order is complete"
+    assert _rule_label({"reward": 1}) == "always"
