@@ -1,22 +1,14 @@
 // Whole flows through the studio against a real server with a fresh SQLite database.
 import assert from "node:assert/strict";
-import { after, before, describe, test } from "node:test";
-import { openStudio, shot, startServer } from "./helpers.mjs";
+import { describe, test } from "node:test";
+import { shot, withStudio } from "./helpers.mjs";
 
 let server;
 let studio;
 let page;
 
-before(async () => {
-  server = await startServer();
-  studio = await openStudio(server);
-  page = studio.page;
-  page.setDefaultTimeout(8000);
-});
-
-after(async () => {
-  await studio?.close();
-  await server?.stop();
+withStudio(async (s) => {
+  ({ server, studio, page } = s);
 });
 
 const row = (pointer) => page.locator(`.orow[data-pointer="${pointer}"]`);

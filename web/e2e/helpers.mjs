@@ -6,6 +6,7 @@ import { tmpdir } from "node:os";
 import path from "node:path";
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
+import { after, before } from "node:test";
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 export const webDir = path.resolve(here, "..");
@@ -124,6 +125,25 @@ export async function openStudio(server, { width = 1280, height = 800 } = {}) {
       rmSync(profile, { recursive: true, force: true });
     },
   };
+}
+
+/**
+ * One fresh server and one signed-in studio for the whole file: registers the `before` and
+ * `after` hooks and hands `{ server, studio, page }` to `ready`, which finishes the setup.
+ */
+export function withStudio(ready = async () => {}) {
+  let server;
+  let studio;
+  before(async () => {
+    server = await startServer();
+    studio = await openStudio(server);
+    studio.page.setDefaultTimeout(8000);
+    await ready({ server, studio, page: studio.page });
+  });
+  after(async () => {
+    await studio?.close();
+    await server?.stop();
+  });
 }
 
 export async function shot(page, name) {

@@ -1,24 +1,16 @@
 // Keyboard use and visible focus at 1280×800: every Tab stop shows where the focus is, and a
 // policy can be written, saved and tried without the mouse.
 import assert from "node:assert/strict";
-import { after, before, describe, test } from "node:test";
-import { openStudio, shot, startServer } from "./helpers.mjs";
+import { describe, test } from "node:test";
+import { shot, withStudio } from "./helpers.mjs";
 
 let server;
 let studio;
 let page;
 
-before(async () => {
-  server = await startServer();
-  studio = await openStudio(server);
-  page = studio.page;
-  page.setDefaultTimeout(8000);
+withStudio(async (s) => {
+  ({ server, studio, page } = s);
   await page.getByRole("heading", { name: "Policies", exact: true }).waitFor();
-});
-
-after(async () => {
-  await studio?.close();
-  await server?.stop();
 });
 
 /** Press Tab `n` times; describe each focused element and whether its focus is visible. */

@@ -2,8 +2,8 @@
 import assert from "node:assert/strict";
 import { readdirSync } from "node:fs";
 import path from "node:path";
-import { after, before, describe, test } from "node:test";
-import { openStudio, shot, startServer, webDir } from "./helpers.mjs";
+import { describe, test } from "node:test";
+import { shot, withStudio, webDir } from "./helpers.mjs";
 
 const data = path.join(webDir, "e2e", "data");
 const files = (sub) => readdirSync(path.join(data, "cake-vendor", sub)).sort().map((f) => path.join(data, "cake-vendor", sub, f));
@@ -14,17 +14,9 @@ let server;
 let studio;
 let page;
 
-before(async () => {
-  server = await startServer();
-  studio = await openStudio(server);
-  page = studio.page;
-  page.setDefaultTimeout(8000);
+withStudio(async (s) => {
+  ({ server, studio, page } = s);
   await page.getByRole("link", { name: "Learn from transcripts" }).click();
-});
-
-after(async () => {
-  await studio?.close();
-  await server?.stop();
 });
 
 describe("learning from transcripts", () => {

@@ -2,8 +2,8 @@
 import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
 import path from "node:path";
-import { after, before, describe, test } from "node:test";
-import { openStudio, repoDir, shot, startServer } from "./helpers.mjs";
+import { describe, test } from "node:test";
+import { repoDir, shot, withStudio } from "./helpers.mjs";
 
 const cake = JSON.parse(readFileSync(path.join(repoDir, "dmpl_core", "examples", "cake_vendor.json"), "utf8"));
 
@@ -11,22 +11,14 @@ let server;
 let studio;
 let page;
 
-before(async () => {
-  server = await startServer();
-  // Arranging: the policy is stored through the API; everything checked is read from the page.
-  const created = await server.api("POST", "/api/policies", { name: "Cake vendor", document: cake });
-  studio = await openStudio(server);
-  page = studio.page;
-  page.setDefaultTimeout(8000);
+withStudio(async (s) => {
+  ({ server, studio, page } = s);
   // Signed in (the token is taken from the first address) before going anywhere else.
   await page.getByRole("heading", { name: "Policies", exact: true }).waitFor();
+  // Arranging: the policy is stored through the API; everything checked is read from the page.
+  const created = await server.api("POST", "/api/policies", { name: "Cake vendor", document: cake });
   await page.goto(`${server.url}/#/policies/${created.id}`);
   await page.getByRole("tree", { name: "Policy outline" }).waitFor();
-});
-
-after(async () => {
-  await studio?.close();
-  await server?.stop();
 });
 
 describe("the planner's explanation", () => {

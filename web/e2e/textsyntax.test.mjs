@@ -3,8 +3,8 @@ import assert from "node:assert/strict";
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import path from "node:path";
-import { after, before, describe, test } from "node:test";
-import { openStudio, repoDir, shot, startServer } from "./helpers.mjs";
+import { after, describe, test } from "node:test";
+import { repoDir, shot, withStudio } from "./helpers.mjs";
 
 const examples = path.join(repoDir, "dmpl_core", "examples");
 const files = mkdtempSync(path.join(tmpdir(), "studio-text-"));
@@ -15,19 +15,12 @@ let server;
 let studio;
 let page;
 
-before(async () => {
-  server = await startServer();
-  studio = await openStudio(server);
-  page = studio.page;
-  page.setDefaultTimeout(8000);
+withStudio(async (s) => {
+  ({ server, studio, page } = s);
   await page.getByRole("heading", { name: "Policies", exact: true }).waitFor();
 });
 
-after(async () => {
-  await studio?.close();
-  await server?.stop();
-  rmSync(files, { recursive: true, force: true });
-});
+after(() => rmSync(files, { recursive: true, force: true }));
 
 const importer = () => page.getByLabel("Import a JSON document or an appendix A text file");
 
