@@ -6,7 +6,6 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 from dmpl_core.errors import DmplError, TranscriptError
 
@@ -22,20 +21,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _bar(total: int) -> Any:
-    def show(it: int, cost: float, rate: float) -> None:
+class _Bar:
+    """The progress bar on stderr; ``synthesize`` tells it the total (``on_plan``)."""
+
+    def __init__(self) -> None:
+        self.total = 1
+
+    def plan(self, total: int) -> None:
+        self.total = max(1, total)
+
+    def show(self, it: int, cost: float, rate: float) -> None:
         width = 30
-        done = int(width * min(it, total) / max(1, total))
-        sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {it}/{total} "
+        done = int(width * min(it, self.total) / self.total)
+        sys.stderr.write(f"\r[{'#' * done}{'.' * (width - done)}] {it}/{self.total} "
                          f"best cost {cost:.2f} acceptance {rate:.0%}")
         sys.stderr.flush()
-    return show
 
 
 def run(args: argparse.Namespace) -> int:
     from dmpl_core.synthesis import Options, load_transcripts, synthesize
-    from dmpl_core.synthesis.andor import build_graph
-    from dmpl_core.synthesis.synthesize import _auto_iterations
 
     try:
         transcripts = load_transcripts(args.paths)
@@ -44,14 +48,13 @@ def run(args: argparse.Namespace) -> int:
             print(f"error: {p.location()}: {p.reason}", file=sys.stderr)
         return 2
     try:
-        iterations = args.iterations or _auto_iterations(build_graph(transcripts))
-        opts = Options(iterations=iterations)
-        progress = None if args.quiet else _bar(iterations * opts.chains)
-        result = synthesize(transcripts, seed=args.seed, options=opts, progress=progress)
+        bar = None if args.quiet else _Bar()
+        result = synthesize(transcripts, seed=args.seed, options=Options(iterations=args.iterations),
+                            progress=bar.show if bar else None, on_plan=bar.plan if bar else None)
     except DmplError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    if progress is not None:
+    if bar is not None:
         sys.stderr.write("\n")
     for w in result.warnings:
         print(f"warning: {w}", file=sys.stderr)

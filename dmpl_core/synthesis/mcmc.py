@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import random
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from dmpl_core.synthesis._model import ANY, NONE, START, Compiled, Rule, prefixes, run_groups
 from dmpl_core.synthesis.alignment import nw_score
@@ -25,11 +25,14 @@ INPUT_MARK = "\x00input"
 Progress = Callable[[int, float, float], None]  # (iteration, best cost, acceptance rate)
 
 
+DEFAULT_ITERATIONS = 1500  # per chain, when nothing sized the search
+
+
 @dataclass(frozen=True)
 class Options:
     """Search settings (defaults measured in docs/synthesis.md)."""
 
-    iterations: int = 1500
+    iterations: int | None = None  # per chain; None: sized to the transcripts by synthesize
     chains: int = 4
     candidates: int = 1
     bins: int = 20
@@ -221,6 +224,8 @@ def search(
     """Run ``chains`` Plan-MCMC chains from the merged parse graphs (one after the
     other, seeds derived from ``seed``); returns the best program any chain saw."""
     opts = options or Options()
+    iterations = opts.iterations if opts.iterations is not None else DEFAULT_ITERATIONS
+    opts = replace(opts, iterations=iterations)
     prob = _Problem(graph, opts)
     best: Result | None = None
     done = 0
@@ -238,7 +243,7 @@ def search(
         best.history.extend((done - res.iterations + i, c, a) for i, c, a in res.history)
         best.accepted += res.accepted
         best.iterations = done
-        if res.iterations < opts.iterations:
+        if res.iterations < iterations:
             break  # stopped
     assert best is not None
     return best
@@ -255,6 +260,7 @@ def _chain(
     cur_w, cur_e = prob.weigh(current)
     best, best_e = current, cur_e
     result = Result(best, best_e)
+    assert opts.iterations is not None  # search() sized it
     for it in range(1, opts.iterations + 1):
         if should_stop is not None and should_stop():
             break

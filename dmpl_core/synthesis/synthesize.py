@@ -137,8 +137,13 @@ def synthesize(
     progress: Progress | None = None,
     should_stop: Callable[[], bool] | None = None,
     pseudo_intents: bool = True,
+    on_plan: Callable[[int], None] | None = None,
 ) -> Synthesis:
-    """Learn a policy document from transcripts (seeded, deterministic)."""
+    """Learn a policy document from transcripts (seeded, deterministic).
+
+    Options without ``iterations`` are sized to the transcripts; ``on_plan`` is told the
+    total number of search iterations (all chains) before the search starts, for progress bars.
+    """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
     started = time.perf_counter()
@@ -152,7 +157,11 @@ def synthesize(
         graph.examples = examples
     if not graph.patterns:
         raise TranscriptError([TranscriptProblem("<input>", "no labelled system turn in any transcript")])
-    opts = options or Options(iterations=_auto_iterations(graph))
+    opts = options or Options()
+    iterations = opts.iterations if opts.iterations is not None else _auto_iterations(graph)
+    opts = replace(opts, iterations=iterations)
+    if on_plan is not None:
+        on_plan(iterations * max(1, opts.chains))
     result = search(graph, seed=seed, options=opts, progress=progress, should_stop=should_stop)
     events = graph.events
     rules = layered(context_rules(graph, guessed), _group_by_topic(graph, result.rules))

@@ -31,8 +31,6 @@ from dmpl_core.synthesis import (
     parse_transcript_bytes,
     synthesize,
 )
-from dmpl_core.synthesis.andor import build_graph
-from dmpl_core.synthesis.synthesize import _auto_iterations
 from server._core import validate
 from server.db import policies as repo
 from server.db.engine import Database
@@ -57,11 +55,8 @@ def transcripts_of(row: TranscriptSet) -> list[Transcript]:
 
 
 def options_for(train: list[Transcript], given: dict[str, Any]) -> Options:
-    """The request's options; iterations as ``dmpl synth`` chooses them when absent."""
-    values = {k: v for k, v in given.items() if k in OPTION_NAMES}
-    if "iterations" not in values:
-        values["iterations"] = _auto_iterations(build_graph(train))
-    return Options(**values)
+    """The request's options; absent ones (iterations included) as ``dmpl synth`` chooses them."""
+    return Options(**{k: v for k, v in given.items() if k in OPTION_NAMES})
 
 
 def scores(train: list[Transcript], test: list[Transcript], document: Any, seed: int
@@ -91,6 +86,9 @@ class _Job:
         self.stop_reason: str | None = None
 
     # -- progress and stopping (called from inside the search) --------------------
+    def plan(self, total: int) -> None:
+        self.total = max(1, total)
+
     def progress(self, iteration: int, best_cost: float, _rate: float) -> None:
         self.costs.append(float(best_cost))
         if len(self.costs) > MAX_COSTS:
@@ -146,9 +144,8 @@ class _Job:
             test = transcripts_of(test_row) if test_row is not None else None
         seed = int(params.get("seed", 0))
         opts = options_for(train, params.get("options", {}))
-        self.total = max(1, opts.iterations * max(1, opts.chains))
         found = synthesize(train, seed=seed, options=opts, progress=self.progress,
-                           should_stop=self.should_stop)
+                           should_stop=self.should_stop, on_plan=self.plan)
         if self.stop_reason is not None:
             raise Stopped(self.stop_reason)
         self.fraction = 0.95
