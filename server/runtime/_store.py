@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from sqlalchemy import Connection, delete, select
+from sqlalchemy import text as text_sql
 from sqlalchemy.orm import Session
 
 from server.db.engine import Database
@@ -56,22 +57,42 @@ def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: 
         row.last_event = rows[-1]["id"]
 
 
+# Namespace of the per-session advisory locks that order input ids (see ``store_input``).
+_INPUT_ORDER_LOCK = 0x646D706C  # "dmpl"
+
+
 def insert_input(db: Database, session_id: str, text: str | None, intent: str | None) -> int:
     """Record an input as received (before processing) and return its id."""
     with db.write_conn() as s, s.begin():
-        status = s.scalar(select(SessionRow.status).where(SessionRow.id == session_id))
-        if status is None:
-            raise SessionGone(session_id)
-        if status == "ended":
-            raise SessionEnded(session_id)
-        new_id = s.scalar(
-            INPUTS.insert()
-            .values(session_id=session_id, text=text, intent=intent, status="pending",
-                    received_at=utcnow())
-            .returning(INPUTS.c.id)
-        )
-        assert new_id is not None
-        return int(new_id)
+        return store_input(s, db.postgres, session_id, text, intent)
+
+
+def store_input(s: Connection, postgres: bool, session_id: str, text: str | None,
+                intent: str | None) -> int:
+    """Insert a pending input in ``s``'s open transaction and return its id.
+
+    Turns run a session's inputs in id order, taking the oldest pending one they can
+    see. A sequence hands out ids before commit, so two processes storing inputs of one
+    session could commit them in the other order and a turn could run the younger
+    first. On PostgreSQL the insert therefore waits for a per-session lock held until
+    commit: a session's ids are committed in id order. (SQLite has one writer.)
+    """
+    if postgres:
+        s.execute(text_sql("SELECT pg_advisory_xact_lock(:ns, hashtext(:sid))"),
+                  {"ns": _INPUT_ORDER_LOCK, "sid": session_id})
+    status = s.scalar(select(SessionRow.status).where(SessionRow.id == session_id))
+    if status is None:
+        raise SessionGone(session_id)
+    if status == "ended":
+        raise SessionEnded(session_id)
+    new_id = s.scalar(
+        INPUTS.insert()
+        .values(session_id=session_id, text=text, intent=intent, status="pending",
+                received_at=utcnow())
+        .returning(INPUTS.c.id)
+    )
+    assert new_id is not None
+    return int(new_id)
 
 
 def pending_seqs(s: Conn, session_id: str, settled: int) -> list[int]:

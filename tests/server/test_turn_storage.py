@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import gc
+import threading
 from typing import Any
 
 import httpx
@@ -15,7 +16,7 @@ from srv_helpers import acts, check_log, make_policy, make_session
 from srv_policies import ECHO, ENDER, slow
 
 from server.db.models import InputRow, iso
-from server.runtime._store import insert_input
+from server.runtime._store import insert_input, store_input
 
 pytestmark = pytest.mark.anyio
 
@@ -66,6 +67,33 @@ async def test_older_pending_input_runs_first(running: Running) -> None:
         said = [e["payload"] for e in log if e["type"] == "act"]
         assert said == ["say something", "you said: early", "say something",
                         "you said: late", "say something"]
+
+
+async def test_input_ids_are_committed_in_order(running: Running) -> None:
+    """An input stored while an older one is still uncommitted waits for it, so a turn
+    never sees a younger input without the older ones (two processes, one database)."""
+    async with running() as (app, client):
+        s = await make_session(client, await make_policy(client, ECHO))
+        db = app.state.services.db
+
+        def committed(input_id: int) -> bool:
+            with db.read() as r:
+                return r.get(InputRow, input_id) is not None
+
+        seen: dict[str, Any] = {}
+
+        def second() -> None:
+            seen["id"] = insert_input(db, s["id"], "second", None)
+            seen["older visible"] = committed(first)
+
+        with db.write_conn() as conn, conn.begin():
+            first = store_input(conn, db.postgres, s["id"], "first", None)
+            other = threading.Thread(target=second)
+            other.start()
+            other.join(timeout=0.5)  # it must not finish while ``first`` is uncommitted
+        other.join(timeout=30)
+        assert not other.is_alive()
+        assert seen == {"id": first + 1, "older visible": True}
 
 
 async def test_long_turn_stores_its_input_before_it_ends(running: Running) -> None:
