@@ -18,6 +18,7 @@ from server.api import (
     channel,
     health,
     policies,
+    policy_tests,
     sessions,
     synthesis,
     textsyntax,
@@ -71,7 +72,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     errors.install(app)
     for router in (health.router, policies.router, textsyntax.router, sessions.router,
-                   transcripts.router, synthesis.router, channel.router):
+                   transcripts.router, synthesis.router, channel.router, policy_tests.router):
         app.include_router(router)
     if settings.cors_origins:
         app.add_middleware(

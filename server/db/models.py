@@ -182,3 +182,22 @@ EVENTS: Table = EventRow.__table__  # type: ignore[assignment]
 SESSIONS: Table = SessionRow.__table__  # type: ignore[assignment]
 INPUTS: Table = InputRow.__table__  # type: ignore[assignment]
 JOBS: Table = SynthesisJob.__table__  # type: ignore[assignment]
+
+
+class PolicyTest(Base):
+    """A saved test conversation of a policy: seed, opening acts and each input's acts."""
+
+    __tablename__ = "policy_tests"
+    __table_args__ = (
+        UniqueConstraint("policy_id", "name", name="uq_policy_tests_policy_id_name"),
+    )
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    policy_id: Mapped[int] = mapped_column(
+        ForeignKey("policies.id", ondelete="CASCADE", name="fk_policy_tests_policy_id")
+    )
+    name: Mapped[str] = mapped_column(String(200))
+    seed: Mapped[int] = mapped_column(Integer)
+    # {"start": [act, ...], "steps": [{"input": {"text"?, "intent"?}, "acts": [...]}, ...]}
+    conversation: Mapped[dict[str, Any]] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)

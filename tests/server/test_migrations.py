@@ -6,11 +6,16 @@ import tomllib
 from datetime import UTC, datetime
 from pathlib import Path
 
+import pytest
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
 from setuptools import find_packages
-from sqlalchemy import text
+from sqlalchemy import inspect, text
+from sqlalchemy.exc import IntegrityError
 
 from server.db.engine import make_engine
 from server.db.migrate import downgrade, migrations_dir, upgrade
+from server.db.models import Base
 
 ROOT = Path(__file__).resolve().parents[2]
 NOW = datetime(2026, 1, 1, tzinfo=UTC)
@@ -63,5 +68,51 @@ def test_migrations_ship_inside_the_package() -> None:
     packages = find_packages(str(ROOT), include=include)
     assert {"server.migrations", "server.migrations.versions"} <= set(packages)
     versions = sorted(p.name for p in (migrations_dir() / "versions").glob("0*.py"))
-    assert versions[:2] == ["0001_initial_schema.py", "0002_drafts_and_jobs.py"]
+    assert versions[:3] == ["0001_initial_schema.py", "0002_drafts_and_jobs.py",
+                            "0003_policy_tests.py"]
     assert (migrations_dir() / "env.py").is_file()
+
+
+def _insert_test(conn: object, test_id: int, policy_id: int, name: str) -> None:
+    conn.execute(text(  # type: ignore[attr-defined]
+        "INSERT INTO policy_tests (id, policy_id, name, seed, conversation, created_at,"
+        " updated_at) VALUES (:i, :p, :n, 0, :c, :t, :t)"),
+        {"i": test_id, "p": policy_id, "n": name, "c": '{"start": [], "steps": []}', "t": NOW})
+
+
+def test_0003_adds_policy_tests_and_takes_them_away(db_url: str) -> None:
+    engine = make_engine(db_url)
+    try:
+        upgrade(engine, "0002")
+        with engine.begin() as conn:
+            for pid in (1, 2):
+                conn.execute(text(
+                    "INSERT INTO policies (id, name, public, latest_version, created_at,"
+                    " updated_at) VALUES (:p, :n, false, 1, :t, :t)"), {"p": pid, "n": f"p{pid}",
+                                                                       "t": NOW})
+        assert "policy_tests" not in inspect(engine).get_table_names()
+        upgrade(engine)
+        with engine.connect() as conn:
+            # The table is what the model says (columns, types, keys, constraints).
+            diff = compare_metadata(MigrationContext.configure(conn), Base.metadata)
+            assert [d for d in diff if "policy_tests" in repr(d)] == []
+        with engine.begin() as conn:
+            _insert_test(conn, 1, 1, "a")
+            _insert_test(conn, 2, 1, "b")
+            _insert_test(conn, 3, 2, "a")
+        with pytest.raises(IntegrityError), engine.begin() as conn:
+            _insert_test(conn, 4, 1, "a")
+        with engine.begin() as conn:
+            conn.execute(text("DELETE FROM policies WHERE id = 1"))
+        with engine.connect() as conn:
+            rows = conn.execute(text("SELECT id, policy_id FROM policy_tests")).all()
+            assert [tuple(r) for r in rows] == [(3, 2)]
+        downgrade(engine, "0002")
+        assert "policy_tests" not in inspect(engine).get_table_names()
+        with engine.connect() as conn:
+            assert _count(conn, "policies") == 1
+        upgrade(engine)
+        with engine.connect() as conn:
+            assert _count(conn, "policy_tests") == 0
+    finally:
+        engine.dispose()

@@ -1,0 +1,163 @@
+"""A policy's saved test conversations: what the studio's "Run tests" replays.
+
+A test is the seed of a conversation, the acts at its start, and each input with the
+acts that answered it (semantics §9.1: the same seed and inputs give the same acts).
+The server stores them; replaying is the studio's business, through the session API.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Depends, Path, Response
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+from sqlalchemy.orm import Session
+
+from server.db import policy_tests as repo
+from server.db.models import Policy, PolicyTest
+from server.deps import Svc, require_token
+from server.errors import ApiError, not_found
+
+router = APIRouter(prefix="/api/policies/{policy_id}/tests", tags=["policy tests"],
+                   dependencies=[Depends(require_token)])
+
+# Ids are 32-bit columns: a larger number cannot name a row (and PostgreSQL would refuse it).
+PolicyId = Annotated[int, Path(ge=1, lt=2**31)]
+TestId = Annotated[int, Path(ge=1, lt=2**31)]
+
+
+class TestInput(BaseModel):
+    """One input as the studio sent it to the session (the body of ``…/input``)."""
+
+    model_config = ConfigDict(extra="forbid")
+    text: str | None = Field(default=None, max_length=10_000)
+    intent: str | None = Field(default=None, max_length=200)
+
+    @model_validator(mode="after")
+    def _one_of(self) -> TestInput:
+        if self.text is None and self.intent is None:
+            raise ValueError("an input needs 'text' or 'intent' (or both)")
+        return self
+
+
+class TestStep(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    input: TestInput
+    acts: list[Any] = Field(description="The act payloads the input was answered with.")
+
+
+class PolicyTestCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str = Field(min_length=1, max_length=200)
+    seed: int = Field(ge=0, lt=2**31, strict=True)
+    start: list[Any] = Field(description="The act payloads before the first input.")
+    steps: list[TestStep]
+
+
+class PolicyTestUpdate(PolicyTestCreate):
+    """The whole test again: ``PUT`` replaces name, seed and conversation."""
+
+
+class PolicyTestPublic(BaseModel):
+    id: int
+    policy_id: int
+    name: str
+    seed: int
+    start: list[Any]
+    steps: list[dict[str, Any]] = Field(description="[{\"input\": {\"text\"?, \"intent\"?}, "
+                                                    "\"acts\": [...]}]")
+    created_at: str
+    updated_at: str
+
+
+def _non_finite(value: Any, pointer: str) -> str | None:
+    """The pointer of the first NaN or infinity in ``value`` (JSON has neither)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return pointer
+    if isinstance(value, list):
+        items: Any = enumerate(value)
+    elif isinstance(value, dict):
+        items = value.items()
+    else:
+        return None
+    for key, item in items:
+        found = _non_finite(item, f"{pointer}/{str(key).replace('~', '~0').replace('/', '~1')}")
+        if found is not None:
+            return found
+    return None
+
+
+def _conversation(body: PolicyTestCreate) -> dict[str, Any]:
+    """The stored form of the body's conversation; 422 for a number JSON cannot hold."""
+    steps = [{"input": step.input.model_dump(exclude_none=True), "acts": step.acts}
+             for step in body.steps]
+    bad = _non_finite(body.start, "/start") or _non_finite(steps, "/steps")
+    if bad is not None:
+        raise ApiError(422, "NaN and infinities are not JSON numbers", code="invalid",
+                       pointer=bad)
+    return {"start": body.start, "steps": steps}
+
+
+def _policy(s: Session, policy_id: int) -> Policy:
+    policy = s.get(Policy, policy_id)
+    if policy is None:
+        raise not_found("policy", policy_id)
+    return policy
+
+
+def _test(s: Session, policy_id: int, test_id: int) -> PolicyTest:
+    _policy(s, policy_id)
+    test = repo.get(s, policy_id, test_id)
+    if test is None:
+        raise not_found(f"test of policy {policy_id}", test_id)
+    return test
+
+
+def _name_taken(name: str) -> ApiError:
+    return ApiError(409, f"this policy has a test named {name!r}", code="conflict",
+                    pointer="/name")
+
+
+@router.get("", response_model=list[PolicyTestPublic])
+def list_tests(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
+    """Every test of the policy, conversations included, oldest first."""
+    with svc.db.read() as s:
+        _policy(s, policy_id)
+        return [repo.public(t) for t in repo.of_policy(s, policy_id)]
+
+
+@router.post("", status_code=201, response_model=PolicyTestPublic)
+def create_test(policy_id: PolicyId, body: PolicyTestCreate, svc: Svc) -> dict[str, Any]:
+    conversation = _conversation(body)
+    with svc.db.write() as s, s.begin():
+        _policy(s, policy_id)
+        if repo.by_name(s, policy_id, body.name) is not None:
+            raise _name_taken(body.name)
+        return repo.public(repo.create(s, policy_id, body.name, body.seed, conversation))
+
+
+@router.get("/{test_id}", response_model=PolicyTestPublic)
+def get_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> dict[str, Any]:
+    with svc.db.read() as s:
+        return repo.public(_test(s, policy_id, test_id))
+
+
+@router.put("/{test_id}", response_model=PolicyTestPublic)
+def replace_test(policy_id: PolicyId, test_id: TestId, body: PolicyTestUpdate,
+                 svc: Svc) -> dict[str, Any]:
+    conversation = _conversation(body)
+    with svc.db.write() as s, s.begin():
+        test = _test(s, policy_id, test_id)
+        other = repo.by_name(s, policy_id, body.name)
+        if other is not None and other.id != test.id:
+            raise _name_taken(body.name)
+        repo.replace(s, test, body.name, body.seed, conversation)
+        return repo.public(test)
+
+
+@router.delete("/{test_id}", status_code=204)
+def delete_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> Response:
+    with svc.db.write() as s, s.begin():
+        s.delete(_test(s, policy_id, test_id))
+    return Response(status_code=204)
