@@ -25,6 +25,9 @@ CHAR_WEIGHT = 0.8
 NEAREST_WEIGHT = 0.5
 """Share of the nearest example in an intent's score; the intent's centroid has the rest."""
 
+CACHED_UTTERANCES = 4096
+"""Distinct utterances (after normalisation) whose classification a classifier keeps."""
+
 _TIE_DECIMALS = 12  # scores equal to this many decimals are ties, broken by label order
 
 
@@ -152,6 +155,9 @@ class ExampleClassifier:
 
             self._index = ExampleIndex(texts, owners, len(self.labels), CHAR_WEIGHT,
                                        NEAREST_WEIGHT)
+        # People repeat themselves ("yes", "no", "hi"), and scoring is most of a short
+        # turn's time; a built classifier never changes, so its answers can be kept.
+        self._nearest = lru_cache(maxsize=CACHED_UTTERANCES)(self._nearest_uncached)
 
     def scores(self, text: str) -> dict[str, float]:
         """Every intent's similarity to ``text`` (its best example), for traces and tuning."""
@@ -171,6 +177,9 @@ class ExampleClassifier:
             return exact, 1.0
         if self._index is None or not norm:
             return None, 0.0
+        return self._nearest(norm)
+
+    def _nearest_uncached(self, norm: str) -> tuple[str | None, float]:
         values = self._index.label_scores(norm).round(_TIE_DECIMALS)
         best = int(values.argmax())  # first maximum: the label that sorts first
         score = min(1.0, max(0.0, float(values[best])))

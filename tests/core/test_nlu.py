@@ -254,3 +254,15 @@ def test_intents_from_document() -> None:
     with pytest.raises(ValidationError) as caught:
         intents_from_document({"dmpl": "1.0", "intents": {"answer.yes": [True]}, "main": {}})
     assert caught.value.issues[0].pointer == "/intents/answer.yes/0"
+
+
+def test_repeated_utterances_get_the_first_answer_whatever_came_between() -> None:
+    table = {"order.cake": ["I would like a cake", "a cake please"],
+             "ask.flavors": ["what flavors do you have", "which flavours are there"]}
+    texts = ["I'd like a cak", "  WHAT flavors have you ", "a cake, please!", "the weather"]
+    first = [ExampleClassifier(table).classify(t) for t in texts]  # fresh each time
+    shared = ExampleClassifier(table)
+    for _ in range(3):
+        for text, expected in zip(texts, first, strict=True):
+            assert shared.classify(text) == expected
+            assert shared.classify(text.upper()) == expected  # cached by normalised text
