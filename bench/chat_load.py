@@ -64,6 +64,12 @@ def peak_rss_mib(pid: int) -> float:
     return float("nan")
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU of a process, all its threads, so far."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def pct(xs: list[float], q: float) -> float:
     if not xs:
         return float("nan")
@@ -254,19 +260,27 @@ def mean_ms(lat: list[float]) -> float:
 
 
 def run_mode(title: str, levels: list[int], args: argparse.Namespace, urls: tuple[str, str],
-             policies: dict[str, int], server_pid: int) -> None:
+             policies: dict[str, int], server_pid: int, floor_pid: int) -> None:
     """One table: per level, our figures beside the floor's."""
     print(f"\n{title}")
     print(f"{'sessions':>8} {'turns/s':>8} {'floor/s':>8} {'ratio':>6}  "
           f"{'p50 / p95 / p99 ms':>22} {'mean':>6} {'n/tput':>6}  "
-          f"{'floor p50 / p95 / p99':>22} {'mean':>6} {'n/tput':>6}  peak MiB")
+          f"{'floor p50 / p95 / p99':>22} {'mean':>6} {'n/tput':>6}  "
+          f"{'CPU ms/turn':>11} {'floor':>5}  peak MiB")
     for n in levels:
         procs = max(1, min(args.client_procs, n))
+        # CPU per turn does not move with the machine's other load as throughput does.
+        # It spans the 0.5 s warm-up too, counted at the measured rate.
+        cpu = cpu_seconds(server_pid)
         tps, lat = run_level_procs(urls[0], n, args.seconds, "server", policies, procs)
+        cpu = (cpu_seconds(server_pid) - cpu) / (tps * (args.seconds + 0.5))
+        fcpu = cpu_seconds(floor_pid)
         ftps, flat = run_level_procs(urls[1], n, args.seconds, "floor", policies, procs)
+        fcpu = (cpu_seconds(floor_pid) - fcpu) / (ftps * (args.seconds + 0.5))
         print(f"{n:>8} {tps:>8.1f} {ftps:>8.1f} {tps / ftps:>6.0%}  {fmt(lat):>22} "
               f"{mean_ms(lat):>6.1f} {1000 * n / tps:>6.1f}  {fmt(flat):>22} "
               f"{mean_ms(flat):>6.1f} {1000 * n / ftps:>6.1f}  "
+              f"{1000 * cpu:>11.2f} {1000 * fcpu:>5.2f}  "
               f"{peak_rss_mib(server_pid):6.1f}", flush=True)
 
 
@@ -332,11 +346,11 @@ def main() -> int:
         if "closed" in modes:
             THINK_S = 0.0
             run_mode("closed loop (no think time)", levels, args, (url, furl), policies,
-                     server.pid)
+                     server.pid, floor.pid)
         if "paced" in modes:
             THINK_S = args.think_ms / 1000
             run_mode(f"paced (think time {args.think_ms * 0.5:.0f}-{args.think_ms * 1.5:.0f} ms)",
-                     levels, args, (url, furl), policies, server.pid)
+                     levels, args, (url, furl), policies, server.pid, floor.pid)
         cake: int = next(v for k, v in ids.items() if k.lower().startswith("cake"))
         print("\nbarge-in (input while acts are pending -> cancelled + first new act), "
               "p50 / p95 / p99 ms")

@@ -25,12 +25,16 @@ class TokenCheck:
         self.hashes = hashes
 
     def accepts(self, authorization: str | None) -> bool:
+        """Whether an ``Authorization`` header value carries an accepted bearer token."""
         if not authorization:
             return False
         scheme, _, token = authorization.partition(" ")
-        if scheme.lower() != "bearer" or not token.strip():
+        return scheme.lower() == "bearer" and self.accepts_token(token.strip())
+
+    def accepts_token(self, token: str) -> bool:
+        if not token:
             return False
-        digest = hash_token(token.strip())
+        digest = hash_token(token)
         return any(hmac.compare_digest(digest, h) for h in self.hashes)
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Annotated
 
-from fastapi import Depends, Header, Request
+from fastapi import Depends, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from server._core import ProgramCache
 from server.auth import TokenCheck
@@ -49,8 +50,16 @@ def unauthorized() -> ApiError:
     )
 
 
+# A security scheme rather than a plain ``Header()`` parameter: the API docs get an
+# "Authorize" button, and the header is read straight from the request instead of
+# being validated as a parameter on every call.
+_bearer = HTTPBearer(auto_error=False, description="the API token: `Authorization: Bearer <token>`")
+
+
 async def require_token(
-    svc: Svc, authorization: Annotated[str | None, Header()] = None
+    request: Request,
+    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
 ) -> None:
-    if not svc.tokens.accepts(authorization):
+    services: Services = request.app.state.services
+    if credentials is None or not services.tokens.accepts_token(credentials.credentials):
         raise unauthorized()

@@ -87,6 +87,9 @@ async def test_auth_required(client: httpx.AsyncClient) -> None:
         r = await client.get("/api/policies", headers=headers)
         assert r.status_code == 401 and r.headers["www-authenticate"] == "Bearer"
     assert (await client.get("/healthz", headers={"Authorization": ""})).status_code == 200
+    spec = (await client.get("/openapi.json")).json()  # the docs' "Authorize" button
+    assert spec["components"]["securitySchemes"]["HTTPBearer"]["scheme"] == "bearer"
+    assert {"HTTPBearer": []} in spec["paths"]["/api/policies"]["get"]["security"]
 
 
 async def test_size_limits(running: object) -> None:
