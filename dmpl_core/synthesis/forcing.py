@@ -8,9 +8,10 @@ the scheme's own choice), so a script is a parse of the segment. At the j-th lab
 system turn of the run the policy's prediction is act j of the current parse; when it is
 not the observed act, the search looks for a script whose acts reproduce the run so far
 plus that act; failing that the policy's own act stands in for the observed one (or, when
-it said nothing, nothing is consumed). An unlabelled system turn is not scored; the policy's
-act at its position, if any, stands for it. At the end of the run a parse that stops there is
-preferred. The full procedure is in docs/synthesis.md ("Teacher forcing, exactly").
+it said nothing, nothing is consumed). An unlabelled system turn is not scored; a parse
+whose act at its position is unlabelled (a payload without intent) is preferred, and failing
+that the policy's act there, if any, stands for it. At the end of the run a parse that stops
+there is preferred. The full procedure is in docs/synthesis.md ("Teacher forcing, exactly").
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from dmpl_core.synthesis.evaluate import Prediction
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 WILD = object()  # a pattern position the policy fills with whatever act it chooses
+UNLABELLED = None  # a pattern position an unlabelled act fills (an act without intent)
 MAX_RUNS = 48  # turn replays per search: bounds the parser on policies with many forks
 
 
@@ -151,9 +153,16 @@ def force(t: Transcript, open_segment: Opener, max_runs: int = MAX_RUNS) -> list
         for i, turn in run:
             j = len(pattern)
             if not (turn.labelled and turn.intent):
-                # the system said something unlabelled: not scored; whatever act the
-                # policy says there stands for it
-                if j < len(cur.acts):
+                # the system said something unlabelled: not scored. The closest parse says
+                # an unlabelled act there; failing that, the policy's act there stands for it
+                if j < len(cur.acts) and cur.acts[j] is UNLABELLED:
+                    pattern.append(UNLABELLED)
+                    continue
+                found = search(seg, [*pattern, UNLABELLED], (cur.script, ()), max_runs=max_runs)
+                if found is not None:
+                    cur = found
+                    pattern.append(UNLABELLED)
+                elif j < len(cur.acts):
                     pattern.append(WILD)
                 continue
             predicted = cur.acts[j] if j < len(cur.acts) else None

@@ -106,5 +106,7 @@ class PolicyReplayer:
         for turn in t.turns:
             if turn.speaker != "system" and session.status != "ended":
                 turns.append(session.input(**input_kwargs(turn)))
-        return [intent_of(e.get("payload")) for x in turns for e in x.events
-                if e.get("type") == "act"]
+        # an act without intent (free text) has nothing to collect
+        intents = [intent_of(e.get("payload")) for x in turns for e in x.events
+                   if e.get("type") == "act"]
+        return [x for x in intents if x is not None]

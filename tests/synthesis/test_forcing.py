@@ -90,6 +90,44 @@ def test_unlabelled_system_turns_are_not_scored_but_stand_for_an_act() -> None:
     assert PolicyReplayer(prog).teacher_forced(t) == [(0, "greet", "greet"), (4, None, "q1")]
 
 
+# Greedy order asks q1 after the first input; a lower branch may instead say free text (an
+# act without intent), and after free text the policy thanks the user.
+CHATTY: dict[str, Any] = {
+    "dmpl": "1.0",
+    "fluents": {"greeted": False, "asked": False, "chatted": False},
+    "main": {"@fork": [
+        {"if": ["!", "greeted"], "@do": [{"@act": "`greet`"}, {"@set": "`greeted`", "val": True}]},
+        {"if": ["&&", ["input"], "chatted"], "@act": "`thanks`"},
+        {"if": ["&&", ["input"], ["!", "asked"]], "@do": [
+            {"@act": "`q1`"}, {"@set": "`asked`", "val": True}]},
+        {"if": ["&&", ["input"], ["!", "chatted"]], "@do": [
+            {"@act": {"`text`": "`One moment, please.`"}}, {"@set": "`chatted`", "val": True}]},
+    ]},
+}
+
+
+def test_an_unlabelled_turn_takes_a_branch_whose_act_is_unlabelled() -> None:
+    prog = load_program(CHATTY)
+    t = transcript(sys("greet"), user("hi"), Turn("system", "custom", "Let me check."),
+                   user("ok"), sys("thanks"))
+    # the fork is made to say free text where the wizard did, so the policy knows it did
+    assert PolicyReplayer(prog).teacher_forced(t) == [(0, "greet", "greet"), (4, "thanks", "thanks")]
+    # without the search q1 stands in for the custom turn; after "ok" the policy's next act
+    # is its free text, which has no intent: a wrong prediction (null), and no fork says thanks
+    assert PolicyReplayer(prog, max_runs=0).teacher_forced(t) == [
+        (0, "greet", "greet"), (4, None, "thanks")]
+
+
+def test_an_unlabelled_act_never_matches_a_labelled_turn_and_is_not_collected() -> None:
+    prog = load_program(CHATTY)
+    t = transcript(sys("greet"), user("hi"), sys("q1"), user("ok"), sys("thanks"))
+    # after q1 and "ok" the only eligible branch says free text: the prediction is null
+    assert PolicyReplayer(prog).teacher_forced(t) == [
+        (0, "greet", "greet"), (2, "q1", "q1"), (4, None, "thanks")]
+    # the free run collects nothing for the free text
+    assert PolicyReplayer(prog).free_run(t) == ["greet", "q1"]
+
+
 # After an input the policy says ack and then, in the next pass, q1. A branch that changes
 # nothing new (``seen`` is already true) lets the session stop after ack.
 STOPPABLE = {
