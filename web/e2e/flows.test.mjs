@@ -1,7 +1,7 @@
 // Whole flows through the studio against a real server with a fresh SQLite database.
 import assert from "node:assert/strict";
 import { describe, test } from "node:test";
-import { shot, withStudio } from "./helpers.mjs";
+import { openStudio, shot, withStudio } from "./helpers.mjs";
 
 let server;
 let studio;
@@ -126,6 +126,41 @@ describe("writing a policy", () => {
     await page.getByRole("button", { name: "Save as test" }).click();
     await page.getByRole("button", { name: "Run tests (1)" }).click();
     await page.getByTestId("test-result").getByText("passes", { exact: true }).waitFor();
+    // A save the server refuses (names have at most 200 characters) says so and keeps nothing.
+    page.once("dialog", (d) => d.accept("x".repeat(201)));
+    await page.getByRole("button", { name: "Save as test" }).click();
+    await page.getByRole("alert").filter({ hasText: "was not saved: String should have at most 200 characters" }).waitFor();
+    await page.getByRole("button", { name: "Run tests (1)" }).waitFor();
+
+    // The test is on the server: a fresh browser (nothing in its storage) lists it and runs it.
+    // It also moves a test an older studio kept in that browser's storage to the server, once.
+    const pid = (await server.api("GET", "/api/policies")).find((p) => p.name === "Ready check").id;
+    const [saved] = await server.api("GET", `/api/policies/${pid}/tests`);
+    assert.equal(saved.name, "Says yes");
+    assert.deepEqual(saved.steps.map((s) => s.input), [{ text: "yes" }]);
+    const fresh = await openStudio(server);
+    try {
+      const other = fresh.page;
+      other.setDefaultTimeout(8000);
+      const key = `dmpl-studio.tests.${pid}`;
+      const old = { name: "From an old studio", seed: saved.seed, start: saved.start, steps: [] };
+      await other.evaluate(([k, t]) => localStorage.setItem(k, JSON.stringify([t])), [key, old]);
+      await other.goto(`${server.url}/#/policies/${pid}`);
+      await other.getByRole("tab", { name: "Try it" }).click();
+      await other.getByRole("button", { name: "Run tests (2)" }).click();
+      const results = other.getByTestId("test-result");
+      await results.filter({ hasText: "Says yes" }).getByText("passes", { exact: true }).waitFor();
+      await results.filter({ hasText: "From an old studio" }).getByText("passes", { exact: true }).waitFor();
+      assert.equal(await other.evaluate((k) => localStorage.getItem(k), key), null);
+      assert.deepEqual((await server.api("GET", `/api/policies/${pid}/tests`)).map((t) => t.name), ["Says yes", "From an old studio"]);
+      await shot(other, "08a-tests-from-the-server");
+      await other.getByRole("button", { name: "Remove the test From an old studio" }).click();
+      await other.getByRole("button", { name: "Run tests (1)" }).waitFor();
+      assert.deepEqual((await server.api("GET", `/api/policies/${pid}/tests`)).map((t) => t.name), ["Says yes"]);
+      assert.deepEqual(fresh.errors, []);
+    } finally {
+      await fresh.close();
+    }
 
     // Change what the bot says and the test diverges, side by side.
     await page.getByRole("tab", { name: "Step" }).click();

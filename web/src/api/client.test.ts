@@ -42,6 +42,17 @@ describe("API client", () => {
     await api.startSession({ policyId: 7, version: 2 });
     expect(JSON.parse(seen.init!.body as string)).toEqual({ policy_id: 7, version: 2 });
   });
+  it("stores a policy's test with only the fields the server takes", async () => {
+    const seen: { url?: string; init?: RequestInit } = {};
+    const api = new ApiClient({ fetch: fakeFetch(200, { id: 4 }, seen) });
+    const t = { id: 4, name: "t", seed: 1, start: ["hi"], steps: [{ input: { text: "yes" }, acts: ["ok"] }], outcome: "x" };
+    await api.replaceTest(7, 4, t);
+    expect(seen.url).toBe("/api/policies/7/tests/4");
+    expect(seen.init!.method).toBe("PUT");
+    expect(JSON.parse(seen.init!.body as string)).toEqual({ name: "t", seed: 1, start: ["hi"], steps: [{ input: { text: "yes" }, acts: ["ok"] }] });
+    await api.deleteTest(7, 4);
+    expect([seen.init!.method, seen.url]).toEqual(["DELETE", "/api/policies/7/tests/4"]);
+  });
   it("keeps a compile error's line and column", async () => {
     const api = new ApiClient({ fetch: fakeFetch(422, { errors: [{ pointer: "", message: "expected 'end'", line: 3, column: 5, code: "syntax" }] }) });
     const err = await api.compileText("Action (x)\n", "a.dmpl").catch((e) => e);

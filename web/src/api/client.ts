@@ -5,6 +5,8 @@ import type {
   JsonObject,
   PolicyDetail,
   PolicySummary,
+  PolicyTest,
+  PolicyTestBody,
   SessionDetail,
   SessionEvent,
   SynthesisJob,
@@ -69,6 +71,11 @@ function messageOf(status: number, body: unknown): { message: string; issues: Is
   return { message: fallback[status] ?? `The server answered ${status}.`, issues: [] };
 }
 
+/** Only the fields the server takes (it refuses unknown ones), whatever else the object carries. */
+function testBody(t: PolicyTestBody): PolicyTestBody {
+  return { name: t.name, seed: t.seed, start: t.start, steps: t.steps.map((s) => ({ input: s.input, acts: s.acts })) };
+}
+
 export class ApiClient {
   readonly baseUrl: string;
   token: string | null;
@@ -130,6 +137,21 @@ export class ApiClient {
   }
   getVersion(id: PolicySummary["id"], n: number): Promise<VersionDetail> {
     return this.request("GET", `/api/policies/${id}/versions/${n}`);
+  }
+  /** The policy's saved test conversations, oldest first. */
+  listTests(policyId: PolicySummary["id"]): Promise<PolicyTest[]> {
+    return this.request("GET", `/api/policies/${policyId}/tests`);
+  }
+  /** Store a new test; a name the policy already has is a 409. */
+  createTest(policyId: PolicySummary["id"], test: PolicyTestBody): Promise<PolicyTest> {
+    return this.request("POST", `/api/policies/${policyId}/tests`, testBody(test));
+  }
+  /** Replace a stored test (name, seed and conversation). */
+  replaceTest(policyId: PolicySummary["id"], testId: PolicyTest["id"], test: PolicyTestBody): Promise<PolicyTest> {
+    return this.request("PUT", `/api/policies/${policyId}/tests/${testId}`, testBody(test));
+  }
+  deleteTest(policyId: PolicySummary["id"], testId: PolicyTest["id"]): Promise<unknown> {
+    return this.request("DELETE", `/api/policies/${policyId}/tests/${testId}`);
   }
   /** Compile an appendix A text file to a document; a 422 carries errors by line and column. */
   compileText(text: string, source?: string): Promise<{ document: Json }> {

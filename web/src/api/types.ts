@@ -41,6 +41,22 @@ export interface VersionDetail extends VersionSummary {
   document: Json;
 }
 
+/** A saved test conversation as sent to the server: seed, opening acts, each input and its acts. */
+export interface PolicyTestBody {
+  name: string;
+  seed: number;
+  start: Json[];
+  steps: { input: { text?: string; intent?: string }; acts: Json[] }[];
+}
+
+/** A saved test conversation as the server keeps it (`/api/policies/{id}/tests`). */
+export interface PolicyTest extends PolicyTestBody {
+  id: number;
+  policy_id: number;
+  created_at: string;
+  updated_at: string;
+}
+
 export type SessionStatus = "suspended" | "idle" | "ended" | "running" | string;
 
 export interface ActEvent {

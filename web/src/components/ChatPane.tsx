@@ -12,7 +12,7 @@ import {
   type TestTranscript,
 } from "../state/chat";
 import { plansOf, type PlanView } from "../state/plans";
-import { loadTests, runTests, saveTests } from "../state/tests";
+import { deleteTest, loadTests, runTests, saveTest, type SavedTest } from "../state/tests";
 import type { TestOutcome } from "../state/chat";
 import { TabList } from "./TabList";
 import { TestsPanel } from "./TestsPanel";
@@ -22,7 +22,7 @@ const actsOf = (events: SessionEvent[]): Json[] =>
   events.filter((e) => e.type === "act").map((e) => (e as { payload: Json }).payload);
 
 interface Props {
-  /** Where saved test conversations are kept (per policy). */
+  /** The policy whose saved test conversations the pane shows and saves (on the server). */
   policyId: number | string;
   /** The draft the conversation runs: unsaved edits included. */
   document: Json;
@@ -32,6 +32,9 @@ interface Props {
   onJump: (pointer: string) => void;
   onPath: (path: ReadonlySet<string>) => void;
 }
+
+/** A test's name in a message, cut at 60 characters (as branch names are). */
+const shortName = (name: string) => (name.length > 60 ? `${name.slice(0, 59)}…` : name);
 
 const PACES: [string, number][] = [["relaxed", 1200], ["normal", 700], ["instant", 0]];
 
@@ -53,7 +56,9 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
   const [plans, setPlans] = useState<PlanView[]>([]);
   const [tab, setTab] = useState<Tab>("vars");
   const [error, setError] = useState<{ text: string; issues: Issue[] } | null>(null);
-  const [tests, setTests] = useState<TestTranscript[]>(() => loadTests(policyId));
+  const [tests, setTests] = useState<SavedTest[]>([]);
+  /** Why loading, moving, saving or removing tests failed (the last such failure). */
+  const [testsError, setTestsError] = useState<string | null>(null);
   const [outcomes, setOutcomes] = useState<TestOutcome[] | null>(null);
   const [running, setRunning] = useState(false);
   /** The document the current conversation runs (the draft when it started). */
@@ -126,6 +131,21 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
     logBox.current?.scrollTo({ top: logBox.current.scrollHeight });
   }, [items]);
 
+  useEffect(() => {
+    let live = true;
+    loadTests(api, policyId).then(
+      ({ tests: loaded, importError }) => {
+        if (!live) return;
+        setTests(loaded);
+        setTestsError(importError);
+      },
+      (e: unknown) => live && setTestsError(`The saved tests could not be loaded: ${e instanceof Error ? e.message : String(e)}`),
+    );
+    return () => {
+      live = false;
+    };
+  }, [api, policyId]);
+
   const send = async (e: FormEvent) => {
     e.preventDefault();
     if (!sessionId) return;
@@ -152,18 +172,23 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
     }
   };
 
-  const saveAsTest = () => {
+  const saveAsTest = async () => {
     const rec = record.current;
     if (!rec) return;
     const name = window.prompt("Name this test conversation", `Conversation ${tests.length + 1}`);
     if (!name) return;
-    const next = [...tests.filter((t) => t.name !== name), { ...rec, name, steps: rec.steps.slice() }];
-    setTests(next);
-    saveTests(policyId, next);
+    try {
+      const stored = await saveTest(api, policyId, tests, { ...rec, name, steps: rec.steps.slice() });
+      setTests((ts) => (ts.some((t) => t.id === stored.id) ? ts.map((t) => (t.id === stored.id ? stored : t)) : [...ts.filter((t) => t.name !== name), stored]));
+      setTestsError(null);
+    } catch (e) {
+      setTestsError(`The test “${shortName(name)}” was not saved: ${e instanceof Error ? e.message : String(e)}`);
+    }
     setTab("tests");
   };
 
   const run = async () => {
+    setTestsError(null);
     setRunning(true);
     setTab("tests");
     try {
@@ -173,10 +198,16 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
     }
   };
 
-  const removeTest = (name: string) => {
-    const next = tests.filter((x) => x.name !== name);
-    setTests(next);
-    saveTests(policyId, next);
+  const removeTest = async (name: string) => {
+    const t = tests.find((x) => x.name === name);
+    if (!t) return;
+    try {
+      await deleteTest(api, policyId, t);
+      setTests((ts) => ts.filter((x) => x.id !== t.id));
+      setTestsError(null);
+    } catch (e) {
+      setTestsError(`The test “${shortName(name)}” was not removed: ${e instanceof Error ? e.message : String(e)}`);
+    }
   };
 
   const queued = items.some((it) => it.kind === "bot" && it.state === "queued");
@@ -241,9 +272,10 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
         <div className="row small" style={{ marginBottom: "0.4rem" }}>
           <span className="muted">Status: {status || "—"}</span>
           <span className="grow" />
-          <button onClick={saveAsTest} disabled={!sessionId}>Save as test</button>
+          <button onClick={() => void saveAsTest()} disabled={!sessionId}>Save as test</button>
           <button onClick={() => void run()} disabled={tests.length === 0 || running}>{running ? "Running…" : `Run tests (${tests.length})`}</button>
         </div>
+        {testsError && <div className="banner error small" role="alert">{testsError}</div>}
         <TabList label="Session details" tabs={TABS} value={tab} onChange={setTab} idPrefix="chat-tab" controls="chat-panel" style={{ padding: 0, background: "none" }} />
         <div className="chat-details" role="tabpanel" id="chat-panel" aria-labelledby={`chat-tab-${tab}`} tabIndex={0}>
           {tab === "vars" && (
@@ -272,7 +304,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
             </ol>
           )}
           {tab === "why" && <WhyPanel plans={plans} onJump={onJump} />}
-          {tab === "tests" && <TestsPanel tests={tests} outcomes={outcomes} onRemove={removeTest} />}
+          {tab === "tests" && <TestsPanel tests={tests} outcomes={outcomes} onRemove={(name) => void removeTest(name)} />}
         </div>
       </div>
     </div>
