@@ -63,17 +63,20 @@ def _serialise_sqlite_writers(engine: Engine) -> None:
     """
     lock = threading.Lock()
 
+    # BEGIN goes straight to the driver: through ``exec_driver_sql`` it cost more than
+    # the turn's own statements (a result object and the execution events, for nothing).
     def begin(conn: Any) -> None:
+        driver = conn.connection.driver_connection
         if conn.get_execution_options().get("write", False):
             lock.acquire()
             conn.info["holds_write_lock"] = True
             try:
-                conn.exec_driver_sql("BEGIN IMMEDIATE")
+                driver.execute("BEGIN IMMEDIATE")
             except BaseException:
                 release(conn)
                 raise
         else:
-            conn.exec_driver_sql("BEGIN")
+            driver.execute("BEGIN")
 
     def release(conn: Any) -> None:
         if conn.info.pop("holds_write_lock", False):
