@@ -90,7 +90,8 @@ class HotSql:
     def stamp(self, t: datetime) -> Any:
         """``t`` (UTC) as the ``DateTime(timezone=True)`` columns store it."""
         # SQLAlchemy's SQLite DATETIME writes this text (no zone; readers add UTC).
-        return t if self.postgres else t.strftime("%Y-%m-%d %H:%M:%S.%f")
+        # (``isoformat`` writes the same text as ``strftime("%Y-%m-%d %H:%M:%S.%f")``, faster.)
+        return t if self.postgres else t.replace(tzinfo=None).isoformat(" ", "microseconds")
 
     def now(self) -> Any:
         return self.stamp(datetime.now(UTC))
