@@ -52,9 +52,17 @@ def test_docker_entry_command_outside_docker(tmp_path: Path) -> None:
     cmd[cmd.index("--host") + 1] = "127.0.0.1"
     cmd[cmd.index("--port") + 1] = str(port)
     assert "DATABASE_URL=sqlite:////data/dmpl-studio.db" in dockerfile
+    # The image serves the studio that its first stage built into DMPL_WEB_DIR.
+    web_dir = re.search(r"DMPL_WEB_DIR=(\S+)", dockerfile).group(1)  # type: ignore[union-attr]
+    assert re.search(rf"^COPY --from=studio /web/dist {re.escape('./web')}$", dockerfile, re.M)
+    assert web_dir == "/app/web" and re.search(r"^WORKDIR /app$", dockerfile, re.M)
+    studio = tmp_path / "web"
+    studio.mkdir()
+    (studio / "index.html").write_text("<title>DMPL Studio</title>")
     env = {k: v for k, v in os.environ.items() if k not in ("DMPL_API_TOKEN", "DATABASE_URL")}
     env.pop("DMPL_MIGRATIONS_DIR", None)
-    env.update(DATABASE_URL=f"sqlite:///{tmp_path / 'data' / 'dmpl-studio.db'}")
+    env.update(DATABASE_URL=f"sqlite:///{tmp_path / 'data' / 'dmpl-studio.db'}",
+               DMPL_WEB_DIR=str(studio))
     log = tmp_path / "log"
     with open(log, "wb") as out:
         proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=out, stderr=subprocess.STDOUT)
@@ -76,6 +84,7 @@ def test_docker_entry_command_outside_docker(tmp_path: Path) -> None:
         assert httpx.get(url + "/api/policies").status_code == 401
         assert (tmp_path / "data" / "dmpl-studio.db").exists()
         assert httpx.get(url + "/docs").status_code == 200
+        assert "DMPL Studio" in httpx.get(url + "/").text
     finally:
         proc.terminate()
         proc.wait(15)
