@@ -11,6 +11,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 
+from dmpl_core.nlu import ExampleClassifier
 from server import _gc, errors
 from server._core import ProgramCache
 from server._loader import load_files
@@ -32,6 +33,12 @@ from server.jobs.runner import JobRunner
 from server.limits import BodyLimit, RateLimiter
 from server.runtime.manager import SessionManager
 from server.settings import Settings
+
+
+def _warm_nlu() -> None:
+    """Build a classifier once, so that the first conversation of the process does not
+    wait about a second for scikit-learn to load."""
+    ExampleClassifier({"warm": ["up"]}).classify("warm up")
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -56,6 +63,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             runtime=runtime, jobs=jobs,
         )
         await runtime.recover()
+        await run_in_threadpool(_warm_nlu)
         _gc.settle(collect=True)
         try:
             yield
