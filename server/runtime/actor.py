@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING
 
-from server.runtime._store import SessionGone, insert_input
+from server.runtime._store import SessionEnded, SessionGone, insert_input
 from server.runtime._turn import Fresh, Loaded, TurnResult, TurnWork
 
 if TYPE_CHECKING:
@@ -146,7 +146,7 @@ class Actor:
                 if not isinstance(exc, Exception):
                     item.stored.cancel()
                     raise
-                if not isinstance(exc, SessionGone):
+                if not isinstance(exc, SessionGone | SessionEnded):  # expected: 404, 409
                     log.exception("turn failed for session %s", self.session_id)
                 item.stored.set_exception(exc)
                 return

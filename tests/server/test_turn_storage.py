@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import gc
+import logging
 import threading
 from typing import Any
 
@@ -115,7 +116,8 @@ async def test_long_turn_stores_its_input_before_it_ends(running: Running) -> No
         check_log(await _log(client, s["id"]))
 
 
-async def test_input_to_ended_session_stores_nothing(running: Running) -> None:
+async def test_input_to_ended_session_stores_nothing(running: Running,
+                                                      caplog: pytest.LogCaptureFixture) -> None:
     async with running() as (app, client):
         s = await make_session(client, await make_policy(client, ENDER))
         r = await client.post(f"/api/sessions/{s['id']}/input", json={"intent": "bye"})
@@ -128,6 +130,8 @@ async def test_input_to_ended_session_stores_nothing(running: Running) -> None:
         assert count == 1
         missing = await client.post("/api/sessions/nope/input", json={"text": "x"})
         assert missing.status_code == 404
+    # A client's mistake, answered 409/404: not a server error with a traceback in the log.
+    assert not [r for r in caplog.records if r.levelno >= logging.ERROR], caplog.text
 
 
 async def test_start_on_a_version_and_on_missing_ones(client: httpx.AsyncClient) -> None:
