@@ -19,7 +19,8 @@ def details(db: Database, programs: ProgramCache, session_id: str) -> dict[str, 
         row = s.get(SessionRow, session_id)
         if row is None:
             raise SessionGone(session_id)
-        program = load_program(s, programs, row.policy_id, row.version, row.document_hash)
+        program = load_program(s.connection(), db.hot, programs, row.policy_id, row.version,
+                               row.document_hash)
         session = dmpl_core.Session.from_state(program, row.state)
         return {
             "id": row.id,

@@ -22,16 +22,15 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import Connection, select
+from sqlalchemy import Connection
 
 import dmpl_core
 from dmpl_core.errors import DmplError
 from server._core import ProgramCache
 from server.db import documents
 from server.db.engine import Database
-from server.db.models import PolicyVersion
+from server.db.hot import HotSql
 from server.runtime._store import (
-    Conn,
     Entry,
     SessionEnded,
     SessionGone,
@@ -103,10 +102,13 @@ def core_error(exc: DmplError) -> Entry:
 
 
 def load_program(
-    s: Conn, programs: ProgramCache, policy_id: int | None, version: int | None,
-    document_hash: str | None = None,
+    s: Connection, hot: HotSql, programs: ProgramCache, policy_id: int | None,
+    version: int | None, document_hash: str | None = None,
 ) -> Any:
-    """The compiled program of a session: its policy version, or its draft document."""
+    """The compiled program of a session: its policy version, or its draft document.
+
+    The document is read only when its program is not cached (a reload after idle
+    unloading, or in another process, usually finds it compiled)."""
     if document_hash is not None:
         cached = programs.peek(document_hash)
         if cached is not None:
@@ -115,14 +117,14 @@ def load_program(
         if document is None:
             raise SessionGone(f"document {document_hash}")
         return programs.get(document_hash, document)
-    found = s.execute(
-        select(PolicyVersion.content_hash, PolicyVersion.document).where(
-            PolicyVersion.policy_id == policy_id, PolicyVersion.number == version
-        )
-    ).first()
-    if found is None:
+    assert policy_id is not None and version is not None
+    head = hot.policy_head(s, policy_id, version)
+    if head is None:
         raise SessionGone(f"policy {policy_id} version {version}")
-    return programs.get(found[0], found[1])
+    number, digest = head
+    cached = programs.peek(digest)
+    return cached if cached is not None else programs.get(digest,
+                                                           hot.document(s, policy_id, number))
 
 
 @dataclass
@@ -198,7 +200,8 @@ class TurnWork:
               document_hash: str | None) -> None:
         """Make the cached interpreter reflect the stored turn ``turns``."""
         if self.cache is None or self.cache.turns != turns:
-            program = load_program(s, self.programs, policy_id, version, document_hash)
+            program = load_program(s, self.db.hot, self.programs, policy_id, version,
+                                   document_hash)
             state = self.db.hot.state(s, self.session_id)
             self.cache = Loaded(dmpl_core.Session.from_state(program, state or {}), turns)
 
