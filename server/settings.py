@@ -29,6 +29,11 @@ class Settings(BaseSettings):
     input_burst: int = 40
     idle_unload_seconds: float = 300.0
     slice_ms: float = 20.0
+    inline_turn_ms: float = Field(
+        default=2.0, ge=0.0,
+        description="SQLite: an idle session's turn first runs on the event loop for up to this "
+        "long, and commits there if the write lock is free; 0 sends every turn to the pool.",
+    )
     turn_workers: int = 2
     io_workers: int = 4
     synthesis_workers: int = Field(default=1, description="Worker processes for synthesis jobs.")

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import sqlite3
 import threading
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import sessionmaker
 
 from server.db.hot import HotSql
@@ -49,8 +51,16 @@ def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     cur.execute("PRAGMA journal_mode=WAL")
     cur.execute("PRAGMA synchronous=NORMAL")
     cur.execute("PRAGMA foreign_keys=ON")
-    cur.execute("PRAGMA busy_timeout=30000")
+    cur.execute(f"PRAGMA busy_timeout={BUSY_TIMEOUT_MS}")
     cur.close()
+
+
+BUSY_TIMEOUT_MS = 30_000
+"""How long a SQLite writer waits for another process's write transaction."""
+
+
+class WriterBusy(Exception):
+    """Another writer held SQLite's write lock for longer than ``write_conn_within`` waits."""
 
 
 def _serialise_sqlite_writers(engine: Engine) -> None:
@@ -67,11 +77,23 @@ def _serialise_sqlite_writers(engine: Engine) -> None:
     # the turn's own statements (a result object and the execution events, for nothing).
     def begin(conn: Any) -> None:
         driver = conn.connection.driver_connection
-        if conn.get_execution_options().get("write", False):
-            lock.acquire()
+        options = conn.get_execution_options()
+        if options.get("write", False):
+            wait_ms = options.get("wait_ms")  # None: as long as it takes
+            if not lock.acquire(timeout=-1 if wait_ms is None else wait_ms / 1000):
+                raise WriterBusy
             conn.info["holds_write_lock"] = True
             try:
-                driver.execute("BEGIN IMMEDIATE")
+                if wait_ms is not None:  # and as briefly for another process's writer
+                    driver.execute(f"PRAGMA busy_timeout = {int(wait_ms)}")
+                    try:
+                        driver.execute("BEGIN IMMEDIATE")
+                    except sqlite3.OperationalError as exc:
+                        raise WriterBusy from exc
+                    finally:
+                        driver.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
+                else:
+                    driver.execute("BEGIN IMMEDIATE")
             except BaseException:
                 release(conn)
                 raise
@@ -104,6 +126,23 @@ class Database:
 
     def write_conn(self) -> Connection:
         return self._writer.connect()
+
+    def write_conn_within(self, wait_ms: int) -> Connection | None:
+        """A SQLite writer whose transaction has begun, or ``None`` when the write lock
+        (held by a writer of this process or another) was not free within ``wait_ms``."""
+        assert not self.postgres
+        conn = self._writer.execution_options(wait_ms=wait_ms).connect()
+        try:
+            conn.begin()
+        except (WriterBusy, OperationalError) as exc:
+            conn.close()
+            if isinstance(exc, OperationalError) and not isinstance(exc.orig, WriterBusy):
+                raise
+            return None
+        except BaseException:
+            conn.close()
+            raise
+        return conn
 
     def dispose(self) -> None:
         self.engine.dispose()

@@ -39,6 +39,10 @@ from server.runtime._store import (
     number_entries,
 )
 
+INLINE_LOCK_WAIT_MS = 5
+"""How long a turn run on the event loop waits for SQLite's write lock before it hands
+its commit to the pool."""
+
 TRACE_TYPES = frozenset({"plan", "replan", "warning"})
 RESPONSE_TYPES = frozenset({"act", "cancelled", "error", "diagnostic", "end"}) | TRACE_TYPES
 
@@ -147,6 +151,7 @@ class TurnWork:
     _entries: list[Entry] = field(default_factory=list)
     _cancelled: list[int] = field(default_factory=list)
     _started = False
+    _ran = False  # the machine finished the turn; only the commit is left
     _rejected = False
     _turn_status = ""
 
@@ -254,11 +259,33 @@ class TurnWork:
                 self._store_arrival()
             if self.arrival is None and self.begin():
                 return self.result
-        if self.run_slice(stop) == "running":
+        if not self._ran and self.run_slice(stop) == "running":
             if self.arrival is not None and not stop():
                 self._store_arrival()  # a long turn: make the input durable before going on
             return None
         return self.commit("done")
+
+    def try_inline(self, budget_ms: float) -> TurnResult | None:
+        """An idle SQLite session's whole turn, waiting for nothing long: begin, one slice
+        of at most ``budget_ms``, and the commit if the write lock comes free within
+        ``INLINE_LOCK_WAIT_MS`` (writers hold it for well under a millisecond).
+
+        Meant for the event loop, where a short turn costs far less than a hop to a
+        worker thread (and its GIL hand-offs). ``None``: not finished; ``step`` goes on
+        from where this stopped, nothing repeated and nothing lost.
+        """
+        assert self.arrival is not None and not self.db.postgres
+        if not self._begin_fresh():
+            return None
+        slice_ms, self.slice_ms = self.slice_ms, budget_ms
+        try:
+            if self.run_slice(lambda: False) == "running":
+                return None
+        finally:
+            self.slice_ms = slice_ms
+        self._ran = True
+        conn = self.db.write_conn_within(INLINE_LOCK_WAIT_MS)
+        return None if conn is None else self.commit("done", conn)
 
     # -- step 2 -------------------------------------------------------------
     def run_slice(self, stop: Callable[[], bool]) -> str:
@@ -293,16 +320,17 @@ class TurnWork:
                              should_stop=should_stop)
 
     # -- step 3 -------------------------------------------------------------
-    def commit(self, outcome: str) -> TurnResult:
+    def commit(self, outcome: str, begun: Connection | None = None) -> TurnResult:
+        """Write the turn; in ``begun``'s transaction when given."""
         assert self._input is not None and self.cache is not None
         hot = self.db.hot
         outcome = "rejected" if self._rejected else outcome
         closing: Entry = {"type": "turn", "input_id": self._input.id,
                           "status": self._turn_status, "outcome": outcome}
         entries = [*self._entries, closing]
-        s = self._s if self._s is not None else self.db.write_conn()
+        s = begun or self._s or self.db.write_conn()
         try:
-            if self._s is None:
+            if begun is None and self._s is None:
                 s.begin()
             row = hot.counters(s, self.session_id)
             if row is None:

@@ -139,7 +139,11 @@ class Actor:
                 item.stored.set_result(work.target)
 
         try:
-            result = await self._one_turn(work, on_stored)
+            result = self._inline(work)
+            if result is None:
+                result = await self._one_turn(work, on_stored)
+            else:
+                on_stored()
         except BaseException as exc:
             if not item.stored.done():  # nothing was stored: the submitter gets the error
                 self.cache = work.cache
@@ -157,6 +161,18 @@ class Actor:
         self._finish(work, result)
         if result.input_id < work.target:  # older inputs were pending: run up to this one
             await self._process(work.target)
+
+    def _inline(self, work: TurnWork) -> TurnResult | None:
+        """The turn run on the event loop when it is short and nothing has to wait
+        (SQLite only); ``None`` when it goes on in the pool."""
+        budget = self.manager.inline_turn_ms
+        if budget <= 0:
+            return None
+        try:
+            return work.try_inline(budget)
+        except BaseException:
+            work.abort()
+            raise
 
     def _work(self, target: int) -> TurnWork:
         return TurnWork(self.manager.db, self.manager.programs, self.session_id, target,

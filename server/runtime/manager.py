@@ -6,14 +6,13 @@ import asyncio
 import logging
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from functools import partial
 from typing import Any, TypeVar
 
 from server._core import ProgramCache
 from server.db.engine import Database
 from server.runtime import _store
-from server.runtime._start import Started, start_session
-from server.runtime._turn import TurnResult
+from server.runtime._start import Started, StartWork
+from server.runtime._turn import INLINE_LOCK_WAIT_MS, TurnResult
 from server.runtime.actor import Actor
 from server.runtime.bus import EventBus
 from server.settings import Settings
@@ -30,6 +29,8 @@ class SessionManager:
         self.bus = EventBus()
         self.actors: dict[str, Actor] = {}
         self.recovering: set[int] = set()
+        # PostgreSQL turns wait for row locks and the network: never on the event loop.
+        self.inline_turn_ms = 0.0 if db.postgres else settings.inline_turn_ms
         self.executor = ThreadPoolExecutor(
             max_workers=max(1, settings.turn_workers), thread_name_prefix="dmpl-turn"
         )
@@ -70,13 +71,24 @@ class SessionManager:
         self, policy_id: int | None, version: int | None, seed: int | None, *,
         ack_mode: bool = False, sender: str | None = None, draft: Any = None,
     ) -> Started:
-        started = await self.call(
-            partial(start_session, ack_mode=ack_mode, sender=sender, draft=draft),
-            self.db, self.programs, policy_id, version, seed,
-        )
+        work = StartWork(self.db, self.programs, policy_id, version, seed, ack_mode, sender,
+                         draft)
+        started = self._start_inline(work)
+        if started is None:
+            started = await self.call(work.finish)
         sid = started.row["id"]
         self.actors[sid] = Actor(self, sid, started.loaded)
         return started
+
+    def _start_inline(self, work: StartWork) -> Started | None:
+        """The start on the event loop when it is short: a stored version whose program
+        is compiled, a start turn within the budget, the write lock free at once."""
+        if self.inline_turn_ms <= 0 or work.policy_id is None:
+            return None  # (a draft is hashed and maybe compiled: not on the loop)
+        if not (work.prepare(cached_only=True) and work.run(self.inline_turn_ms)):
+            return None
+        conn = self.db.write_conn_within(INLINE_LOCK_WAIT_MS)
+        return None if conn is None else work.store(conn)
 
     async def submit(self, session_id: str, text: str | None, intent: str | None) -> TurnResult:
         return await self.actor(session_id).submit(text, intent)
