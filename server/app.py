@@ -79,7 +79,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     errors.install(app)
-    for router in (health.router, policies.router, textsyntax.router, sessions.router,
+    # Sessions first: routes are matched in order, and chat turns are most requests.
+    for router in (sessions.router, health.router, policies.router, textsyntax.router,
                    transcripts.router, synthesis.router, channel.router, policy_tests.router):
         app.include_router(router)
     if settings.cors_origins:

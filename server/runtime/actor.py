@@ -105,7 +105,9 @@ class Actor:
         try:
             while not self.closed:
                 try:
-                    target = await asyncio.wait_for(self.queue.get(), timeout=idle)
+                    # (``asyncio.timeout``, not ``wait_for``: no extra task per input)
+                    async with asyncio.timeout(idle):
+                        target = await self.queue.get()
                 except TimeoutError:
                     if not self._input_waiting() and not self.waiters:
                         break  # idle: unload (no await between this check and forget)
