@@ -118,6 +118,7 @@ class Database:
         self.postgres = is_postgres(self.engine)
         self.hot = HotSql(self.postgres)
         self._writer = self.engine.execution_options(write=True)
+        self._bounded_writers: dict[int, Engine] = {}
         self.read = sessionmaker(self.engine, expire_on_commit=False)
         self.write = sessionmaker(self._writer, expire_on_commit=False)
 
@@ -131,7 +132,11 @@ class Database:
         """A SQLite writer whose transaction has begun, or ``None`` when the write lock
         (held by a writer of this process or another) was not free within ``wait_ms``."""
         assert not self.postgres
-        conn = self._writer.execution_options(wait_ms=wait_ms).connect()
+        writer = self._bounded_writers.get(wait_ms)
+        if writer is None:  # (an option engine is costly to make: one per wait)
+            writer = self._bounded_writers[wait_ms] = self._writer.execution_options(
+                wait_ms=wait_ms)
+        conn = writer.connect()
         try:
             conn.begin()
         except (WriterBusy, OperationalError) as exc:
