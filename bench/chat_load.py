@@ -226,10 +226,12 @@ def client_main(url: str, kind: str, n: int, seconds: float, policies: dict[str,
 async def barge_in(url: str, policy: int, n: int, rounds: int, think_s: float) -> list[float]:
     """Sessions in ack mode: acts stay pending, so every next input barges in."""
     lat: list[float] = []
-    limits = httpx.Limits(max_connections=n + 8)
-    async with httpx.AsyncClient(base_url=url, headers=HEADERS, timeout=60, limits=limits) as c:
+    limits = httpx.Limits(max_connections=1, max_keepalive_connections=1)
 
-        async def one(k: int) -> None:
+    async def one(k: int) -> None:
+        # One connection per user, as in the levels above (a shared pool costs the client).
+        async with httpx.AsyncClient(base_url=url, headers=HEADERS, timeout=60,
+                                     limits=limits) as c:
             rng = random.Random(k)
             sid = (await post(c, "/api/sessions", {"policy_id": policy, "ack": True,
                                                    "seed": k})).json()["id"]
@@ -244,7 +246,7 @@ async def barge_in(url: str, policy: int, n: int, rounds: int, think_s: float) -
                         e["type"] == "act" for e in events):
                     lat.append(dt)
 
-        await asyncio.gather(*(one(k) for k in range(n)))
+    await asyncio.gather(*(one(k) for k in range(n)))
     return lat
 
 
