@@ -11,9 +11,10 @@ import math
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Depends, Path, Response
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
 
+from server.api.sessions import InputBody
 from server.db import policy_tests as repo
 from server.db.models import Policy, PolicyTest
 from server.deps import Svc, require_token
@@ -27,23 +28,9 @@ PolicyId = Annotated[int, Path(ge=1, lt=2**31)]
 TestId = Annotated[int, Path(ge=1, lt=2**31)]
 
 
-class TestInput(BaseModel):
-    """One input as the studio sent it to the session (the body of ``…/input``)."""
-
-    model_config = ConfigDict(extra="forbid")
-    text: str | None = Field(default=None, max_length=10_000)
-    intent: str | None = Field(default=None, max_length=200)
-
-    @model_validator(mode="after")
-    def _one_of(self) -> TestInput:
-        if self.text is None and self.intent is None:
-            raise ValueError("an input needs 'text' or 'intent' (or both)")
-        return self
-
-
 class TestStep(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    input: TestInput
+    input: InputBody  # what the studio sent to the session's ``…/input``
     acts: list[Any] = Field(description="The act payloads the input was answered with.")
 
 
