@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from dmpl_core._validation_document import walk_program
+from dmpl_core._validation_locks import find_locks
 from dmpl_core._validation_names import MAX_DOCUMENT_CHARS, MAX_ISSUES, esc
 from dmpl_core._validation_warnings import program_warnings
 from dmpl_core.errors import Issue, ValidationError
@@ -56,7 +57,7 @@ def _validate(doc: Any) -> ValidationReport:
                                        f"of JSON, more than the {mb} MB allowed. Split it into "
                                        "smaller policies.", code="too_large")])
     walker = walk_program(doc)
-    warnings = walker.warnings + program_warnings(walker)
+    warnings = walker.warnings + program_warnings(walker) + find_locks(doc)[1]
     warnings.sort(key=_document_order)
     return ValidationReport(_capped(walker.errors, "errors"), _capped(warnings, "warnings"))
 

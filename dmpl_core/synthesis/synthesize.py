@@ -13,6 +13,7 @@ from dmpl_core.synthesis._model import Compiled, Rule, run
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
 from dmpl_core.synthesis.emit import emit_document
+from dmpl_core.synthesis.locked import base_locks, keep_locked
 from dmpl_core.synthesis.mcmc import Options, Progress, search
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
@@ -138,16 +139,22 @@ def synthesize(
     should_stop: Callable[[], bool] | None = None,
     pseudo_intents: bool = True,
     on_plan: Callable[[int], None] | None = None,
+    base: dict[str, Any] | None = None,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
     Options without ``iterations`` are sized to the transcripts; ``on_plan`` is told the
     total number of search iterations (all chains) before the search starts, for progress bars.
+    With a ``base`` policy, its locked statements are kept (``locked.py``); an invalid base
+    or a bad lock is a ``ValidationError``.
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
     started = time.perf_counter()
+    locks = base_locks(base) if base is not None else []
     warnings = _warnings(transcripts)
+    if base is not None and not locks:
+        warnings.append("the base policy has no locked statement: nothing of it is kept")
     graph = build_graph(transcripts, pseudo_intents=pseudo_intents)
     guessed: set[str] = set()
     if pseudo_intents:
@@ -166,6 +173,9 @@ def synthesize(
     events = graph.events
     rules = layered(context_rules(graph, guessed), _group_by_topic(graph, result.rules))
     doc = emit_document(graph, rules, events, _goals(graph))
+    if base is not None:
+        doc, kept_warnings = keep_locked(doc, base, locks)
+        warnings.extend(kept_warnings)
     scores = _train_scores(graph, rules)
     report = {
         "seed": seed,
@@ -180,5 +190,6 @@ def synthesize(
         "train_alignment": {g.transcript: s for g, s in zip(graph.graphs, scores, strict=True)},
         "seconds": time.perf_counter() - started,
         "warnings": warnings,
+        "locked": [x.pointer for x in locks],
     }
     return Synthesis(doc, graph, rules, report, warnings)
