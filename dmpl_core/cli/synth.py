@@ -1,4 +1,4 @@
-"""``dmpl synth PATH… -o POLICY.json [--seed N] [--report REPORT.json]``."""
+"""``dmpl synth PATH… -o POLICY.json [--seed N] [--report REPORT.json] [--base POLICY]``."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from dmpl_core.errors import DmplError, TranscriptError
+from dmpl_core.cli._load import read_document, report
+from dmpl_core.errors import DmplError, TranscriptError, ValidationError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -18,6 +19,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--report", metavar="REPORT.json", help="write the search report here")
     p.add_argument("--iterations", type=int, default=None, help="iterations per chain")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--base", metavar="POLICY", help="start from this policy (JSON or .dmpl) "
+                   "and keep its statements whose note starts with [locked]")
     p.set_defaults(func=run)
 
 
@@ -47,10 +50,21 @@ def run(args: argparse.Namespace) -> int:
         for p in exc.problems:
             print(f"error: {p.location()}: {p.reason}", file=sys.stderr)
         return 2
+    base = None
+    if args.base:
+        try:
+            base = read_document(args.base)
+        except DmplError as exc:
+            report(exc, args.base, sys.stderr)
+            return 2
     try:
         bar = None if args.quiet else _Bar()
         result = synthesize(transcripts, seed=args.seed, options=Options(iterations=args.iterations),
-                            progress=bar.show if bar else None, on_plan=bar.plan if bar else None)
+                            progress=bar.show if bar else None, on_plan=bar.plan if bar else None,
+                            base=base)
+    except ValidationError as exc:
+        report(exc, args.base, sys.stderr)
+        return 2
     except DmplError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -68,3 +68,31 @@ def test_evaluate_reads_any_policy_and_checks_its_flags(
     args = _parse(["evaluate", str(tmp_path / "none.json"), cake])
     assert args.func(args) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_synth_from_a_base_keeps_its_locks(data_dir: Path, tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    cake = data_dir / "cake"
+    train = [str(cake / f"cake-0{i}.tsv") for i in range(1, 5)]
+    greet = {"note": "[locked] greet", "if": ["!", "greeted"],
+             "@do": [{"@act": {"`intent`": "`greeting.hello`", "`text`": "`Hello!`"}},
+                     {"@set": "`greeted`", "val": True}]}
+    base = tmp_path / "base.json"
+    base.write_text(json.dumps({"dmpl": "1.0", "fluents": {"greeted": False, "unused": 1},
+                                "main": {"@fork": [greet]}}), encoding="utf-8")
+    policy = tmp_path / "p.json"
+    args = _parse(["synth", *train, "-o", str(policy), "--iterations", "100", "--quiet",
+                   "--base", str(base)])
+    assert args.func(args) == 0
+    doc = json.loads(policy.read_text())
+    first = doc["main"]["@do"][-1]["@fork"][0]
+    assert first["note"] == "[locked] kept from the base: /main/@fork/0"
+    assert first["@do"][-1] == greet
+    assert doc["fluents"]["greeted"] is False and "unused" not in doc["fluents"]
+    greet["note"] = "locked: greet"
+    base.write_text(json.dumps({"dmpl": "1.0", "fluents": {"greeted": False},
+                                "main": {"@fork": [greet]}}), encoding="utf-8")
+    assert args.func(args) == 2
+    err = capsys.readouterr().err
+    assert f"{base}#/main/@fork/0/note: This note looks like a lock" in err
+    assert '(suggestion: write the note as "[locked] greet")' in err
