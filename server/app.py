@@ -62,6 +62,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             limiter=RateLimiter(settings.inputs_per_second, settings.input_burst),
             runtime=runtime, jobs=jobs,
         )
+        await runtime.listen()
         await runtime.recover()
         await run_in_threadpool(_warm_nlu)
         _gc.settle(collect=True)

@@ -10,6 +10,7 @@ from sqlalchemy.orm import Session
 
 from server.db.engine import Database
 from server.db.models import EVENTS, INPUTS, EventRow, InputRow, SessionRow, utcnow
+from server.runtime.notify import announce_input
 
 Entry = dict[str, Any]
 Conn = Session | Connection  # the turn path runs on Core connections
@@ -76,6 +77,7 @@ def store_input(s: Connection, postgres: bool, session_id: str, text: str | None
     session could commit them in the other order and a turn could run the younger
     first. On PostgreSQL the insert therefore waits for a per-session lock held until
     commit: a session's ids are committed in id order. (SQLite has one writer.)
+    On PostgreSQL the other processes are told of the input at commit (barge-in).
     """
     if postgres:
         s.execute(text_sql("SELECT pg_advisory_xact_lock(:ns, hashtext(:sid))"),
@@ -92,6 +94,8 @@ def store_input(s: Connection, postgres: bool, session_id: str, text: str | None
         .returning(INPUTS.c.id)
     )
     assert new_id is not None
+    if postgres:
+        announce_input(s, session_id, int(new_id))
     return int(new_id)
 
 

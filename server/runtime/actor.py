@@ -55,6 +55,8 @@ class Actor:
         self.closed = False
         self._arrival = asyncio.Lock()
         self._arriving = 0  # submitters whose input is not yet stored (or handed over)
+        self._running: TurnWork | None = None  # the turn in progress
+        self._remote = False  # another process stored a newer input during this turn
         self.task = asyncio.get_running_loop().create_task(self._run())
 
     # -- arrivals -------------------------------------------------------------
@@ -91,6 +93,16 @@ class Actor:
             if counted:
                 self._arriving -= 1
         return await fut
+
+    def remote_input(self, input_id: int) -> None:
+        """Another process stored input ``input_id`` (PostgreSQL): a running turn for
+        an older input stops at the next boundary, commits ``interrupted`` and releases
+        the row lock, so that input runs next over there, as a local arrival would."""
+        work = self._running
+        # (``target`` 0: the turn's input is not stored yet, so it may be the newer one)
+        if self.busy and work is not None and 0 < work.target < input_id:
+            self._remote = True
+            self.new_input.set()
 
     def enqueue(self, input_id: int) -> None:
         """Process an input stored earlier (recovery): no one waits for its result."""
@@ -216,6 +228,7 @@ class Actor:
                         after_hop: Callable[[], None] | None = None) -> TurnResult:
         call = self.manager.call
         self.busy = True
+        self._running, self._remote = work, False
         self.new_input.clear()
         try:
             while True:
@@ -224,7 +237,7 @@ class Actor:
                     after_hop()
                 if result is not None:
                     return result
-                if self._input_waiting() or self.closed:
+                if self._input_waiting() or self._remote or self.closed:
                     return await call(work.commit, "interrupted")
                 self.new_input.clear()  # only the slice ended: carry on in the next one
         except BaseException:
@@ -234,6 +247,7 @@ class Actor:
             if after_hop is not None:
                 after_hop()
             self.busy = False
+            self._running = None
 
     def _fail_all(self, exc: Exception) -> None:
         for fut in self.waiters.values():

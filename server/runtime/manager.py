@@ -15,6 +15,7 @@ from server.runtime._start import Started, StartWork
 from server.runtime._turn import INLINE_LOCK_WAIT_MS, TurnResult
 from server.runtime.actor import Actor
 from server.runtime.bus import EventBus
+from server.runtime.notify import InputListener
 from server.settings import Settings
 
 T = TypeVar("T")
@@ -37,6 +38,28 @@ class SessionManager:
         self.io_executor = ThreadPoolExecutor(
             max_workers=max(1, settings.io_workers), thread_name_prefix="dmpl-io"
         )
+        self.listener: InputListener | None = None
+
+    async def listen(self, wait_s: float = 5.0) -> None:
+        """On PostgreSQL, hear the inputs other processes store (cross-process
+        barge-in); waits up to ``wait_s`` for the first ``LISTEN`` (it retries on its own)."""
+        if not self.db.postgres:
+            return  # SQLite: one process
+        url = self.db.engine.url.set(drivername="postgresql")
+        self.listener = InputListener(url.render_as_string(hide_password=False),
+                                      self._remote_input)
+        self.listener.start()
+        try:
+            async with asyncio.timeout(wait_s):
+                await self.listener.listening.wait()
+        except TimeoutError:
+            log.warning("input listener not connected yet; barge-in from other processes "
+                        "waits for it")
+
+    def _remote_input(self, session_id: str, input_id: int) -> None:
+        actor = self.actors.get(session_id)
+        if actor is not None:
+            actor.remote_input(input_id)
 
     async def call(self, fn: Callable[..., T], *args: Any) -> T:
         """Run a turn's blocking step on the turn pool."""
@@ -119,6 +142,8 @@ class SessionManager:
         return sum(map(len, pending.values()))
 
     async def shutdown(self, timeout: float = 10.0) -> None:
+        if self.listener is not None:
+            await self.listener.stop()
         actors = list(self.actors.values())
         for actor in actors:
             actor.close()

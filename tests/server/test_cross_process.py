@@ -1,0 +1,112 @@
+"""Barge-in across server processes on one PostgreSQL (LISTEN/NOTIFY), and the
+listener that carries it."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import Awaitable, Callable
+from pathlib import Path
+
+import httpx
+import psycopg
+import pytest
+from srv_helpers import AUTH, acts, check_log
+from srv_policies import slow
+from srv_process import ServerProcess
+
+from server.runtime.notify import CHANNEL, ORIGIN, InputListener
+
+pytestmark = [pytest.mark.anyio, pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)]
+
+
+def api(base: str) -> httpx.AsyncClient:
+    return httpx.AsyncClient(base_url=base, headers=AUTH, timeout=120)
+
+
+async def until(check: Callable[[], Awaitable[bool]], what: str, timeout: float = 60) -> None:
+    """Poll ``check`` until it holds (the timeout is only a safety net)."""
+    try:
+        async with asyncio.timeout(timeout):
+            while not await check():
+                await asyncio.sleep(0.02)
+    except TimeoutError:
+        pytest.fail(what)
+
+
+async def row_locked(db_url: str, sid: str) -> bool:
+    """Whether a turn holds the session's row lock (in some process)."""
+    async with await psycopg.AsyncConnection.connect(db_url) as conn:
+        try:
+            await conn.execute("SELECT 1 FROM sessions WHERE id = %s FOR NO KEY UPDATE NOWAIT",
+                               [sid])
+        except psycopg.errors.LockNotAvailable:
+            return True
+        return False
+
+
+async def test_an_input_at_another_process_barges_in(db_url: str, tmp_path: Path) -> None:
+    a = ServerProcess(db_url, tmp_path / "a.log").start()
+    b = ServerProcess(db_url, tmp_path / "b.log").start()
+    try:
+        async with api(a.url) as ca, api(b.url) as cb:
+            # One input runs 400 heavy statements: seconds, far longer than a barge-in takes.
+            r = await ca.post("/api/policies", json={"name": "slow",
+                                                     "document": slow(steps=400, n=20000)})
+            sid = (await ca.post("/api/sessions", json={"policy_id": r.json()["id"]})).json()["id"]
+            long = asyncio.create_task(ca.post(f"/api/sessions/{sid}/input",
+                                               json={"text": "long"}))
+            await until(lambda: row_locked(db_url, sid), "A's turn never took the row lock")
+            rb = await cb.post(f"/api/sessions/{sid}/input", json={"text": "barge"})
+            ra = await long
+            assert ra.status_code == 200 and rb.status_code == 200, (ra.text, rb.text)
+            first, second = ra.json(), rb.json()
+
+            # A's turn stopped early (its "done" act never came), B's input ran next.
+            assert first["outcome"] == "interrupted", first
+            assert acts(first["events"]) == ["working"]
+            assert second["outcome"] == "done" and second["input_id"] > first["input_id"]
+            working = [e["seq"] for e in first["events"] if e["type"] == "act"]
+            cancelled = [e for e in second["events"] if e["type"] == "cancelled"]
+            assert [e["seqs"] for e in cancelled] == [working]
+
+            log = (await cb.get(f"/api/sessions/{sid}/events",
+                                params={"limit": 10000})).json()["events"]
+            assert check_log(log) == {first["input_id"]: "interrupted",
+                                      second["input_id"]: "done"}
+            assert [e["text"] for e in log if e["type"] == "input"] == ["long", "barge"]
+            delivery = {e["seq"]: e["delivery"] for e in log if e["type"] == "act"}
+            assert delivery[working[0]] == "cancelled"
+    finally:
+        a.stop()
+        b.stop()
+    for proc in (a, b):
+        assert "Traceback" not in proc.log.read_text()
+
+
+async def test_listener_reconnects_and_ignores_its_own_process(db_url: str) -> None:
+    heard: list[tuple[str, int]] = []
+    listener = InputListener(db_url, lambda sid, iid: heard.append((sid, iid)),
+                             backoff_s=0.05)
+    listener.start()
+    try:
+        await asyncio.wait_for(listener.listening.wait(), 30)
+        first = listener.backend_pid
+        async with await psycopg.AsyncConnection.connect(db_url, autocommit=True) as conn:
+            await conn.execute("SELECT pg_terminate_backend(%s)", [first])
+
+            async def relistening() -> bool:
+                return listener.connections == 2 and listener.listening.is_set()
+
+            await until(relistening, "the listener did not reconnect")
+            assert listener.backend_pid != first
+            for payload in (f"s1 7 {ORIGIN}", "not a payload", "s1 8 elsewhere"):
+                await conn.execute("SELECT pg_notify(%s, %s)", [CHANNEL, payload])
+
+            async def heard_one() -> bool:
+                return bool(heard)
+
+            await until(heard_one, "no notification arrived after the reconnect")
+        # In order on one connection: its own and the malformed one came first, unheard.
+        assert heard == [("s1", 8)]
+    finally:
+        await listener.stop()
