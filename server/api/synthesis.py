@@ -11,7 +11,10 @@ from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field
 
-from server.db.models import TranscriptSet
+from dmpl_core.errors import ValidationError
+from dmpl_core.synthesis.locked import base_locks
+from server.db import policies as repo
+from server.db.models import Policy, TranscriptSet
 from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
 from server.jobs import _store
@@ -37,12 +40,46 @@ class SynthesisOptions(BaseModel):
     progress_every: int | None = Field(default=None, ge=1)
 
 
+class BasePolicy(BaseModel):
+    """The policy synthesis starts from: its ``[locked]`` statements are kept."""
+
+    model_config = ConfigDict(extra="forbid")
+    policy_id: int
+    version: int | None = Field(default=None, ge=1)
+
+
 class SynthesisBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
     transcript_set_id: int
     test_set_id: int | None = None
     seed: int = Field(default=0, ge=0, lt=2**31)
     options: SynthesisOptions = Field(default_factory=SynthesisOptions)
+    base: BasePolicy | None = None
+
+
+def _check_base(svc: Services, base: BasePolicy) -> dict[str, int]:
+    """The base's policy id and version (the latest when not given), checked here so that
+    the job cannot fail on it: 404 for a missing one, 422 for a bad lock."""
+    with svc.db.read() as s:
+        policy = s.get(Policy, base.policy_id)
+        if policy is None:
+            raise ApiError(404, f"no policy with id {base.policy_id}", code="not_found",
+                           pointer="/base/policy_id")
+        number = base.version if base.version is not None else policy.latest_version
+        version = repo.get_version(s, policy.id, number)
+        if version is None:
+            raise ApiError(404, f"policy {policy.id} has no version {number}", code="not_found",
+                           pointer="/base/version")
+        document = version.document
+    try:
+        base_locks(document)
+    except ValidationError as exc:
+        raise ApiError(422, f"the base policy cannot be kept: {exc.issues[0].message}",
+                       errors=[{"pointer": f"/base/document{i.pointer}", "message": i.message,
+                                "code": i.code,
+                                **({"suggestion": i.suggestion} if i.suggestion else {})}
+                               for i in exc.issues]) from None
+    return {"policy_id": policy.id, "version": number}
 
 
 def _check_sets(svc: Services, body: SynthesisBody) -> None:
@@ -78,8 +115,10 @@ async def _job(svc: Services, job_id: int) -> dict[str, Any]:
 async def start(body: SynthesisBody, svc: Svc) -> dict[str, Any]:
     """Queue a job; it runs in a worker process. Follow it at ``/api/synthesis/{id}``."""
     await svc.runtime.io(_check_sets, svc, body)
-    params = {"seed": body.seed, "test_set_id": body.test_set_id,
-              "options": body.options.model_dump(exclude_none=True)}
+    params: dict[str, Any] = {"seed": body.seed, "test_set_id": body.test_set_id,
+                              "options": body.options.model_dump(exclude_none=True)}
+    if body.base is not None:
+        params["base"] = await svc.runtime.io(_check_base, svc, body.base)
     job: dict[str, Any] = await svc.runtime.io(
         _store.create, svc.db, body.transcript_set_id, params, svc.jobs.owner)
     svc.jobs.submit(job["id"])

@@ -142,10 +142,11 @@ class _Job:
             name = train_row.name
             train = transcripts_of(train_row)
             test = transcripts_of(test_row) if test_row is not None else None
+            base = self._base(s, params.get("base"))
         seed = int(params.get("seed", 0))
         opts = options_for(train, params.get("options", {}))
         found = synthesize(train, seed=seed, options=opts, progress=self.progress,
-                           should_stop=self.should_stop, on_plan=self.plan)
+                           should_stop=self.should_stop, on_plan=self.plan, base=base)
         if self.stop_reason is not None:
             raise Stopped(self.stop_reason)
         self.fraction = 0.95
@@ -161,6 +162,17 @@ class _Job:
             raise DmplError(f"the synthesized policy is invalid at {first['pointer']}: "
                             f"{first['message']}")
         return self._finish(name, found.document, rows, report)
+
+    def _base(self, s: Any, ref: dict[str, int] | None) -> dict[str, Any] | None:
+        """The base policy's document (checked when the job was created), or None."""
+        if ref is None:
+            return None
+        version = repo.get_version(s, ref["policy_id"], ref["version"])
+        if version is None:
+            raise DmplError(f"the base policy {ref['policy_id']} version {ref['version']} "
+                            "was deleted")
+        document: dict[str, Any] = version.document
+        return document
 
     def _finish(self, name: str, document: Any, rows: list[dict[str, Any]],
                 report: dict[str, Any]) -> str:

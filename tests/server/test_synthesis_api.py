@@ -134,3 +134,58 @@ async def test_bad_synthesis_requests(client: httpx.AsyncClient) -> None:
     assert (await client.delete("/api/synthesis/77")).status_code == 404
     assert (await client.get("/api/synthesis/77/stream")).status_code == 404
     assert (await client.get("/api/synthesis")).json() == []
+
+
+GREET = {"note": "[locked] greet", "if": ["!", "greeted"],
+         "@do": [{"@act": {"`intent`": "`greeting.hello`", "`text`": "`Hello!`"}},
+                 {"@set": "`greeted`", "val": True}]}
+
+
+def _base(greet: dict[str, Any]) -> dict[str, Any]:
+    return {"dmpl": "1.0", "fluents": {"greeted": False}, "main": {"@fork": [greet]}}
+
+
+async def test_job_from_a_base_keeps_its_locks(client: httpx.AsyncClient) -> None:
+    train_id = await upload(client, "cake", TRAIN)
+    r = await client.post("/api/policies", json={"name": "human", "document": _base(GREET)})
+    assert r.status_code == 201, r.text
+    pid = r.json()["id"]
+    # version 2 has no lock: the job must use the version it was given
+    r = await client.put(f"/api/policies/{pid}", json={"document": _base({**GREET, "note": "greet"})})
+    assert r.status_code in (200, 201), r.text
+    options = {"iterations": 100, "chains": 1}
+    r = await client.post("/api/synthesis", json={"transcript_set_id": train_id, "seed": 1,
+                                                  "options": options,
+                                                  "base": {"policy_id": pid, "version": 1}})
+    assert r.status_code == 202, r.text
+    job = await wait_job(client, r.json()["id"], lambda j: j["status"] in FINAL)
+    assert job["status"] == "done", job
+    doc = (await client.get(f"/api/policies/{job['result']['policy_id']}")).json()["document"]
+    train = load_transcripts(TRAIN)
+    found = synthesize(train, seed=1, options=options_for(train, options), base=_base(GREET))
+    assert doc == found.document
+    first = doc["main"]["@do"][-1]["@fork"][0]
+    assert first["note"] == "[locked] kept from the base: /main/@fork/0"
+    assert first["@do"][-1] == GREET  # the created policy keeps the lock
+    assert job["result"]["report"]["locked"] == ["/main/@fork/0"]
+
+
+async def test_bad_base_requests(client: httpx.AsyncClient) -> None:
+    train_id = await upload(client, "cake", TRAIN[:2])
+    bad = _base({**GREET, "note": "[Locked] greet"})
+    pid = (await client.post("/api/policies", json={"name": "h", "document": bad})).json()["id"]
+    for base, status, pointer in (
+            ({"policy_id": 999}, 404, "/base/policy_id"),
+            ({"policy_id": pid, "version": 7}, 404, "/base/version"),
+            ({"policy_id": pid, "version": 0}, 422, "/base/version"),
+            ({"policy": pid}, 422, "/base/policy_id"),
+            ("human", 422, "/base"),
+            ({"policy_id": pid}, 422, "/base/document/main/@fork/0/note")):
+        r = await client.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                      "base": base})
+        assert r.status_code == status, (base, r.text)
+        assert r.json()["errors"][0]["pointer"] == pointer, (base, r.json())
+    r = await client.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                  "base": {"policy_id": pid}})
+    assert r.json()["errors"][0]["suggestion"] == 'write the note as "[locked] greet"'
+    assert (await client.get("/api/synthesis")).json() == []
