@@ -57,7 +57,9 @@ def _validate(doc: Any) -> ValidationReport:
                                        f"of JSON, more than the {mb} MB allowed. Split it into "
                                        "smaller policies.", code="too_large")])
     walker = walk_program(doc)
-    warnings = walker.warnings + program_warnings(walker) + find_locks(doc)[1]
+    warnings = walker.warnings + program_warnings(walker)
+    if not walker.errors:  # a valid document is bounded in depth: the lock walk can recurse
+        warnings += find_locks(doc)[1]
     warnings.sort(key=_document_order)
     return ValidationReport(_capped(walker.errors, "errors"), _capped(warnings, "warnings"))
 
