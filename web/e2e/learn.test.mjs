@@ -76,6 +76,47 @@ describe("learning from transcripts", () => {
     await page.keyboard.press("Escape");
   });
 
+  test("a step locked in the editor is kept when a policy is learned from that one", async () => {
+    const base = await server.api("POST", "/api/policies", { name: "Bakery base", document: {
+      dmpl: "1.0", name: "Bakery base",
+      main: { "@do": [
+        { "@act": "`greeting.hello`" },
+        { await: ["input"], "@fork": [
+          { note: "say goodbye our way", if: ["input", "`statement.goodbye`"], "@act": "`goodbye.bakery`" },
+        ] },
+      ] },
+    } });
+    await page.goto(`${server.url}/#/policies/${base.id}`);
+    const step = page.getByRole("treeitem", { name: /Note: say goodbye our way/ });
+    await step.click();
+    await page.getByLabel("Keep this step when a policy is learned from this one (locked)").check();
+    await step.locator(".lock").waitFor();  // the outline marks it
+    assert.equal(await step.locator(".note").innerText(), "say goodbye our way");  // the mark is not text
+    await page.getByRole("button", { name: "Save…" }).click();
+    await page.getByRole("button", { name: "Save version" }).click();
+    await page.getByText("Saved as version 2.").waitFor();
+    await shot(page, "13c-learn-locked-step");
+
+    await page.getByRole("link", { name: "Learn from transcripts" }).click();
+    await page.getByLabel("Choose training transcript files").setInputFiles(train);
+    await page.getByLabel("Name of the new policy").fill("Learned with the bakery's goodbye");
+    await page.getByRole("button", { name: `Upload ${train.length} + 0 transcripts` }).click();
+    await page.getByRole("button", { name: "Uploaded" }).waitFor();
+    await page.getByLabel("Start from").selectOption({ label: "Bakery base: keep its locked steps" });
+    await page.getByRole("button", { name: "Start synthesis" }).click();
+    const open = page.getByRole("button", { name: "Open the new policy" });
+    await open.waitFor({ timeout: 90000 });
+    await open.click();
+    await page.getByRole("tree", { name: "Policy outline" }).waitFor();
+    await page.getByRole("treeitem", { name: /Locked\. Note: say goodbye our way/ }).waitFor();
+    const learnedId = page.url().match(/#\/policies\/(\d+)$/)[1];
+    assert.notEqual(Number(learnedId), base.id);
+    const learned = await server.api("GET", `/api/policies/${learnedId}`);
+    const text = JSON.stringify(learned.document);
+    assert.ok(text.includes("goodbye.bakery") && text.includes("[locked] say goodbye our way"), text.slice(0, 400));
+    await shot(page, "13d-learn-kept-locked-step");
+  });
+
   test("no script errors on the page", () => {
     assert.deepEqual(studio.errors, []);
   });

@@ -202,7 +202,7 @@ export class ApiClient {
     return this.request("DELETE", `/api/sessions/${sessionId}`);
   }
 
-  startSynthesis(body: { transcript_set_id: number | string; test_set_id?: number | string; seed?: number; options?: JsonObject }): Promise<SynthesisJob> {
+  startSynthesis(body: { transcript_set_id: number | string; test_set_id?: number | string; seed?: number; options?: JsonObject; base?: { policy_id: number; version?: number } }): Promise<SynthesisJob> {
     return this.request("POST", "/api/synthesis", body as unknown as Json);
   }
   listSynthesis(): Promise<SynthesisJob[]> {

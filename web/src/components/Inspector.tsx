@@ -1,4 +1,5 @@
 import { useId, useState } from "react";
+import { isLocked, noteText, withLock } from "../dmpl/locks";
 import type { Json, JsonObject } from "../api/types";
 import { getAt } from "../dmpl/pointer";
 import { EFFECT_LABELS, EFFECTS, effectOf, isObject, newStatement, type Effect } from "../dmpl/statements";
@@ -201,8 +202,14 @@ export function Inspector(p: Props) {
       </div>
 
       <div className="section-title">For people</div>
-      <TextField label="Note" multiline value={typeof stmt.note === "string" ? stmt.note : ""} placeholder="A comment for writers; the bot ignores it."
-        onChange={(v) => set("note", v === "" ? undefined : v)} />
+      <TextField label="Note" multiline value={noteText(stmt.note)} placeholder="A comment for writers; the bot ignores it."
+        onChange={(v) => set("note", withLock(v, isLocked(stmt.note)))} />
+      <div className="field">
+        <label className="check">
+          <input type="checkbox" checked={isLocked(stmt.note)} onChange={(e) => set("note", withLock(noteText(stmt.note), e.target.checked))} />
+          Keep this step when a policy is learned from this one (locked)
+        </label>
+      </div>
       <TextField label="Name of this step (id, optional)" value={typeof stmt.id === "string" ? stmt.id : ""} onChange={(v) => set("id", v === "" ? undefined : v)} />
     </section>
   );

@@ -1,7 +1,7 @@
 import { useEffect, useId, useRef, useState } from "react";
 import { ApiError } from "../api/client";
 import { useApi } from "../api/context";
-import type { Json, SynthesisJob } from "../api/types";
+import type { Json, PolicySummary, SynthesisJob } from "../api/types";
 import { go } from "../state/route";
 import { followJob, isFinished } from "../state/synthesis";
 import { CostPlot, ScoreChart } from "./charts";
@@ -27,11 +27,14 @@ export default function Learn() {
   const [uploading, setUploading] = useState(false);
   const [seed, setSeed] = useState(0);
   const [name, setName] = useState("Learned policy");
+  const [policies, setPolicies] = useState<PolicySummary[]>([]);
+  const [baseId, setBaseId] = useState<number | null>(null);
   const [job, setJob] = useState<SynthesisJob | null>(null);
   const [error, setError] = useState<string | null>(null);
   const follow = useRef<AbortController | null>(null);
   const seedId = useId();
   const nameId = useId();
+  const baseSelectId = useId();
   const synthBox = useRef<HTMLElement>(null);
   const resultBox = useRef<HTMLDivElement>(null);
   const jobId = job?.id;
@@ -46,6 +49,11 @@ export default function Learn() {
   }, [done]);
 
   useEffect(() => () => follow.current?.abort(), []);
+  useEffect(() => {
+    let live = true;
+    api.listPolicies().then((list) => live && setPolicies(list), () => undefined);  // (the choice is optional)
+    return () => { live = false; };
+  }, [api]);
 
   const trainT = train.flatMap((f) => f.transcripts);
   const testT = test.flatMap((f) => f.transcripts);
@@ -92,8 +100,9 @@ export default function Learn() {
     const controller = new AbortController();
     follow.current = controller;
     try {
-      const body: { transcript_set_id: number | string; test_set_id?: number | string; seed: number } = { transcript_set_id: uploaded.train, seed };
+      const body: { transcript_set_id: number | string; test_set_id?: number | string; seed: number; base?: { policy_id: number } } = { transcript_set_id: uploaded.train, seed };
       if (uploaded.test !== null) body.test_set_id = uploaded.test;
+      if (baseId !== null) body.base = { policy_id: baseId };
       const started = await api.startSynthesis(body);
       setJob(started);
       await followJob(api, started.id, setJob, controller.signal);
@@ -127,6 +136,13 @@ export default function Learn() {
         <div className="row" style={{ marginBottom: "0.6rem" }}>
           <label htmlFor={nameId} className="small muted" style={{ margin: 0, whiteSpace: "nowrap" }}>Name of the new policy</label>
           <input id={nameId} value={name} onChange={(e) => { setName(e.target.value); setUploaded(null); }} style={{ maxWidth: 320 }} disabled={active} />
+        </div>
+        <div className="row" style={{ marginBottom: "0.6rem" }}>
+          <label htmlFor={baseSelectId} className="small muted" style={{ margin: 0, whiteSpace: "nowrap" }}>Start from</label>
+          <select id={baseSelectId} value={baseId ?? ""} onChange={(e) => setBaseId(e.target.value === "" ? null : Number(e.target.value))} disabled={active}>
+            <option value="">nothing: learn everything from the transcripts</option>
+            {policies.map((p) => <option key={p.id} value={p.id}>{p.name}: keep its locked steps</option>)}
+          </select>
         </div>
         <div className="row">
           <button onClick={() => void upload()} disabled={trainT.length === 0 || problems || uploaded !== null || uploading}>{uploadLabel}</button>

@@ -1,4 +1,5 @@
 import { memo, useEffect, useMemo, useRef, useState, type DragEvent, type KeyboardEvent } from "react";
+import { isLocked, noteText } from "../dmpl/locks";
 import type { Json } from "../api/types";
 import { getAt } from "../dmpl/pointer";
 import { isObject, type OutlineRow } from "../dmpl/statements";
@@ -87,7 +88,7 @@ const Row = memo(function Row(p: RowProps) {
       aria-level={row.depth + 1}
       aria-selected={p.selected}
       aria-expanded={row.hasChildren ? !p.collapsed : undefined}
-      aria-label={wordsToString(words) + (note ? `. Note: ${note}` : "") + (errors ? `. ${errors} error${errors > 1 ? "s" : ""}` : "")}
+      aria-label={wordsToString(words) + (isLocked(note) ? ". Locked" : "") + (noteText(note) ? `. Note: ${noteText(note)}` : "") + (errors ? `. ${errors} error${errors > 1 ? "s" : ""}` : "")}
       data-pointer={row.pointer}
       className={classes}
       style={{ top: p.top, height: ROW_HEIGHT, paddingLeft: 8 + row.depth * 22 }}
@@ -114,7 +115,8 @@ const Row = memo(function Row(p: RowProps) {
       )}
       <span className={`kind ${cls}`} title={row.inFork ? "one option of the choice above" : undefined}>{label}</span>
       <span className="sentence"><Words words={words} /></span>
-      {note && <span className="note" title={note}>{note}</span>}
+      {isLocked(note) && <span className="lock" title="Locked: kept when a policy is learned from this one">locked</span>}
+      {noteText(note) && <span className="note" title={noteText(note)}>{noteText(note)}</span>}
       {errors > 0 && <span className="badge error" title={p.issues!.filter((i) => i.severity === "error").map((i) => i.message).join("\n")}>{errors} error{errors > 1 ? "s" : ""}</span>}
       {warnings > 0 && <span className="badge warning" title={p.issues!.filter((i) => i.severity === "warning").map((i) => i.message).join("\n")}>{warnings} warning{warnings > 1 ? "s" : ""}</span>}
     </div>
