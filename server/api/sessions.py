@@ -165,7 +165,8 @@ async def stream(
     after: Annotated[int | None, Query(ge=0)] = None,
     last_event_id: Annotated[str | None, Header()] = None,
 ) -> StreamingResponse:
-    """Server-sent events: the log after ``after`` (or Last-Event-ID), then live entries."""
+    """Server-sent events: the log after ``after`` (or Last-Event-ID), then live entries,
+    each exactly once and in log order (whichever process wrote them)."""
     start = after if after is not None else (
         int(last_event_id) if last_event_id and last_event_id.isdigit() else None
     )
@@ -179,6 +180,7 @@ async def stream(
         raise
     backlog = page["events"] if start is not None else []
     last = page["last_event"]
+    svc.runtime.bus.seen(session_id, last)
 
     async def gen() -> AsyncIterator[str]:
         nonlocal last
@@ -197,7 +199,22 @@ async def stream(
                 if entry is None:
                     yield "event: closed\ndata: {}\n\n"
                     return
-                if entry["id"] > last:
+                if entry["id"] > last + 1:
+                    # A hole (log ids are dense): this stream joined while the bus was
+                    # catching up, or its queue overflowed. The log has it all.
+                    while True:
+                        try:
+                            page = await svc.runtime.io(reads.events_after, svc.db,
+                                                        session_id, last, 10_000)
+                        except SessionGone:
+                            yield "event: closed\ndata: {}\n\n"
+                            return
+                        for entry in page["events"]:
+                            yield _sse(entry)
+                            last = entry["id"]
+                        if len(page["events"]) < 10_000:
+                            break
+                elif entry["id"] == last + 1:
                     last = entry["id"]
                     yield _sse(entry)
         finally:

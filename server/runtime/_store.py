@@ -10,7 +10,7 @@ from sqlalchemy.orm import Session
 
 from server.db.engine import Database
 from server.db.models import EVENTS, INPUTS, EventRow, InputRow, SessionRow, utcnow
-from server.runtime.notify import announce_input
+from server.runtime.notify import announce_input, announce_log
 
 Entry = dict[str, Any]
 Conn = Session | Connection  # the turn path runs on Core connections
@@ -154,6 +154,8 @@ def acknowledge(db: Database, session_id: str, seq: int) -> tuple[Entry | None, 
         row.settled_seq = max(row.settled_seq, seq)
         entry: Entry = {"type": "ack", "seq": seq}
         append_entries(s, row, [entry], None)
+        if db.postgres:
+            announce_log(s, session_id, row.last_event)
         return entry, seq
 
 
@@ -162,4 +164,27 @@ def delete_session(db: Database, session_id: str) -> bool:
         s.execute(delete(EventRow).where(EventRow.session_id == session_id))
         s.execute(delete(InputRow).where(InputRow.session_id == session_id))
         gone = s.execute(delete(SessionRow).where(SessionRow.id == session_id))
+        if db.postgres:
+            announce_log(s, session_id, 0)  # other processes end their streams
         return bool(getattr(gone, "rowcount", 0))
+
+
+def entries_after(db: Database, session_id: str, after: int,
+                  page: int = 10_000) -> list[Entry] | None:
+    """The log entries after ``after``, in id order, as they were published (no
+    delivery state); ``None`` when the session is gone."""
+    out: list[Entry] = []
+    with db.read() as s:
+        if s.get(SessionRow, session_id) is None:
+            return None
+        while True:
+            rows = list(s.scalars(
+                select(EventRow)
+                .where(EventRow.session_id == session_id, EventRow.id > after)
+                .order_by(EventRow.id)
+                .limit(page)
+            ))
+            out.extend(entry_json(e) for e in rows)
+            if len(rows) < page:
+                return out
+            after = rows[-1].id

@@ -38,6 +38,7 @@ from server.runtime._store import (
     insert_input,
     number_entries,
 )
+from server.runtime.notify import announce_log
 
 INLINE_LOCK_WAIT_MS = 5
 """How long a turn run on the event loop waits for SQLite's write lock before it hands
@@ -363,6 +364,8 @@ class TurnWork:
                                turns=turns, state=state)
             if self.arrival is None:
                 hot.mark_done(s, input_id, outcome, entries[0]["id"], entries[-1]["id"])
+            if self.db.postgres:  # streams in other processes read the turn at commit
+                announce_log(s, self.session_id, rows[-1]["id"])
             s.commit()
             self.cache.turns = turns
         except BaseException:

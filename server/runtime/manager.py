@@ -14,7 +14,7 @@ from server.runtime import _store
 from server.runtime._start import Started, StartWork
 from server.runtime._turn import INLINE_LOCK_WAIT_MS, TurnResult
 from server.runtime.actor import Actor
-from server.runtime.bus import EventBus
+from server.runtime.bus import Entry, EventBus
 from server.runtime.notify import InputListener
 from server.settings import Settings
 
@@ -27,7 +27,7 @@ class SessionManager:
         self.settings = settings
         self.db = db
         self.programs = programs
-        self.bus = EventBus()
+        self.bus = EventBus(self._read_log)
         self.actors: dict[str, Actor] = {}
         self.recovering: set[int] = set()
         # PostgreSQL turns wait for row locks and the network: never on the event loop.
@@ -42,12 +42,13 @@ class SessionManager:
 
     async def listen(self, wait_s: float = 5.0) -> None:
         """On PostgreSQL, hear the inputs other processes store (cross-process
-        barge-in); waits up to ``wait_s`` for the first ``LISTEN`` (it retries on its own)."""
+        barge-in) and their log appends (live streams); waits up to ``wait_s`` for the first ``LISTEN`` (it retries on its own)."""
         if not self.db.postgres:
             return  # SQLite: one process
         url = self.db.engine.url.set(drivername="postgresql")
         self.listener = InputListener(url.render_as_string(hide_password=False),
-                                      self._remote_input)
+                                      self._remote_input, on_log=self._remote_log,
+                                      on_listen=self.bus.catch_up_all)
         self.listener.start()
         try:
             async with asyncio.timeout(wait_s):
@@ -60,6 +61,15 @@ class SessionManager:
         actor = self.actors.get(session_id)
         if actor is not None:
             actor.remote_input(input_id)
+
+    def _remote_log(self, session_id: str, last_event: int) -> None:
+        if last_event == 0:  # deleted over there: the read finds it gone, streams end
+            self.bus.catch_up(session_id)
+        else:
+            self.bus.announced(session_id, last_event)
+
+    async def _read_log(self, session_id: str, after: int) -> list[Entry] | None:
+        return await self.io(_store.entries_after, self.db, session_id, after)
 
     async def call(self, fn: Callable[..., T], *args: Any) -> T:
         """Run a turn's blocking step on the turn pool."""

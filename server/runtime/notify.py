@@ -1,12 +1,16 @@
-"""Cross-process barge-in on PostgreSQL: inputs are announced with NOTIFY, one
-listener per process hears the other processes' inputs.
+"""Cross-process barge-in and live streams on PostgreSQL: inputs and log appends are
+announced with NOTIFY, one listener per process hears the other processes'.
 
 A process that stores an input sends ``NOTIFY dmpl_input`` in the same transaction
 (PostgreSQL delivers it at commit, so a notified input is visible to every process).
 The payload is ``"<session id> <input id> <origin>"``; ``origin`` names the sending
-process, whose own actor already knows of the input. Notifications are a hint, never
-the record: one missed (the listener was reconnecting) only costs that barge-in, since
-ordering and recovery rest on the rows and their locks.
+process, whose own actor already knows of the input. A transaction that appends to a
+session's log sends ``NOTIFY dmpl_log`` with ``"<session id> <last log id> <origin>"``
+(``0``: the session was deleted), so streams elsewhere read what they have not seen.
+Notifications are a hint, never the record: one missed (the listener was reconnecting)
+only costs that barge-in, or delays a stream until the next one (and the listener
+catches every stream up when it reconnects), since ordering, recovery and the log rest
+on the rows and their locks.
 """
 
 from __future__ import annotations
@@ -19,8 +23,10 @@ from collections.abc import Callable
 import psycopg
 from sqlalchemy import Connection
 from sqlalchemy import text as text_sql
+from sqlalchemy.orm import Session
 
 CHANNEL = "dmpl_input"
+LOG_CHANNEL = "dmpl_log"
 ORIGIN = secrets.token_hex(8)
 """This process, as named in the payloads it sends."""
 
@@ -32,16 +38,26 @@ log = logging.getLogger("server.runtime")
 
 OnInput = Callable[[str, int], None]
 """Called on the event loop with (session id, input id) of another process's input."""
+OnLog = Callable[[str, int], None]
+"""Called on the event loop with (session id, last log id) of another process's append."""
+
+_NOTIFY = text_sql("SELECT pg_notify(:channel, :payload)")
 
 
 def announce_input(s: Connection, session_id: str, input_id: int) -> None:
     """Notify the other processes, at ``s``'s commit, that an input was stored."""
-    s.execute(text_sql("SELECT pg_notify(:channel, :payload)"),
-              {"channel": CHANNEL, "payload": f"{session_id} {input_id} {ORIGIN}"})
+    s.execute(_NOTIFY, {"channel": CHANNEL, "payload": f"{session_id} {input_id} {ORIGIN}"})
+
+
+def announce_log(s: Connection | Session, session_id: str, last_event: int) -> None:
+    """Notify the other processes, at ``s``'s commit, that the session's log now ends
+    at ``last_event`` (``0``: the session was deleted)."""
+    s.execute(_NOTIFY, {"channel": LOG_CHANNEL,
+                        "payload": f"{session_id} {last_event} {ORIGIN}"})
 
 
 def parse(payload: str) -> tuple[str, int] | None:
-    """``(session id, input id)`` of another process's input; ``None`` for our own or
+    """``(session id, number)`` of another process's notice; ``None`` for our own or
     for a payload that is not ours to read."""
     parts = payload.split(" ")
     if len(parts) != 3 or parts[2] == ORIGIN or not parts[1].isdigit():
@@ -50,13 +66,18 @@ def parse(payload: str) -> tuple[str, int] | None:
 
 
 class InputListener:
-    """A task holding one ``LISTEN`` connection, reconnecting (with back-off) when it
-    is lost; it never raises into the server."""
+    """A task holding one connection that ``LISTEN``s on both channels (``dmpl_log``
+    only when ``on_log`` is given), reconnecting (with back-off) when it is lost; it
+    never raises into the server. ``on_listen`` runs each time listening (re)starts:
+    what was announced while it was not listening is lost."""
 
-    def __init__(self, conninfo: str, on_input: OnInput, *, backoff_s: float = 0.5,
+    def __init__(self, conninfo: str, on_input: OnInput, *, on_log: OnLog | None = None,
+                 on_listen: Callable[[], None] | None = None, backoff_s: float = 0.5,
                  max_backoff_s: float = 10.0, keepalive_s: float = KEEPALIVE_S) -> None:
         self.conninfo = conninfo
         self.on_input = on_input
+        self.on_log = on_log
+        self.on_listen = on_listen
         self.backoff_s = backoff_s
         self.max_backoff_s = max_backoff_s
         self.keepalive_s = keepalive_s
@@ -93,24 +114,34 @@ class InputListener:
         conn = await psycopg.AsyncConnection.connect(self.conninfo, autocommit=True)
         try:
             await conn.execute(f"LISTEN {CHANNEL}")
+            if self.on_log is not None:
+                await conn.execute(f"LISTEN {LOG_CHANNEL}")
             self.connections += 1
             self.backend_pid = conn.info.backend_pid
             self.listening.set()
             if self.connections > 1:
                 log.warning("input listener: reconnected")
+            if self.on_listen is not None:
+                self._call(self.on_listen)
             while True:
                 async for note in conn.notifies(timeout=self.keepalive_s):
-                    self._deliver(note.payload)
+                    self._deliver(note.channel, note.payload)
                 await conn.execute("SELECT 1")  # quiet for a while: is it still there?
         finally:
             self.listening.clear()
             await conn.close()
 
-    def _deliver(self, payload: str) -> None:
+    def _deliver(self, channel: str, payload: str) -> None:
         parsed = parse(payload)
         if parsed is None:
             return
+        handler = self.on_log if channel == LOG_CHANNEL else self.on_input
+        if handler is not None:
+            self._call(handler, *parsed)
+
+    @staticmethod
+    def _call(fn: Callable[..., None], *args: object) -> None:
         try:
-            self.on_input(*parsed)
-        except Exception:  # a bug in the callback must not stop the listening
-            log.exception("input listener: handling %r failed", payload)
+            fn(*args)
+        except Exception:  # a bug in a callback must not stop the listening
+            log.exception("listener: calling %r with %r failed", fn, args)

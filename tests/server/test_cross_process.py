@@ -1,20 +1,22 @@
-"""Barge-in across server processes on one PostgreSQL (LISTEN/NOTIFY), and the
-listener that carries it."""
+"""Barge-in and live streams across server processes on one PostgreSQL
+(LISTEN/NOTIFY), and the listener that carries them."""
 
 from __future__ import annotations
 
 import asyncio
+import json
 from collections.abc import Awaitable, Callable
 from pathlib import Path
+from typing import Any
 
 import httpx
 import psycopg
 import pytest
-from srv_helpers import AUTH, acts, check_log
-from srv_policies import slow
+from srv_helpers import AUTH, acts, check_log, make_policy, make_session
+from srv_policies import ECHO, slow
 from srv_process import ServerProcess
 
-from server.runtime.notify import CHANNEL, ORIGIN, InputListener
+from server.runtime.notify import CHANNEL, LOG_CHANNEL, ORIGIN, InputListener
 
 pytestmark = [pytest.mark.anyio, pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)]
 
@@ -85,7 +87,11 @@ async def test_an_input_at_another_process_barges_in(db_url: str, tmp_path: Path
 
 async def test_listener_reconnects_and_ignores_its_own_process(db_url: str) -> None:
     heard: list[tuple[str, int]] = []
+    logs: list[tuple[str, int]] = []
+    listens: list[int] = []
     listener = InputListener(db_url, lambda sid, iid: heard.append((sid, iid)),
+                             on_log=lambda sid, last: logs.append((sid, last)),
+                             on_listen=lambda: listens.append(listener.connections),
                              backoff_s=0.05)
     listener.start()
     try:
@@ -101,12 +107,91 @@ async def test_listener_reconnects_and_ignores_its_own_process(db_url: str) -> N
             assert listener.backend_pid != first
             for payload in (f"s1 7 {ORIGIN}", "not a payload", "s1 8 elsewhere"):
                 await conn.execute("SELECT pg_notify(%s, %s)", [CHANNEL, payload])
+            for payload in (f"s1 30 {ORIGIN}", "s1 31 elsewhere"):
+                await conn.execute("SELECT pg_notify(%s, %s)", [LOG_CHANNEL, payload])
 
-            async def heard_one() -> bool:
-                return bool(heard)
+            async def heard_both() -> bool:
+                return bool(heard) and bool(logs)
 
-            await until(heard_one, "no notification arrived after the reconnect")
+            await until(heard_both, "no notification arrived after the reconnect")
         # In order on one connection: its own and the malformed one came first, unheard.
         assert heard == [("s1", 8)]
+        assert logs == [("s1", 31)]
+        # Each (re)start of listening says so (the runtime then catches its streams up).
+        assert listens == [1, 2]
     finally:
         await listener.stop()
+
+
+def _published(entry: dict[str, Any]) -> dict[str, Any]:
+    """An entry as the stream and the log both carry it (the log adds delivery states)."""
+    return {k: v for k, v in entry.items() if k != "delivery"}
+
+
+async def test_a_stream_shows_turns_run_by_another_process(db_url: str, tmp_path: Path) -> None:
+    a = ServerProcess(db_url, tmp_path / "a.log").start()
+    b = ServerProcess(db_url, tmp_path / "b.log").start()
+    try:
+        async with api(a.url) as ca, api(b.url) as cb:
+            pid = await make_policy(ca, ECHO)
+            sid = (await make_session(ca, pid, ack=True))["id"]
+            got: list[dict[str, Any]] = []
+            closed = asyncio.Event()
+
+            async def read() -> None:  # the stream at B, from the start of the log
+                async with cb.stream("GET", f"/api/sessions/{sid}/stream",
+                                     params={"after": 0}) as resp:
+                    async for line in resp.aiter_lines():
+                        if line.startswith("data: ") and line != "data: {}":
+                            got.append(json.loads(line[6:]))
+                        elif line == "event: closed":
+                            closed.set()
+                            return
+
+            reader = asyncio.create_task(read())
+
+            async def has_backlog() -> bool:
+                return bool(got)
+
+            await until(has_backlog, "the stream sent nothing")
+
+            async def say(c: httpx.AsyncClient, text: str) -> None:
+                r = await c.post(f"/api/sessions/{sid}/input", json={"text": text})
+                assert r.status_code == 200, r.text
+
+            for i in range(6):  # mostly at A, now and then at B, some at once
+                await say(ca, f"a{i}")
+                if i % 3 == 2:
+                    await say(cb, f"b{i}")
+            await asyncio.gather(*(say(ca if i % 2 else cb, f"both{i}") for i in range(6)))
+            seq = max(e["seq"] for e in got if e["type"] == "act")
+            r = await ca.post(f"/api/sessions/{sid}/ack", json={"seq": seq})
+            assert r.status_code == 200, r.text
+            await say(ca, "last")  # the log ends with a turn B did not run
+
+            log = (await ca.get(f"/api/sessions/{sid}/events",
+                                params={"limit": 10000})).json()["events"]
+            check_log(log)
+
+            async def caught_up() -> bool:
+                return bool(got) and got[-1]["id"] >= log[-1]["id"]
+
+            await until(caught_up, "the stream at B never showed A's last turn")
+            # Exactly the log: same ids in the same order, no gap, no duplicate, same entries.
+            assert [e["id"] for e in got] == [e["id"] for e in log]
+            assert [_published(e) for e in got] == [_published(e) for e in log]
+            assert {"a5", "last", "b2"} <= {e["text"] for e in got if e["type"] == "input"}
+
+            # Deleted at A: the stream at B ends.
+            assert (await ca.delete(f"/api/sessions/{sid}")).status_code == 204
+            await until(lambda: _is_set(closed), "the stream at B did not end on deletion")
+            await asyncio.wait_for(reader, 60)
+    finally:
+        a.stop()
+        b.stop()
+    for proc in (a, b):
+        assert "Traceback" not in proc.log.read_text()
+
+
+async def _is_set(event: asyncio.Event) -> bool:
+    return event.is_set()
