@@ -154,6 +154,10 @@ describe("writing a policy", () => {
       assert.equal(await other.evaluate((k) => localStorage.getItem(k), key), null);
       assert.deepEqual((await server.api("GET", `/api/policies/${pid}/tests`)).map((t) => t.name), ["Says yes", "From an old studio"]);
       await shot(other, "08a-tests-from-the-server");
+      // The first browser's "Run tests" fetches the list again: it runs the moved test too.
+      await page.getByRole("button", { name: "Run tests (1)" }).click();
+      await page.getByTestId("test-result").filter({ hasText: "From an old studio" }).getByText("passes", { exact: true }).waitFor();
+      await page.getByRole("button", { name: "Run tests (2)" }).waitFor();
       await other.getByRole("button", { name: "Remove the test From an old studio" }).click();
       await other.getByRole("button", { name: "Run tests (1)" }).waitFor();
       assert.deepEqual((await server.api("GET", `/api/policies/${pid}/tests`)).map((t) => t.name), ["Says yes"]);
@@ -170,8 +174,12 @@ describe("writing a policy", () => {
     await page.getByRole("button", { name: "Save version" }).click();
     await page.getByText("Saved as version 3.").waitFor();
     await page.getByRole("tab", { name: "Try it" }).click();
-    await page.getByRole("button", { name: "Run tests (1)" }).click();
+    // (whatever this pane last listed: the run fetches the list, where the other browser
+    // removed its test)
+    await page.getByRole("button", { name: /^Run tests \(\d\)$/ }).click();
     await page.getByTestId("test-result").getByText("diverges", { exact: true }).waitFor();
+    await page.getByRole("button", { name: "Run tests (1)" }).waitFor();
+    assert.equal(await page.getByTestId("test-result").count(), 1);
     const table = page.getByRole("table", { name: "Divergence in Says yes" });
     await table.getByText("Wonderful, off we go.").waitFor();
     await table.getByText("Great, let's begin.").waitFor();

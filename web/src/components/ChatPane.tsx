@@ -12,7 +12,7 @@ import {
   type TestTranscript,
 } from "../state/chat";
 import { plansOf, type PlanView } from "../state/plans";
-import { deleteTest, loadTests, runTests, saveTest, type SavedTest } from "../state/tests";
+import { deleteTest, listSavedTests, loadTests, runTests, saveTest, type SavedTest } from "../state/tests";
 import type { TestOutcome } from "../state/chat";
 import { TabList } from "./TabList";
 import { TestsPanel } from "./TestsPanel";
@@ -192,7 +192,14 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
     setRunning(true);
     setTab("tests");
     try {
-      setOutcomes(await runTests(api, { document }, tests));
+      let current = tests;
+      try {
+        current = await listSavedTests(api, policyId);  // with those saved elsewhere meanwhile
+        setTests(current);
+      } catch {
+        // (the server did not answer the list: run the tests this pane knows)
+      }
+      setOutcomes(await runTests(api, { document }, current));
     } finally {
       setRunning(false);
     }

@@ -124,8 +124,12 @@ export async function loadTests(api: ApiClient, policyId: PolicyId, storage: Sto
   } catch (e) {
     importError = e instanceof Error ? e.message : String(e);
   }
-  const tests = (await api.listTests(policyId)).map(saved);
-  return { tests, importError };
+  return { tests: await listSavedTests(api, policyId), importError };
+}
+
+/** The policy's tests as the server has them now (another browser may have changed them). */
+export async function listSavedTests(api: ApiClient, policyId: PolicyId): Promise<SavedTest[]> {
+  return (await api.listTests(policyId)).map(saved);
 }
 
 /**
