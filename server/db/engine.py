@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import sqlite3
 import threading
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
-from sqlalchemy.exc import OperationalError
 from sqlalchemy.orm import sessionmaker
 
 from server.db.hot import HotSql
+from server.db.inline import InlineConnection
 
 
 def normalise_url(url: str) -> str:
@@ -28,8 +27,10 @@ def is_postgres(engine: Engine) -> bool:
     return engine.dialect.name == "postgresql"
 
 
-def make_engine(url: str) -> Engine:
-    """An engine for ``url``; a SQLite file and its folder are created when missing."""
+def make_engine(url: str, writer_lock: threading.Lock | None = None) -> Engine:
+    """An engine for ``url``; a SQLite file and its folder are created when missing.
+
+    SQLite writers of this process take ``writer_lock`` (a new one when not given)."""
     url = normalise_url(url)
     parsed = make_url(url)
     if parsed.get_backend_name() == "sqlite":
@@ -39,7 +40,7 @@ def make_engine(url: str) -> Engine:
             url, connect_args={"check_same_thread": False, "timeout": 30}, pool_size=20
         )
         event.listen(engine, "connect", _sqlite_pragmas)
-        _serialise_sqlite_writers(engine)
+        _serialise_sqlite_writers(engine, writer_lock or threading.Lock())
         return engine
     return create_engine(url, pool_size=10, max_overflow=40, pool_pre_ping=True)
 
@@ -59,11 +60,7 @@ BUSY_TIMEOUT_MS = 30_000
 """How long a SQLite writer waits for another process's write transaction."""
 
 
-class WriterBusy(Exception):
-    """Another writer held SQLite's write lock for longer than ``write_conn_within`` waits."""
-
-
-def _serialise_sqlite_writers(engine: Engine) -> None:
+def _serialise_sqlite_writers(engine: Engine, lock: threading.Lock) -> None:
     """Writers begin IMMEDIATE, one at a time per process.
 
     A deferred transaction that reads and then writes can fail with SQLITE_BUSY when
@@ -71,29 +68,16 @@ def _serialise_sqlite_writers(engine: Engine) -> None:
     waits by sleeping (up to 100 ms a try), which collapses throughput under many
     concurrent writers; a process-wide lock makes them queue instead.
     """
-    lock = threading.Lock()
 
     # BEGIN goes straight to the driver: through ``exec_driver_sql`` it cost more than
     # the turn's own statements (a result object and the execution events, for nothing).
     def begin(conn: Any) -> None:
         driver = conn.connection.driver_connection
-        options = conn.get_execution_options()
-        if options.get("write", False):
-            wait_ms = options.get("wait_ms")  # None: as long as it takes
-            if not lock.acquire(timeout=-1 if wait_ms is None else wait_ms / 1000):
-                raise WriterBusy
+        if conn.get_execution_options().get("write", False):
+            lock.acquire()
             conn.info["holds_write_lock"] = True
             try:
-                if wait_ms is not None:  # and as briefly for another process's writer
-                    driver.execute(f"PRAGMA busy_timeout = {int(wait_ms)}")
-                    try:
-                        driver.execute("BEGIN IMMEDIATE")
-                    except sqlite3.OperationalError as exc:
-                        raise WriterBusy from exc
-                    finally:
-                        driver.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
-                else:
-                    driver.execute("BEGIN IMMEDIATE")
+                driver.execute("BEGIN IMMEDIATE")
             except BaseException:
                 release(conn)
                 raise
@@ -111,14 +95,16 @@ def _serialise_sqlite_writers(engine: Engine) -> None:
 
 class Database:
     """The engine plus two session factories (readers and writers), the same two as
-    Core connections, and the turn path's fixed statements (``hot``)."""
+    Core connections, the turn path's fixed statements (``hot``), and on SQLite the
+    event loop's own connection (``inline``)."""
 
     def __init__(self, url: str) -> None:
-        self.engine = make_engine(url)
+        self._writer_lock = threading.Lock()
+        self.engine = make_engine(url, self._writer_lock)
         self.postgres = is_postgres(self.engine)
         self.hot = HotSql(self.postgres)
         self._writer = self.engine.execution_options(write=True)
-        self._bounded_writers: dict[int, Engine] = {}
+        self._inline: InlineConnection | None = None
         self.read = sessionmaker(self.engine, expire_on_commit=False)
         self.write = sessionmaker(self._writer, expire_on_commit=False)
 
@@ -128,26 +114,18 @@ class Database:
     def write_conn(self) -> Connection:
         return self._writer.connect()
 
-    def write_conn_within(self, wait_ms: int) -> Connection | None:
-        """A SQLite writer whose transaction has begun, or ``None`` when the write lock
-        (held by a writer of this process or another) was not free within ``wait_ms``."""
-        assert not self.postgres
-        writer = self._bounded_writers.get(wait_ms)
-        if writer is None:  # (an option engine is costly to make: one per wait)
-            writer = self._bounded_writers[wait_ms] = self._writer.execution_options(
-                wait_ms=wait_ms)
-        conn = writer.connect()
-        try:
-            conn.begin()
-        except (WriterBusy, OperationalError) as exc:
-            conn.close()
-            if isinstance(exc, OperationalError) and not isinstance(exc.orig, WriterBusy):
-                raise
-            return None
-        except BaseException:
-            conn.close()
-            raise
-        return conn
+    def inline(self, wait_ms: int) -> InlineConnection | None:
+        """The event loop's connection (SQLite on a file only), made on first use;
+        its writes wait at most ``wait_ms`` (fixed by the first call)."""
+        if self._inline is None:
+            database = self.engine.url.database
+            if self.postgres or not database or database == ":memory:":
+                return None
+            self._inline = InlineConnection(database, self._writer_lock, wait_ms)
+        return self._inline
 
     def dispose(self) -> None:
+        if self._inline is not None:
+            self._inline.dispose()
+            self._inline = None
         self.engine.dispose()

@@ -13,11 +13,21 @@ from __future__ import annotations
 import json
 import re
 from datetime import UTC, datetime
-from typing import Any
+from typing import Any, Protocol
 
 from sqlalchemy import Connection
 
 Params = dict[str, Any]
+
+
+class Cursors(Protocol):
+    """A connection that hands out DB-API cursors itself (``server.db.inline``)."""
+
+    def cursor(self) -> Any: ...
+
+
+Conn = Connection | Cursors
+"""Where a statement runs: a SQLAlchemy connection (its DB-API cursor) or the inline one."""
 
 
 _dumps = json.JSONEncoder(separators=(",", ":")).encode  # one encoder, not one per call
@@ -98,10 +108,12 @@ class HotSql:
 
     # -- statements -----------------------------------------------------------------
     @staticmethod
-    def _cursor(conn: Connection) -> Any:
-        return conn.connection.dbapi_connection.cursor()  # type: ignore[union-attr]
+    def _cursor(conn: Conn) -> Any:
+        if isinstance(conn, Connection):
+            return conn.connection.dbapi_connection.cursor()  # type: ignore[union-attr]
+        return conn.cursor()
 
-    def row(self, conn: Connection, sid: str) -> tuple[Any, ...] | None:
+    def row(self, conn: Conn, sid: str) -> tuple[Any, ...] | None:
         """``(status, turns, settled, last_act, policy_id, version, document_hash,
         last_event, ack_mode, oldest pending input id)``; locked on PostgreSQL."""
         cur = self._cursor(conn)
@@ -114,21 +126,21 @@ class HotSql:
         cur.execute(self._oldest, {"sid": sid})
         return (*found, cur.fetchone()[0])
 
-    def counters(self, conn: Connection, sid: str) -> tuple[Any, ...] | None:
+    def counters(self, conn: Conn, sid: str) -> tuple[Any, ...] | None:
         """``(last_event, ack_mode, last_act, settled, status)``."""
         cur = self._cursor(conn)
         cur.execute(self._counters, {"sid": sid})
         found = cur.fetchone()
         return None if found is None else tuple(found)
 
-    def input(self, conn: Connection, input_id: int) -> tuple[int, str | None, str | None]:
+    def input(self, conn: Conn, input_id: int) -> tuple[int, str | None, str | None]:
         """``(id, text, intent)`` of a stored input."""
         cur = self._cursor(conn)
         cur.execute(self._input, {"id": input_id})
         found = cur.fetchone()
         return int(found[0]), found[1], found[2]
 
-    def policy_head(self, conn: Connection, policy_id: int,
+    def policy_head(self, conn: Conn, policy_id: int,
                     version: int | None) -> tuple[int, str] | None:
         """``(version number, content hash)``: ``version``, or the latest one."""
         cur = self._cursor(conn)
@@ -136,30 +148,30 @@ class HotSql:
         found = cur.fetchone()
         return None if found is None else (int(found[0]), str(found[1]))
 
-    def document(self, conn: Connection, policy_id: int, number: int) -> Any:
+    def document(self, conn: Conn, policy_id: int, number: int) -> Any:
         cur = self._cursor(conn)
         cur.execute(self._document, {"pid": policy_id, "number": number})
         value = cur.fetchone()[0]
         return json.loads(value) if isinstance(value, str) else value
 
-    def insert_session(self, conn: Connection, row: Params) -> None:
+    def insert_session(self, conn: Conn, row: Params) -> None:
         """A new session row (``turns`` 1, nothing acknowledged) from ``row``'s values."""
         self._cursor(conn).execute(self._insert_session, {
             **row, "state": _dumps(row["state"]), "now": self.now()})
 
-    def state(self, conn: Connection, sid: str) -> Any:
+    def state(self, conn: Conn, sid: str) -> Any:
         cur = self._cursor(conn)
         cur.execute(self._state, {"sid": sid})
         found = cur.fetchone()
         value = None if found is None else found[0]
         return json.loads(value) if isinstance(value, str) else value
 
-    def pending_seqs(self, conn: Connection, sid: str, settled: int) -> list[int]:
+    def pending_seqs(self, conn: Conn, sid: str, settled: int) -> list[int]:
         cur = self._cursor(conn)
         cur.execute(self._pending_seqs, {"sid": sid, "settled": settled})
         return [int(r[0]) for r in cur.fetchall() if r[0] is not None]
 
-    def insert_input(self, conn: Connection, sid: str, text: str | None, intent: str | None,
+    def insert_input(self, conn: Conn, sid: str, text: str | None, intent: str | None,
                      received: Any, outcome: str | None = None, first: int | None = None,
                      last: int | None = None) -> int:
         """A new input: ``pending``, or already ``done`` with its ``outcome``."""
@@ -173,14 +185,14 @@ class HotSql:
         })
         return int(cur.fetchone()[0])
 
-    def insert_events(self, conn: Connection, rows: list[Params]) -> None:
+    def insert_events(self, conn: Conn, rows: list[Params]) -> None:
         now = self.now()
         for r in rows:
             r["data"] = _dumps(r["data"])
             r["created_at"] = now
         self._cursor(conn).executemany(self._insert_events, rows)
 
-    def update_session(self, conn: Connection, sid: str, *, last_event: int, last_act: int,
+    def update_session(self, conn: Conn, sid: str, *, last_event: int, last_act: int,
                        settled: int, status: str, turns: int, state: Any) -> None:
         """The row after a turn; ``state`` ``None`` keeps the stored state."""
         self._cursor(conn).execute(self._update_session, {
@@ -189,7 +201,7 @@ class HotSql:
             "state": None if state is None else _dumps(state),
         })
 
-    def mark_done(self, conn: Connection, input_id: int, outcome: str,
+    def mark_done(self, conn: Conn, input_id: int, outcome: str,
                   first: int | None, last: int | None) -> None:
         self._cursor(conn).execute(self._mark_done, {
             "id": input_id, "outcome": outcome, "now": self.now(), "first": first,

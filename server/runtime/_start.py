@@ -15,6 +15,7 @@ from server._core import ProgramCache, content_hash
 from server.db import documents
 from server.db import policies as repo
 from server.db.engine import Database
+from server.db.inline import InlineConnection
 from server.runtime._store import Entry, number_entries
 from server.runtime._turn import RESPONSE_TYPES, Loaded, core_error, turn_entries
 
@@ -37,17 +38,25 @@ class Started:
 
 
 def _policy_version(db: Database, programs: ProgramCache, policy_id: int,
-                    version: int | None, cached_only: bool = False) -> tuple[int, str, Any]:
+                    version: int | None, inline: InlineConnection | None = None,
+                    ) -> tuple[int, str, Any]:
     """``(version number, content hash, compiled program)``; the document is read only
-    when its program is not cached (and then the program is ``None`` if ``cached_only``)."""
-    with db.read_conn() as s:
-        head = db.hot.policy_head(s, policy_id, version)
+    when its program is not cached. On ``inline`` (the event loop's connection) it is
+    not: the program is then ``None``."""
+    head = None
+    if inline is not None:
+        head = db.hot.policy_head(inline, policy_id, version)
         if head is not None:
-            number, digest = head
-            program = programs.peek(digest)
-            if program is None and not cached_only:
-                program = programs.get(digest, db.hot.document(s, policy_id, number))
-            return number, digest, program
+            return head[0], head[1], programs.peek(head[1])
+    else:
+        with db.read_conn() as s:
+            head = db.hot.policy_head(s, policy_id, version)
+            if head is not None:
+                number, digest = head
+                program = programs.peek(digest)
+                if program is None:
+                    program = programs.get(digest, db.hot.document(s, policy_id, number))
+                return number, digest, program
     with db.read() as orm:  # say what is missing
         policy = repo.find(orm, policy_id)
         if policy is None:
@@ -80,8 +89,9 @@ class StartWork:
     _turn: Any = None
     _entries: list[Entry] = field(default_factory=list)
 
-    def prepare(self, cached_only: bool = False) -> bool:
-        """Find the program (``False``: it would have to be compiled, and ``cached_only``)."""
+    def prepare(self, inline: InlineConnection | None = None) -> bool:
+        """Find the program (``False``: it would have to be compiled, and this runs
+        ``inline``, on the event loop's connection)."""
         if self._program is not None:
             return True
         if self.policy_id is None:
@@ -89,7 +99,7 @@ class StartWork:
             self._program = self.programs.get(self._draft_hash, self.draft)
         else:
             self._number, _digest, self._program = _policy_version(
-                self.db, self.programs, self.policy_id, self.version, cached_only)
+                self.db, self.programs, self.policy_id, self.version, inline)
         return self._program is not None
 
     def run(self, budget_ms: float | None = None) -> bool:
@@ -128,7 +138,7 @@ class StartWork:
                               "outcome": "done"})
         return True
 
-    def store(self, begun: Connection | None = None) -> Started:
+    def store(self, begun: Connection | InlineConnection | None = None) -> Started:
         """Write the session's row and log (in ``begun``'s transaction when given)."""
         session, entries, draft_hash = self._session, self._entries, self._draft_hash
         status = str(session.status)
@@ -143,9 +153,10 @@ class StartWork:
         }
         s = begun or self.db.write_conn()
         try:
-            if begun is None:
+            if isinstance(s, Connection) and not s.in_transaction():
                 s.begin()
             if draft_hash is not None:
+                assert isinstance(s, Connection)  # (drafts never start inline)
                 documents.store(s, draft_hash, self.draft)
             self.db.hot.insert_session(s, row)
             self.db.hot.insert_events(s, number_entries(row["id"], entries, 0, None))

@@ -29,7 +29,8 @@ from dmpl_core.errors import DmplError
 from server._core import ProgramCache
 from server.db import documents
 from server.db.engine import Database
-from server.db.hot import HotSql
+from server.db.hot import Conn, HotSql
+from server.db.inline import InlineConnection
 from server.runtime._store import (
     Entry,
     SessionEnded,
@@ -107,17 +108,19 @@ def core_error(exc: DmplError) -> Entry:
 
 
 def load_program(
-    s: Connection, hot: HotSql, programs: ProgramCache, policy_id: int | None,
-    version: int | None, document_hash: str | None = None,
+    s: Conn, hot: HotSql, programs: ProgramCache, policy_id: int | None,
+    version: int | None, document_hash: str | None = None, cached_only: bool = False,
 ) -> Any:
     """The compiled program of a session: its policy version, or its draft document.
 
     The document is read only when its program is not cached (a reload after idle
-    unloading, or in another process, usually finds it compiled)."""
+    unloading, or in another process, usually finds it compiled); with ``cached_only``
+    the answer is then ``None`` instead."""
     if document_hash is not None:
         cached = programs.peek(document_hash)
-        if cached is not None:
+        if cached is not None or cached_only:
             return cached
+        assert isinstance(s, Connection)
         document = documents.get(s, document_hash)
         if document is None:
             raise SessionGone(f"document {document_hash}")
@@ -128,8 +131,9 @@ def load_program(
         raise SessionGone(f"policy {policy_id} version {version}")
     number, digest = head
     cached = programs.peek(digest)
-    return cached if cached is not None else programs.get(digest,
-                                                           hot.document(s, policy_id, number))
+    if cached is not None or cached_only:
+        return cached
+    return programs.get(digest, hot.document(s, policy_id, number))
 
 
 @dataclass
@@ -202,23 +206,28 @@ class TurnWork:
             self._close(s)
         return False
 
-    def _load(self, s: Connection, turns: int, policy_id: int | None, version: int | None,
-              document_hash: str | None) -> None:
-        """Make the cached interpreter reflect the stored turn ``turns``."""
+    def _load(self, s: Conn, turns: int, policy_id: int | None, version: int | None,
+              document_hash: str | None, cached_only: bool = False) -> bool:
+        """Make the cached interpreter reflect the stored turn ``turns``; ``False`` when
+        that needs a program compiled, and ``cached_only``."""
         if self.cache is None or self.cache.turns != turns:
             program = load_program(s, self.db.hot, self.programs, policy_id, version,
-                                   document_hash)
+                                   document_hash, cached_only)
+            if program is None:
+                return False
             state = self.db.hot.state(s, self.session_id)
             self.cache = Loaded(dmpl_core.Session.from_state(program, state or {}), turns)
+        return True
 
-    def _begin_fresh(self) -> bool:
+    def _begin_fresh(self, inline: InlineConnection | None = None) -> bool:
         """Begin an arrival's turn without storing it (SQLite, no older input pending);
-        ``False`` when it cannot be, and nothing was done."""
+        ``False`` when it cannot be, and nothing was done. On ``inline``, it also cannot
+        be when the program is not compiled (compiling is not for the event loop)."""
         arrival = self.arrival
         assert arrival is not None
         if self.db.postgres:
             return False
-        s = self.db.read_conn()
+        s: Connection | InlineConnection = inline or self.db.read_conn()
         try:
             row = self.db.hot.row(s, self.session_id)
             if row is None:
@@ -228,7 +237,9 @@ class TurnWork:
                 raise SessionEnded(self.session_id)
             if row[9] is not None:
                 return False  # older inputs wait: this one is stored and queued behind them
-            self._load(s, turns, policy_id, version, document_hash)
+            if not self._load(s, turns, policy_id, version, document_hash,
+                              cached_only=inline is not None):
+                return False
             if last_act > settled:
                 self._cancelled = self.db.hot.pending_seqs(s, self.session_id, settled)
         finally:
@@ -276,7 +287,8 @@ class TurnWork:
         from where this stopped, nothing repeated and nothing lost.
         """
         assert self.arrival is not None and not self.db.postgres
-        if not self._begin_fresh():
+        inline = self.db.inline(INLINE_LOCK_WAIT_MS)
+        if inline is None or not self._begin_fresh(inline):
             return None
         slice_ms, self.slice_ms = self.slice_ms, budget_ms
         try:
@@ -285,8 +297,8 @@ class TurnWork:
         finally:
             self.slice_ms = slice_ms
         self._ran = True
-        conn = self.db.write_conn_within(INLINE_LOCK_WAIT_MS)
-        return None if conn is None else self.commit("done", conn)
+        writer = inline.writer()
+        return None if writer is None else self.commit("done", writer)
 
     # -- step 2 -------------------------------------------------------------
     def run_slice(self, stop: Callable[[], bool]) -> str:
@@ -321,7 +333,8 @@ class TurnWork:
                              should_stop=should_stop)
 
     # -- step 3 -------------------------------------------------------------
-    def commit(self, outcome: str, begun: Connection | None = None) -> TurnResult:
+    def commit(self, outcome: str,
+               begun: Connection | InlineConnection | None = None) -> TurnResult:
         """Write the turn; in ``begun``'s transaction when given."""
         assert self._input is not None and self.cache is not None
         hot = self.db.hot
@@ -331,7 +344,7 @@ class TurnWork:
         entries = [*self._entries, closing]
         s = begun or self._s or self.db.write_conn()
         try:
-            if begun is None and self._s is None:
+            if isinstance(s, Connection) and not s.in_transaction():
                 s.begin()
             row = hot.counters(s, self.session_id)
             if row is None:
@@ -364,7 +377,8 @@ class TurnWork:
                                turns=turns, state=state)
             if self.arrival is None:
                 hot.mark_done(s, input_id, outcome, entries[0]["id"], entries[-1]["id"])
-            if self.db.postgres:  # streams in other processes read the turn at commit
+            if isinstance(s, Connection) and self.db.postgres:
+                # Streams in other processes read the turn at commit.
                 announce_log(s, self.session_id, rows[-1]["id"])
             s.commit()
             self.cache.turns = turns
@@ -389,6 +403,6 @@ class TurnWork:
             self._s = None
 
     @staticmethod
-    def _close(s: Connection) -> None:
+    def _close(s: Connection | InlineConnection) -> None:
         s.rollback()
         s.close()

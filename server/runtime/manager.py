@@ -118,10 +118,11 @@ class SessionManager:
         is compiled, a start turn within the budget, the write lock free at once."""
         if self.inline_turn_ms <= 0 or work.policy_id is None:
             return None  # (a draft is hashed and maybe compiled: not on the loop)
-        if not (work.prepare(cached_only=True) and work.run(self.inline_turn_ms)):
+        inline = self.db.inline(INLINE_LOCK_WAIT_MS)
+        if inline is None or not (work.prepare(inline) and work.run(self.inline_turn_ms)):
             return None
-        conn = self.db.write_conn_within(INLINE_LOCK_WAIT_MS)
-        return None if conn is None else work.store(conn)
+        writer = inline.writer()
+        return None if writer is None else work.store(writer)
 
     async def submit(self, session_id: str, text: str | None, intent: str | None) -> TurnResult:
         return await self.actor(session_id).submit(text, intent)

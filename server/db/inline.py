@@ -1,0 +1,73 @@
+"""The event loop's own SQLite connection, for the turns and starts it runs inline.
+
+A short turn on the loop reads its session and writes its rows in well under a
+millisecond; checking a connection out of SQLAlchemy's pool twice and running its
+transaction events cost about 65 µs of that (measured), 6% of a turn. This is one
+``sqlite3`` handle that only the event loop's thread uses. It takes the same
+process-wide writer lock as the engine's writers, and it waits briefly, never long:
+a write that cannot begin within ``wait_ms`` is handed to the pool instead.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+import threading
+from typing import Any
+
+
+class InlineConnection:
+    """Reads run without a transaction (each statement on its own, as the engine's
+    readers do on the hot path); a write is one ``BEGIN IMMEDIATE`` … ``commit``."""
+
+    def __init__(self, path: str, writer_lock: threading.Lock, wait_ms: int) -> None:
+        # Made on whichever thread first needs it, used by the loop's thread only.
+        self._raw = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
+        self._raw.execute("PRAGMA journal_mode=WAL")
+        self._raw.execute("PRAGMA synchronous=NORMAL")
+        self._raw.execute("PRAGMA foreign_keys=ON")
+        # Another process's writer is waited for as briefly as this process's are.
+        self._raw.execute(f"PRAGMA busy_timeout={int(wait_ms)}")
+        self._lock = writer_lock
+        self._wait_s = wait_ms / 1000
+        self._writing = False
+
+    def cursor(self) -> Any:
+        return self._raw.cursor()
+
+    def writer(self) -> InlineConnection | None:
+        """This connection with a write transaction begun, or ``None`` when the write
+        lock (of this process or another) was not free within the wait."""
+        assert not self._writing, "one inline write at a time"
+        if not self._lock.acquire(timeout=self._wait_s):
+            return None
+        try:
+            self._raw.execute("BEGIN IMMEDIATE")
+        except sqlite3.OperationalError:  # SQLITE_BUSY: another process is writing
+            self._lock.release()
+            return None
+        except BaseException:
+            self._lock.release()
+            raise
+        self._writing = True
+        return self
+
+    def commit(self) -> None:
+        self._end("COMMIT")
+
+    def rollback(self) -> None:
+        self._end("ROLLBACK")
+
+    def close(self) -> None:
+        """Nothing to give back: the connection stays open for the next inline turn."""
+
+    def _end(self, how: str) -> None:
+        try:
+            if self._raw.in_transaction:
+                self._raw.execute(how)
+        finally:
+            if self._writing:
+                self._writing = False
+                self._lock.release()
+
+    def dispose(self) -> None:
+        self._raw.close()

@@ -1,0 +1,108 @@
+"""The event loop's own SQLite connection: it shares the process's writer lock, waits
+briefly for it and for other processes' writers, and always gives the lock back."""
+
+from __future__ import annotations
+
+import sqlite3
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from sqlalchemy import text
+
+from server.db.engine import Database
+
+
+@pytest.fixture
+def db(tmp_path: Path) -> Iterator[Database]:
+    database = Database(f"sqlite:///{tmp_path / 'x.db'}")
+    with database.write_conn() as c:
+        c.execute(text("CREATE TABLE t (a INTEGER)"))
+        c.commit()
+    yield database
+    database.dispose()
+
+
+def _rows(db: Database) -> list[int]:
+    with db.read_conn() as c:
+        return [r[0] for r in c.execute(text("SELECT a FROM t ORDER BY a"))]
+
+
+def test_a_write_commits_and_gives_the_lock_to_the_engines_writers(db: Database) -> None:
+    inline = db.inline(5)
+    assert inline is not None and db.inline(50) is inline  # one per database
+    writer = inline.writer()
+    assert writer is not None
+    writer.cursor().execute("INSERT INTO t VALUES (1)")
+    writer.commit()
+    with db.write_conn() as c:  # would block for ever if the lock were still held
+        c.execute(text("INSERT INTO t VALUES (2)"))
+        c.commit()
+    assert _rows(db) == [1, 2]
+
+
+def test_a_rolled_back_write_leaves_nothing_and_frees_the_lock(db: Database) -> None:
+    inline = db.inline(5)
+    assert inline is not None
+    writer = inline.writer()
+    assert writer is not None
+    writer.cursor().execute("INSERT INTO t VALUES (1)")
+    writer.rollback()
+    assert _rows(db) == []
+    again = inline.writer()
+    assert again is not None
+    again.rollback()
+
+
+def test_it_does_not_wait_for_a_writer_of_this_process(db: Database) -> None:
+    inline = db.inline(5)
+    assert inline is not None
+    holding, release = threading.Event(), threading.Event()
+
+    def hold() -> None:
+        with db.write_conn() as c:
+            c.execute(text("INSERT INTO t VALUES (7)"))
+            holding.set()
+            release.wait(10)
+            c.commit()
+
+    t = threading.Thread(target=hold)
+    t.start()
+    try:
+        assert holding.wait(10)
+        assert inline.writer() is None  # busy: the caller hands its write to the pool
+    finally:
+        release.set()
+        t.join()
+    writer = inline.writer()
+    assert writer is not None
+    writer.commit()
+    assert _rows(db) == [7]
+
+
+def test_it_does_not_wait_for_another_processes_writer(db: Database, tmp_path: Path) -> None:
+    inline = db.inline(5)
+    assert inline is not None
+    other = sqlite3.connect(tmp_path / "x.db", isolation_level=None)
+    other.execute("BEGIN IMMEDIATE")
+    try:
+        assert inline.writer() is None
+    finally:
+        other.execute("ROLLBACK")
+        other.close()
+    writer = inline.writer()  # and the process lock was not left taken
+    assert writer is not None
+    writer.rollback()
+    with db.write_conn() as c:
+        c.execute(text("INSERT INTO t VALUES (3)"))
+        c.commit()
+    assert _rows(db) == [3]
+
+
+def test_a_memory_database_has_none() -> None:
+    memory = Database("sqlite://")
+    try:
+        assert memory.inline(5) is None
+    finally:
+        memory.dispose()
