@@ -15,6 +15,7 @@ import re
 from datetime import UTC, datetime
 from typing import Any, Protocol
 
+import orjson
 from sqlalchemy import Connection
 
 Params = dict[str, Any]
@@ -30,7 +31,18 @@ Conn = Connection | Cursors
 """Where a statement runs: a SQLAlchemy connection (its DB-API cursor) or the inline one."""
 
 
-_dumps = json.JSONEncoder(separators=(",", ":")).encode  # one encoder, not one per call
+_encode = json.JSONEncoder(separators=(",", ":")).encode  # one encoder, not one per call
+
+
+def _dumps(value: Any) -> str:
+    """Compact JSON text. Encoding the state was ≈ 6% of a short turn with ``json``;
+    orjson takes a tenth of that. It refuses integers past 64 bits, which DMPL values
+    may hold (Python's integers), and those are left to ``json``; values have no NaN
+    or infinity (§2.1: an operator that would make one is a runtime error)."""
+    try:
+        return orjson.dumps(value).decode()
+    except orjson.JSONEncodeError:
+        return _encode(value)
 
 
 class HotSql:

@@ -163,3 +163,33 @@ async def test_compiled_programs_leave_the_collectors_full_passes(
     r = await client.post("/api/sessions", json={"document": draft})
     assert r.status_code == 201
     assert gc.get_freeze_count() > frozen
+
+
+# Doubles ``n`` (from 2**62) on every input and says it: past three inputs ``n`` no longer
+# fits 64 bits, which the state's JSON encoding must carry exactly.
+DOUBLER: dict[str, Any] = {
+    "dmpl": "1.0",
+    "name": "doubler",
+    "fluents": {"n": 4611686018427387904},
+    "main": {"await": ["input"], "@do": [
+        {"@set": "`n`", "val": ["*", "n", 2]},
+        {"@act": ["to_str", "n"]},
+    ]},
+}
+
+
+async def test_state_keeps_integers_past_64_bits(running: Running) -> None:
+    async with running(idle_unload_seconds=0.05) as (app, client):
+        s = await make_session(client, await make_policy(client, DOUBLER))
+        said = []
+        for _ in range(4):
+            for _wait in range(100):  # unloaded between inputs: each turn reloads the state
+                if app.state.services.runtime.live == 0:
+                    break
+                await asyncio.sleep(0.02)
+            r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "more"})
+            assert r.status_code == 200, r.text
+            said += acts(r.json()["events"])
+        assert said == [str(2**62 * 2**k) for k in range(1, 5)]
+        details = (await client.get(f"/api/sessions/{s['id']}")).json()
+        assert details["variables"]["n"] == 2**66
