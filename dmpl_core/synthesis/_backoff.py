@@ -4,14 +4,17 @@ For every act step of a parse graph its *context* is the pattern before it (``la
 the one before that (``prev_act``) and the kind of input between them: an event's label, a
 user turn, or no input (a continuation). The layers, most specific first:
 
-1. user turn with a label (real, or the NLU's leave-one-out guess) after ``last_act``: the
-   patterns that followed; kept only when leave-one-transcript-out prediction shows that the
-   label helps (below);
+1. user turn with a label after ``last_act``: the patterns that followed. The label is the
+   one the policy's NLU is trained on (a real label, or for STAR the pseudo-intent), and
+   each (``last_act``, label) is kept unless leave-one-transcript-out prediction shows that
+   it hurts: the held-out transcript's turns are looked up with the label the NLU gives
+   them (below);
 2. (``prev_act``, ``last_act``, kind of input);
 3. (``last_act``, kind of input);
-4. kind of input alone (never for a continuation: a policy would babble).
+4. the user turn's label alone: where the history seen in training has nothing to say;
+5. kind of input alone (never for a continuation: a policy would babble).
 
-``synthesize`` puts the searched rules between layers 3 and 4 (see ``layered``).
+``synthesize`` puts the searched rules between layers 4 and 5 (see ``layered``).
 
 Within a layer the most frequent pattern comes first (ties: the pattern seen more often
 overall), so the greedy fork predicts what an N-gram with back-off would, and the other
@@ -22,7 +25,7 @@ what came before it is not what the next act followed.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Collection, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, USER, Rule
@@ -102,15 +105,18 @@ def _two_key(c: Context) -> object:
 
 
 def gains(per: list[list[Context]], fine: Callable[[Context], object],
-          coarse: Callable[[Context], object]) -> Counter[object]:
+          coarse: Callable[[Context], object],
+          seen: Sequence[list[Context]] | None = None) -> Counter[object]:
     """Leave one transcript out: for each ``fine`` context, how many more of the held-out
-    transcript's next patterns its majority predicts than its ``coarse`` context's does."""
+    transcript's next patterns its majority predicts than its ``coarse`` context's does.
+    ``seen`` are the same steps as ``per`` as the policy will see them (the labels its NLU
+    gives): the held-out steps are looked up by those, the counts are those of ``per``."""
     everything = [c for rows in per for c in rows]
     all_fine, all_coarse = _tally(everything, fine), _tally(everything, coarse)
     out: Counter[object] = Counter()
-    for held in per:
+    for k, held in enumerate(per):
         own_fine, own_coarse = _tally(held, fine), _tally(held, coarse)
-        for c in held:
+        for c in (seen[k] if seen is not None else held):
             key = fine(c)
             if key is None:
                 continue
@@ -122,19 +128,36 @@ def gains(per: list[list[Context]], fine: Callable[[Context], object],
     return out
 
 
-def context_rules(graph: AndOrGraph, guessed: Collection[str] = ()) -> list[Rule]:
-    """The context decision list, in priority order. ``guessed`` are the labels that the NLU
-    guessed (unlabelled user turns): their rules need a positive leave-one-out gain, while a
-    real label's rule is kept unless leaving transcripts out shows that it hurts."""
-    per = [list(contexts(graph, pg)) for pg in graph.graphs]
-    label_gain = gains(per, _label_key, _two_key)
+def _steps(graph: AndOrGraph) -> list[list[Context]]:
+    return [list(contexts(graph, pg)) for pg in graph.graphs]
+
+
+def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None
+                   ) -> tuple[list[Rule], list[Rule]]:
+    """The context decision list in priority order, as (layers 1-4, layer 5).
+
+    ``graph``'s user labels are those the policy's NLU will give (for STAR: each
+    transcript's labels guessed by an NLU trained on the others); ``labelled`` is the same
+    transcripts with the labels that NLU is trained on (the pseudo-intents), or ``graph``
+    itself. The label layers count ``labelled``; a (``last_act``, label) rule is kept unless
+    leaving transcripts out, with the held-out turns read as the NLU reads them, shows that
+    it predicts worse than (``last_act``, kind)."""
+    per = _steps(graph)
+    per_labelled = per if labelled is None else _steps(labelled)
+    if [[c.pattern for c in rows] for rows in per] != [[c.pattern for c in rows]
+                                                        for rows in per_labelled]:
+        raise ValueError("the labelled graph must have the same act steps")
+    label_gain = gains(per_labelled, _label_key, _two_key, per)
     by_label: Counter[tuple[Prev, str, int]] = Counter()
+    by_said: Counter[tuple[str, int]] = Counter()
     by_three: Counter[tuple[Prev, Prev, str, int]] = Counter()
     by_two: Counter[tuple[Prev, str, int]] = Counter()
     by_kind: Counter[tuple[str, int]] = Counter()
     overall: Counter[int] = Counter()
-    for c in (c for rows in per for c in rows):
+    for c in (c for rows in per_labelled for c in rows):
         overall[c.pattern] += 1
+        if c.label is not None:
+            by_said[(c.label, c.pattern)] += 1
         if c.kind != NONE:
             by_kind[(c.kind, c.pattern)] += 1
         if c.last == GAP:
@@ -150,30 +173,38 @@ def context_rules(graph: AndOrGraph, guessed: Collection[str] = ()) -> list[Rule
         ranked.append(((tier, -n, -overall[pid], pid), Rule(pid, frozenset(keys))))
 
     for (last, label, pid), n in by_label.items():
-        if label_gain[(last, label)] >= (1 if label in guessed else 0):
+        if label_gain[(last, label)] >= 0:
             add(0, n, pid, {_at(last), f"in:{label}"})
     for (prev, last, kind, pid), n in by_three.items():
         add(1 if kind.startswith("in:") else 2, n, pid, {_prev(prev), _at(last), kind})
     for (last, kind, pid), n in by_two.items():
         add(3 if kind.startswith("in:") else 4, n, pid, {_at(last), kind})
+    for (label, pid), n in by_said.items():
+        add(5, n, pid, {f"in:{label}"})
     for (kind, pid), n in by_kind.items():
-        add(5 if kind.startswith("in:") else 6, n, pid, {kind})
+        add(6 if kind.startswith("in:") else 7, n, pid, {kind})
     ranked.sort(key=lambda x: x[0])
-    return [r for _, r in ranked]
+    upper = [r for key, r in ranked if key[0] <= 5]
+    return upper, [r for key, r in ranked if key[0] > 5 and r not in upper]
 
 
-def layered(context: list[Rule], searched: list[Rule]) -> list[Rule]:
-    """The final priority order: context layers 1-3, the searched rules that test something,
-    context layer 4 (kind of input alone), then the searched rules that test nothing but
-    whether there is an input. Searched rules thus speak where the history seen in training
-    has nothing to say, and their conditions (done, heard fluents) beat a bare back-off."""
-    short = [r for r in context if len(r.must) == 1]
-    long = [r for r in context if len(r.must) > 1]
+def context_rules(graph: AndOrGraph, labelled: AndOrGraph | None = None) -> list[Rule]:
+    """The context decision list, in priority order (``context_layers``, all five)."""
+    upper, lower = context_layers(graph, labelled)
+    return [*upper, *lower]
+
+
+def layered(context: tuple[list[Rule], list[Rule]], searched: list[Rule]) -> list[Rule]:
+    """The final priority order: context layers 1-4, the searched rules that test something,
+    context layer 5 (kind of input alone), then the searched rules that test nothing but
+    whether there is an input. Searched rules thus speak where the history and the label
+    seen in training have nothing to say, and their conditions (done, heard fluents) beat a
+    bare back-off."""
+    upper, lower = context
     bare = [r for r in searched if r.must <= {ANY, NONE} and not r.mustnot]
     keyed = [r for r in searched if r not in bare]
     out: list[Rule] = []
-    for r in [*long, *keyed, *short, *bare]:
+    for r in [*upper, *keyed, *lower, *bare]:
         if r not in out:
             out.append(r)
     return out
-

@@ -50,14 +50,19 @@ class AndOrGraph:
     sources: dict[int, list[str]]  # pattern index -> transcript ids
     edges: Counter[tuple[int | None, str | None, int]]  # (previous pattern, input, pattern)
     events: set[str] = field(default_factory=set)  # the labels of event turns
+    # labels the policy's NLU can give that no input step has (the pseudo-intents that the
+    # leave-one-out guesses never produced), so that the executor can test them
+    nlu_labels: list[str] = field(default_factory=list)
 
     def labels(self) -> list[str]:
-        """Every input label seen, in first-seen order."""
+        """Every input label seen, in first-seen order, then the other ``nlu_labels``."""
         seen: dict[str, None] = {}
         for g in self.graphs:
             for kind, value in g.steps:
                 if kind == "input" and isinstance(value, str):
                     seen.setdefault(value, None)
+        for label in self.nlu_labels:
+            seen.setdefault(label, None)
         return list(seen)
 
 

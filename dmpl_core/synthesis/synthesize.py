@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dmpl_core.errors import TranscriptError, TranscriptProblem
-from dmpl_core.synthesis._backoff import context_rules, layered
+from dmpl_core.synthesis._backoff import context_layers, layered
 from dmpl_core.synthesis._model import Compiled, Rule, run
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
@@ -75,11 +75,10 @@ def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
     return rules
 
 
-def _cross_labelled(transcripts: Sequence[Transcript]) -> tuple[list[Transcript], set[str]]:
+def _cross_labelled(transcripts: Sequence[Transcript]) -> list[Transcript]:
     """Unlabelled user turns relabelled by an NLU trained on the *other* transcripts'
     pseudo-intents (leave one out): the search then sees the labels the policy will
-    really get on new text, and learns not to lean on pseudo-intents it cannot recover.
-    Also returns the labels so guessed."""
+    really get on new text, and learns not to lean on pseudo-intents it cannot recover."""
     from dmpl_core.nlu import ExampleClassifier
 
     per: list[list[tuple[int, str, str]]] = []
@@ -92,9 +91,8 @@ def _cross_labelled(transcripts: Sequence[Transcript]) -> tuple[list[Transcript]
                     rows.append((i, label, turn.text))
         per.append(rows)
     if not any(per) or len(transcripts) < 2:
-        return list(transcripts), set()
+        return list(transcripts)
     out = []
-    guessed: set[str] = set()
     for k, t in enumerate(transcripts):
         examples: dict[str, list[str]] = {}
         for j, rows in enumerate(per):
@@ -105,11 +103,9 @@ def _cross_labelled(transcripts: Sequence[Transcript]) -> tuple[list[Transcript]
         turns = list(t.turns)
         for i, _, text in per[k]:
             guess = nlu.classify(text)[0] if nlu is not None else None
-            if guess is not None:
-                guessed.add(guess)
             turns[i] = Turn("user", guess, text, turns[i].topic)
         out.append(Transcript(t.id, tuple(turns), t.meta, t.source))
-    return out, guessed
+    return out
 
 
 def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:
@@ -155,13 +151,11 @@ def synthesize(
     warnings = _warnings(transcripts)
     if base is not None and not locks:
         warnings.append("the base policy has no locked statement: nothing of it is kept")
-    graph = build_graph(transcripts, pseudo_intents=pseudo_intents)
-    guessed: set[str] = set()
+    graph = labelled = build_graph(transcripts, pseudo_intents=pseudo_intents)
     if pseudo_intents:
-        examples = graph.examples
-        relabelled, guessed = _cross_labelled(transcripts)
+        relabelled = _cross_labelled(transcripts)
         graph = build_graph(relabelled, pseudo_intents=False)
-        graph.examples = examples
+        graph.examples = labelled.examples
     if not graph.patterns:
         raise TranscriptError([TranscriptProblem("<input>", "no labelled system turn in any transcript")])
     opts = options or Options()
@@ -171,7 +165,11 @@ def synthesize(
         on_plan(iterations * max(1, opts.chains))
     result = search(graph, seed=seed, options=opts, progress=progress, should_stop=should_stop)
     events = graph.events
-    rules = layered(context_rules(graph, guessed), _group_by_topic(graph, result.rules))
+    searched = _group_by_topic(graph, result.rules)
+    # the label layers count the labels the NLU is trained on, which the executor must know
+    context = context_layers(graph, labelled)
+    graph = replace(graph, nlu_labels=labelled.labels())
+    rules = layered(context, searched)
     doc = emit_document(graph, rules, events, _goals(graph))
     if base is not None:
         doc, kept_warnings = keep_locked(doc, base, locks)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dmpl_core.synthesis import ModelReplayer, build_graph
 from dmpl_core.synthesis._backoff import GAP, context_rules, contexts, gains
-from dmpl_core.synthesis._model import Compiled
+from dmpl_core.synthesis._model import Compiled, Rule
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 
@@ -63,19 +63,54 @@ def test_an_unlabelled_system_turn_breaks_the_context() -> None:
     assert [p for _, p, _ in rep.teacher_forced(_t("c", "U", "m", "U", "pets"))] == ["m", "pets"]
 
 
-def test_leave_one_out_keeps_labels_that_predict_and_drops_the_rest() -> None:
+def _label_rules(rules: list[Rule]) -> set[frozenset[str]]:
+    return {r.must for r in rules if any(k.startswith("in:") for k in r.must) and len(r.must) == 2}
+
+
+def test_leave_one_out_keeps_labels_unless_they_hurt() -> None:
     good = [_t(f"g{i}", "U", "hi", "U:yes", "go", "U:no", "stop") for i in range(3)]
     g = build_graph(good, pseudo_intents=False)
     per = [list(contexts(g, pg)) for pg in g.graphs]
     hi = g.patterns.index(next(p for p in g.patterns if p.acts == ("hi",)))
     gain = gains(per, lambda c: (c.last, c.label) if c.label else None, lambda c: (c.last, c.kind))
     assert gain[(hi, "yes")] == 0  # the back-off already says "go" after "hi"
-    # a label whose next act varies across transcripts: guessed labels need a positive gain
+    # after "hi", x is followed by a in one transcript and by b in another: held out, each
+    # predicts the other's, where the back-off is right once; y is seen once, so untested
     noisy = [_t("n0", "U", "hi", "U:x", "a"), _t("n1", "U", "hi", "U:x", "b"),
              _t("n2", "U", "hi", "U:y", "a")]
     g = build_graph(noisy, pseudo_intents=False)
-    trusted = {r.must for r in context_rules(g)}
-    guessed = {r.must for r in context_rules(g, guessed={"x", "y"})}
-    label_keys = {k for m in trusted for k in m if k.startswith("in:")}
-    assert label_keys  # real labels are kept unless leaving transcripts out shows they hurt
-    assert not {k for m in guessed for k in m if k.startswith("in:")}
+    keys = {k for m in _label_rules(context_rules(g)) for k in m if k.startswith("in:")}
+    assert keys == {"in:y"}
+
+
+def test_label_rules_count_the_trained_labels_and_check_the_guessed_ones() -> None:
+    # the NLU is trained on a/b (``labelled``); on each held-out transcript it reads the
+    # turn as the graph says (n0 and n1: b, n2: a). Held out, (start, b) predicts y where
+    # the back-off says x, which was right: it is dropped; (start, a) costs nothing
+    said = [("a", "x"), ("a", "x"), ("b", "y")]
+    read = ["b", "b", "a"]
+    labelled = build_graph([_t(f"n{i}", f"U:{u}", act) for i, (u, act) in enumerate(said)],
+                           pseudo_intents=False)
+    graph = build_graph([_t(f"n{i}", f"U:{r}", act) for i, ((_, act), r)
+                         in enumerate(zip(said, read, strict=True))], pseudo_intents=False)
+    assert _label_rules(context_rules(labelled)) == {frozenset({"at:start", "in:a"}),
+                                                     frozenset({"at:start", "in:b"})}
+    # the label rules are those of ``labelled`` (n2's "a" leads to y in ``graph``, not here)
+    kept = context_rules(graph, labelled)
+    assert _label_rules(kept) == {frozenset({"at:start", "in:a"})}
+    x = labelled.patterns.index(next(p for p in labelled.patterns if p.acts == ("x",)))
+    assert next(r for r in kept if r.must == {"at:start", "in:a"}).pattern == x
+
+
+def test_a_label_alone_speaks_where_the_history_is_new() -> None:
+    # "bye" was only heard after "hi"; after "menu" the history says nothing, and the kind
+    # of input alone would say "hi" (the most frequent pattern after a user turn)
+    train = [_t("t0", "U", "hi", "U:bye", "goodbye"), _t("t1", "U", "hi", "U:bye", "goodbye"),
+             _t("t2", "U", "hi", "U:ok", "menu")]
+    g = build_graph(train, pseudo_intents=False)
+    rep = ModelReplayer(g, context_rules(g))
+    test = _t("n", "U", "hi", "U:ok", "menu", "U:bye", "goodbye")
+    assert [p for _, p, _ in rep.teacher_forced(test)] == ["hi", "menu", "goodbye"]
+    without = [r for r in context_rules(g) if r.must != {"in:bye"}]
+    rep = ModelReplayer(g, without)
+    assert [p for _, p, _ in rep.teacher_forced(test)] == ["hi", "menu", "hi"]
