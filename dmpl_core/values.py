@@ -174,14 +174,20 @@ def public_json(v: Any) -> Any:
 # decoding is unambiguous.
 
 
+_SCALARS = frozenset({str, int, float, bool, type(None)})
+
+
 def encode(v: Any) -> Any:
+    # Scalars are tested inline before recursing: a policy's constant tables (menus,
+    # meanings) are encoded with every persisted turn, and the calls were most of it.
     t = type(v)
     if t is list:
-        return [encode(x) for x in v]
+        return [x if type(x) in _SCALARS else encode(x) for x in v]
     if t is dict:
-        body = {k: encode(x) for k, x in v.items()}
-        if any(k[:1] == "$" for k in v):
-            return {"$dict": body}
+        body = {k: x if type(x) in _SCALARS else encode(x) for k, x in v.items()}
+        for k in v:
+            if k[:1] == "$":
+                return {"$dict": body}
         return body
     if t is BuiltinOp:
         return {"$op": v.name}

@@ -82,6 +82,26 @@ def test_dollar_keys_in_program_data_round_trip() -> None:
     assert restored.input(text="x").acts == [{"$op": "+"}]
 
 
+def test_operators_nested_in_data_round_trip() -> None:
+    # An operator inside a list inside a "$"-keyed dictionary inside a list: every level
+    # of the state's encoding (scalars are skipped inline, containers recurse).
+    prog = {"@do": [
+        {"@set": "`d`", "val": ["", 1, {"`$k`": ["", "`x`", "+", None], "`n`": 2.5}]},
+        {"await": ["input"], "@do": [
+            {"@set": "`f`", "val": ["get", 1, ["get", "`$k`", ["get", 1, "d"]]]},
+            {"@act": ["f", 3, 4]},
+        ]},
+    ]}
+    program = load_program(prog)
+    s = Session(program)
+    s.start()
+    state = json.loads(json.dumps(s.to_state()))
+    assert state["vars"]["d"] == [1, {"$dict": {"$k": ["x", {"$op": "+"}, None], "n": 2.5}}]
+    restored = Session.from_state(program, state)
+    assert restored.variables["d"] == s.variables["d"]
+    assert restored.input(text="go").acts == [7]
+
+
 def test_a_bad_state_is_a_clear_error() -> None:
     program = load_program(QUIZ)
     with pytest.raises(DmplError):
