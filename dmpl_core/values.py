@@ -206,7 +206,7 @@ def encode(v: Any) -> Any:
 def decode(v: Any, resolve_stmt: Any, builtins: dict[str, BuiltinOp]) -> Any:
     t = type(v)
     if t is list:
-        return [decode(x, resolve_stmt, builtins) for x in v]
+        return [x if type(x) in _SCALARS else decode(x, resolve_stmt, builtins) for x in v]
     if t is dict:
         if len(v) == 1:
             if "$op" in v:
@@ -219,7 +219,8 @@ def decode(v: Any, resolve_stmt: Any, builtins: dict[str, BuiltinOp]) -> Any:
                 closure = Closure(resolve_stmt(c["def"]), c["name"], tuple(c["params"]), env)
                 env[closure.name] = closure
                 return closure
-        return {k: decode(x, resolve_stmt, builtins) for k, x in v.items()}
+        return {k: x if type(x) in _SCALARS else decode(x, resolve_stmt, builtins)
+                for k, x in v.items()}
     return v
 
 
