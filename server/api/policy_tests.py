@@ -3,18 +3,21 @@
 A test is the seed of a conversation, the acts at its start, and each input with the
 acts that answered it (semantics §9.1: the same seed and inputs give the same acts).
 The server stores them; replaying is the studio's business, through the session API.
+``GET …/tests/transcripts`` gives them as transcripts (``transcripts_of_tests``), for
+``dmpl evaluate`` and "Learn from transcripts".
 """
 
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Path, Response
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
 
 from server.api.sessions import InputBody
+from server.api.transcripts_of_tests import transcripts_of
 from server.db import policy_tests as repo
 from server.db.models import Policy, PolicyTest
 from server.deps import Svc, require_token
@@ -56,6 +59,20 @@ class PolicyTestPublic(BaseModel):
                                                     "\"acts\": [...]}]")
     created_at: str
     updated_at: str
+
+
+class TranscriptTurn(BaseModel):
+    speaker: Literal["system", "user"]
+    intent: str | None
+    text: str | None
+
+
+class TranscriptOfTest(BaseModel):
+    id: str = Field(description="From the test's name: lower-case ASCII letters, digits, "
+                                "'.', '_' and '-', unique in the list.")
+    meta: dict[str, Any] = Field(description="{\"source\": \"studio test\", \"policy_id\", "
+                                             "\"policy\", \"test_id\", \"test\", \"seed\"}")
+    turns: list[TranscriptTurn]
 
 
 def _non_finite(value: Any, pointer: str) -> str | None:
@@ -112,6 +129,19 @@ def list_tests(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     with svc.db.read() as s:
         _policy(s, policy_id)
         return [repo.public(t) for t in repo.of_policy(s, policy_id)]
+
+
+# Before "/{test_id}", which would otherwise take "transcripts" for an id (and refuse it).
+@router.get("/transcripts", response_model=list[TranscriptOfTest])
+def tests_as_transcripts(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
+    """Every test of the policy as a transcript (docs/transcripts.md, JSON), oldest first:
+    the start's acts as system turns, then each input as a user turn and the acts that
+    answered it. Tests with no turns are left out; no tests is ``[]``."""
+    with svc.db.read() as s:
+        policy = _policy(s, policy_id)
+        tests = [(t.id, t.name, t.seed, t.conversation) for t in repo.of_policy(s, policy_id)]
+        name = policy.name
+    return [t.to_json() for t in transcripts_of(policy_id, name, tests)]
 
 
 @router.post("", status_code=201, response_model=PolicyTestPublic)

@@ -1,7 +1,10 @@
-"""A policy's saved test conversations: each endpoint, its bad inputs, and the cascade."""
+"""A policy's saved test conversations: each endpoint, its bad inputs, the cascade, and
+their download as transcripts that the synthesis importer reads and a policy scores on."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import Any
 
 import httpx
@@ -11,6 +14,10 @@ from sqlalchemy import delete, func, select
 from srv_helpers import acts, make_policy
 from srv_policies import ECHO, ENDER
 
+from dmpl_core import load_program
+from dmpl_core.cli import main as dmpl_main
+from dmpl_core.synthesis import PolicyReplayer, Transcript, evaluate, load_files, load_transcripts
+from dmpl_core.synthesis.forcing import input_kwargs
 from server.db.models import Policy, PolicyTest
 
 pytestmark = pytest.mark.anyio
@@ -215,3 +222,154 @@ async def test_deleting_the_policy_deletes_its_tests(running: Running) -> None:
         assert [tuple(o) for o in owners] == [(kept, 1)]
         assert (await client.get(f"/api/policies/{doomed}/tests")).status_code == 404
         assert (await client.get(f"/api/policies/{kept}/tests")).json() == [survivor]
+
+
+# Labelled acts (objects with an intent, and a string), an unlabelled one with text, one with
+# neither, and forks on the input's intent: what a saved test can hold, for the transcripts.
+# It ends after its second answer.
+GREETER: dict[str, Any] = {
+    "dmpl": "1.0",
+    "name": "greeter",
+    "intents": {"yes": ["yes", "sure", "ok"], "no": ["no", "nope"]},
+    "main": {"@do": [
+        {"@act": {"`intent`": "`greeting.hello`", "`text`": "`Hello! Ready?`"}},
+        {"@act": {"`n`": 1}},
+        {"await": ["input"], "@fork": [
+            {"if": ["input", "`yes`"], "@do": [
+                {"@act": "`great`"}, {"@act": {"`text`": "`Let's go.`"}}]},
+            {"if": ["input", "`no`"], "@act": {"`intent`": "`question.sure`", "`text`": None}},
+        ]},
+        {"await": ["input"], "@fork": [
+            {"if": ["input", "`no`"], "@act": {"`intent`": "`greeting.bye`", "`text`": "`Bye.`"}},
+            {"@act": {"`intent`": "`question.again`", "`text`": "`Once more?`"}},
+        ]},
+        {"@pop": "`done`"},
+    ]},
+}
+
+# The greeter's conversation: what the session says at the start and to each input.
+GREETER_TURNS = [
+    ("system", "greeting.hello", "Hello! Ready?"),
+    ("system", None, '{"n": 1}'),
+    ("user", None, "sure"),
+    ("system", "great", "great"),
+    ("system", None, "Let's go."),
+    ("user", "no", None),
+    ("system", "greeting.bye", "Bye."),
+]
+
+
+async def _record(client: httpx.AsyncClient, pid: int, name: str, seed: int,
+                  inputs: list[dict[str, str]]) -> dict[str, Any]:
+    """Talk to the policy and save the conversation as a test, as the studio does."""
+    started = (await client.post("/api/sessions", json={"policy_id": pid, "seed": seed})).json()
+    steps = []
+    for given in inputs:
+        r = await client.post(f"/api/sessions/{started['id']}/input", json=given)
+        assert r.status_code == 200, r.text
+        steps.append({"input": given, "acts": acts(r.json()["events"])})
+    return await _create(client, pid, {"name": name, "seed": seed,
+                                       "start": acts(started["events"]), "steps": steps})
+
+
+async def _download(client: httpx.AsyncClient, pid: int, tmp_path: Path) -> Path:
+    r = await client.get(f"/api/policies/{pid}/tests/transcripts")
+    assert r.status_code == 200, r.text
+    assert r.headers["content-type"] == "application/json"
+    path = tmp_path / "greeter-tests.json"
+    path.write_bytes(r.content)
+    return path
+
+
+def _turns(t: Transcript) -> list[tuple[str, str | None, str | None]]:
+    return [(x.speaker, x.intent, x.text) for x in t.turns]
+
+
+async def test_saved_tests_download_as_transcripts_the_importer_reads(
+        client: httpx.AsyncClient, tmp_path: Path) -> None:
+    pid = await make_policy(client, GREETER)
+    greeter = await _record(client, pid, "Says sure, then no!", 4,
+                            [{"text": "sure"}, {"intent": "no"}])
+    assert greeter["start"] == [{"intent": "greeting.hello", "text": "Hello! Ready?"}, {"n": 1}]
+    # A second name with the same id, a name with nothing safe in it, and a test with no turns.
+    await _create(client, pid, {**SAYS_HI, "name": "says sure then no"})
+    await _create(client, pid, {**SAYS_HI, "name": "/ñ/", "start": [""], "steps": [
+        {"input": {"text": "yo", "intent": "greet"}, "acts": [{"text": ""}, ["a"], None]}]})
+    await _create(client, pid, {"name": "empty", "seed": 0, "start": [], "steps": []})
+
+    path = await _download(client, pid, tmp_path)
+    got = load_transcripts([path])  # the importer of `dmpl evaluate` and of synthesis
+    assert [t.id for t in got] == ["says-sure-then-no", "says-sure-then-no-2", "n"]
+    first = got[0]
+    assert _turns(first) == GREETER_TURNS
+    assert first.meta == {"source": "studio test", "policy_id": pid, "policy": "greeter",
+                          "test_id": greeter["id"], "test": "Says sure, then no!", "seed": 4}
+    # Each user turn is sent back to the policy as the input the session received.
+    user = [t for t in first.turns if t.speaker == "user"]
+    assert [input_kwargs(t) for t in user] == [{"text": "sure"}, {"intent": "no"}]
+    # SAYS_HI: string acts are their own intent and text; an object with a text but no intent
+    # is unlabelled; a payload with neither (a number) is unlabelled with its JSON as text.
+    assert _turns(got[1]) == [
+        ("system", "say something", "say something"), ("user", None, "hi"),
+        ("system", "you said: hi", "you said: hi"), ("user", "greet", "yo"),
+        ("system", None, "x"), ("system", None, "1.5")]
+    assert [input_kwargs(t) for t in got[1].turns if t.speaker == "user"] == [
+        {"text": "hi"}, {"text": "yo", "intent": "greet"}]
+    assert _turns(got[2]) == [
+        ("system", None, '""'), ("user", "greet", "yo"), ("system", None, '{"text": ""}'),
+        ("system", None, '["a"]'), ("system", None, "null")]
+    # The same file through the upload's importer (and as the server stores transcript sets).
+    uploaded = load_files([(path.name, path.read_bytes())])
+    assert [t.to_json() for t in uploaded] == [t.to_json() for t in got]
+    r = await client.post("/api/transcripts", files={"files": (path.name, path.read_bytes())})
+    assert r.status_code == 201, r.text
+
+
+async def test_a_policy_scores_1_on_its_own_saved_conversation(
+        client: httpx.AsyncClient, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pid = await make_policy(client, GREETER)
+    await _record(client, pid, "sure then no", 4, [{"text": "sure"}, {"intent": "no"}])
+    await _record(client, pid, "no then again", 4, [{"intent": "no"}, {"text": "yes"}])
+    path = await _download(client, pid, tmp_path)
+    got = load_transcripts([path])
+    assert [t.id for t in got] == ["sure-then-no", "no-then-again"]
+    assert _turns(got[1])[2:] == [("user", "no", None), ("system", "question.sure", None),
+                                  ("user", None, "yes"),
+                                  ("system", "question.again", "Once more?")]
+
+    report = evaluate(PolicyReplayer(load_program(GREETER), seed=4), got)
+    forced = [[(e["predicted"], e["actual"]) for e in t["teacher_forced"]]
+              for t in report["transcripts"]]
+    assert forced == [
+        [("greeting.hello",) * 2, ("great",) * 2, ("greeting.bye",) * 2],
+        [("greeting.hello",) * 2, ("question.sure",) * 2, ("question.again",) * 2]]
+    assert report["summary"]["accuracy"] == 1.0 and report["summary"]["n_scored"] == 6
+    assert report["summary"]["alignment"] == 1.0
+
+    # The command a writer runs on the downloaded file says the same.
+    policy = tmp_path / "greeter.json"
+    policy.write_text(json.dumps(GREETER))
+    assert dmpl_main(["evaluate", str(policy), str(path), "--json", "--seed", "4"]) == 0
+    summary = json.loads(capsys.readouterr().out)["summary"]
+    assert summary == {"accuracy": 1.0, "alignment": 1.0, "n_scored": 6}
+
+
+async def test_transcripts_of_no_tests_is_an_empty_list_and_of_no_policy_404(
+        client: httpx.AsyncClient) -> None:
+    pid = await make_policy(client, GREETER)
+    url = f"/api/policies/{pid}/tests/transcripts"
+    assert (await client.get(url)).json() == []
+    await _create(client, pid, {"name": "empty", "seed": 0, "start": [], "steps": []})
+    assert (await client.get(url)).json() == []  # a test without turns is no transcript
+    # Only this policy's tests.
+    other = await make_policy(client, ECHO)
+    await _create(client, other, SAYS_HI)
+    assert (await client.get(url)).json() == []
+    assert [t["id"] for t in (await client.get(
+        f"/api/policies/{other}/tests/transcripts")).json()] == ["says-hi"]
+    r = await client.get("/api/policies/999/tests/transcripts")
+    assert r.status_code == 404 and r.json()["errors"][0]["code"] == "not_found"
+    r = await client.get(f"/api/policies/{2**40}/tests/transcripts")
+    assert r.status_code == 422 and r.json()["errors"][0]["in"] == "path"
+    r = await client.get(url, headers={"Authorization": "Bearer nope"})
+    assert r.status_code == 401
