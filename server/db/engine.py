@@ -124,6 +124,14 @@ class Database:
             self._inline = InlineConnection(database, self._writer_lock, wait_ms)
         return self._inline
 
+    def checkpoint(self) -> tuple[int, int, int]:
+        """Copy SQLite's write-ahead log into the database file without blocking its
+        writers (``PASSIVE``); ``(busy, frames in the log, frames copied)``."""
+        with self.engine.connect() as c:
+            driver: Any = c.connection.driver_connection
+            busy, frames, copied = driver.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchone()
+        return int(busy), int(frames), int(copied)
+
     def dispose(self) -> None:
         if self._inline is not None:
             self._inline.dispose()

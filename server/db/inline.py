@@ -6,6 +6,11 @@ transaction events cost about 65 µs of that (measured), 6% of a turn. This is o
 ``sqlite3`` handle that only the event loop's thread uses. It takes the same
 process-wide writer lock as the engine's writers, and it waits briefly, never long:
 a write that cannot begin within ``wait_ms`` is handed to the pool instead.
+
+It never checkpoints the write-ahead log itself: SQLite's automatic checkpoint runs in
+the committing connection, every 1000 pages, and stalled the loop for 7–17 ms each time
+(measured). The runtime checkpoints in a worker thread instead (``Database.checkpoint``)
+every ``CHECKPOINT_EVERY`` commits of this connection.
 """
 
 from __future__ import annotations
@@ -13,6 +18,9 @@ from __future__ import annotations
 import sqlite3
 import threading
 from typing import Any
+
+CHECKPOINT_EVERY = 250
+"""Inline commits between two background checkpoints (a turn writes a few pages)."""
 
 
 class InlineConnection:
@@ -27,9 +35,12 @@ class InlineConnection:
         self._raw.execute("PRAGMA foreign_keys=ON")
         # Another process's writer is waited for as briefly as this process's are.
         self._raw.execute(f"PRAGMA busy_timeout={int(wait_ms)}")
+        self._raw.execute("PRAGMA wal_autocheckpoint=0")
         self._lock = writer_lock
         self._wait_s = wait_ms / 1000
         self._writing = False
+        self.commits = 0
+        """Commits since the runtime last asked for a checkpoint (it resets this)."""
 
     def cursor(self) -> Any:
         return self._raw.cursor()
@@ -53,6 +64,7 @@ class InlineConnection:
 
     def commit(self) -> None:
         self._end("COMMIT")
+        self.commits += 1
 
     def rollback(self) -> None:
         self._end("ROLLBACK")

@@ -183,10 +183,13 @@ class Actor:
         if budget <= 0:
             return None
         try:
-            return work.try_inline(budget)
+            result = work.try_inline(budget)
         except BaseException:
             work.abort()
             raise
+        if result is not None:
+            self.manager.committed_inline()
+        return result
 
     def _work(self, target: int) -> TurnWork:
         return TurnWork(self.manager.db, self.manager.programs, self.session_id, target,

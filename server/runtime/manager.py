@@ -10,6 +10,7 @@ from typing import Any, TypeVar
 
 from server._core import ProgramCache
 from server.db.engine import Database
+from server.db.inline import CHECKPOINT_EVERY
 from server.runtime import _store
 from server.runtime._start import Started, StartWork
 from server.runtime._turn import INLINE_LOCK_WAIT_MS, TurnResult
@@ -39,6 +40,7 @@ class SessionManager:
             max_workers=max(1, settings.io_workers), thread_name_prefix="dmpl-io"
         )
         self.listener: InputListener | None = None
+        self._checkpoint: asyncio.Task[Any] | None = None
 
     async def listen(self, wait_s: float = 5.0) -> None:
         """On PostgreSQL, hear the inputs other processes store (cross-process
@@ -122,7 +124,27 @@ class SessionManager:
         if inline is None or not (work.prepare(inline) and work.run(self.inline_turn_ms)):
             return None
         writer = inline.writer()
-        return None if writer is None else work.store(writer)
+        if writer is None:
+            return None
+        started = work.store(writer)
+        self.committed_inline()
+        return started
+
+    def committed_inline(self) -> None:
+        """After a commit on the event loop's connection: every ``CHECKPOINT_EVERY``
+        of them, checkpoint the log in the pool (that connection never does)."""
+        inline = self.db.inline(INLINE_LOCK_WAIT_MS)
+        if inline is None or inline.commits < CHECKPOINT_EVERY:
+            return
+        if self._checkpoint is None or self._checkpoint.done():
+            inline.commits = 0
+            self._checkpoint = asyncio.create_task(self._checkpoint_log())
+
+    async def _checkpoint_log(self) -> None:
+        try:
+            await self.io(self.db.checkpoint)
+        except Exception:  # the next one may succeed; SQLite's log is intact meanwhile
+            log.exception("checkpointing the SQLite log failed")
 
     async def submit(self, session_id: str, text: str | None, intent: str | None) -> TurnResult:
         return await self.actor(session_id).submit(text, intent)
@@ -160,5 +182,7 @@ class SessionManager:
             actor.close()
         if actors:
             await asyncio.wait([a.task for a in actors], timeout=timeout)
+        if self._checkpoint is not None:
+            await asyncio.wait([self._checkpoint], timeout=timeout)
         self.executor.shutdown(wait=False, cancel_futures=True)
         self.io_executor.shutdown(wait=False, cancel_futures=True)

@@ -106,3 +106,21 @@ def test_a_memory_database_has_none() -> None:
         assert memory.inline(5) is None
     finally:
         memory.dispose()
+
+
+def test_inline_commits_leave_the_log_to_be_checkpointed(db: Database) -> None:
+    inline = db.inline(5)
+    assert inline is not None
+    db.checkpoint()
+    page = "x" * 4000  # about a page a commit: past SQLite's automatic 1000
+    for k in range(1100):
+        writer = inline.writer()
+        assert writer is not None
+        writer.cursor().execute("INSERT INTO t VALUES (?)", (k,))
+        writer.cursor().execute("CREATE TABLE IF NOT EXISTS p (v TEXT)")
+        writer.cursor().execute("INSERT INTO p VALUES (?)", (page,))
+        writer.commit()
+    assert inline.commits == 1100
+    busy, frames, copied = db.checkpoint()
+    assert busy == 0 and frames > 1100 and copied == frames
+    assert len(_rows(db)) == 1100

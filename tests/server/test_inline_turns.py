@@ -14,6 +14,8 @@ from conftest import Running
 from srv_helpers import acts, check_log, make_policy, make_session
 from srv_policies import ECHO, PLANNER, slow
 
+from server.db.inline import CHECKPOINT_EVERY
+
 pytestmark = pytest.mark.anyio
 
 SAYINGS = ["hello", "help", "again", "bye"]
@@ -96,3 +98,34 @@ async def test_a_busy_write_lock_never_holds_up_the_event_loop(
                                                                      "say something"]
         assert (await start).status_code == 201
         check_log((await client.get(f"/api/sessions/{s['id']}/events")).json()["events"])
+
+
+@pytest.mark.parametrize("db_url", ["sqlite"], indirect=True)
+async def test_the_log_is_checkpointed_off_the_loop(running: Running) -> None:
+    """Inline commits never checkpoint SQLite's log themselves; the runtime does, in the
+    pool, every ``CHECKPOINT_EVERY`` of them."""
+    async with running() as (app, client):
+        db = app.state.services.db
+        calls: list[tuple[int, int, int]] = []
+        real = db.checkpoint
+
+        def counted() -> tuple[int, int, int]:
+            result = real()
+            calls.append(result)
+            return result
+
+        db.checkpoint = counted
+        s = await make_session(client, await make_policy(client, ECHO))
+        inline = db.inline(5)
+        assert inline is not None
+        for k in range(CHECKPOINT_EVERY + 10):
+            r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": f"{k}"})
+            assert r.status_code == 200
+        for _ in range(100):
+            if calls:
+                break
+            await asyncio.sleep(0.02)
+        assert len(calls) == 1
+        busy, frames, copied = calls[0]
+        assert busy == 0 and frames > 0 and copied == frames  # the whole log, at once
+        assert inline.commits < CHECKPOINT_EVERY
