@@ -1,5 +1,6 @@
 // Whole flows through the studio against a real server with a fresh SQLite database.
 import assert from "node:assert/strict";
+import { readFileSync } from "node:fs";
 import { describe, test } from "node:test";
 import { openStudio, shot, withStudio } from "./helpers.mjs";
 
@@ -126,6 +127,21 @@ describe("writing a policy", () => {
     await page.getByRole("button", { name: "Save as test" }).click();
     await page.getByRole("button", { name: "Run tests (1)" }).click();
     await page.getByTestId("test-result").getByText("passes", { exact: true }).waitFor();
+    // The tests download as one transcript file (by keyboard: focus the button, Enter).
+    const downloadButton = page.getByRole("button", { name: "Download as transcripts" });
+    await downloadButton.focus();
+    const [download] = await Promise.all([page.waitForEvent("download"), page.keyboard.press("Enter")]);
+    assert.equal(download.suggestedFilename(), "Ready check-tests.json");
+    const transcripts = JSON.parse(readFileSync(await download.path(), "utf8"));
+    assert.equal(transcripts.length, 1);
+    const [transcript] = transcripts;
+    assert.equal(transcript.id, "says-yes");
+    assert.deepEqual({ test: transcript.meta.test, seed: transcript.meta.seed, policy: transcript.meta.policy }, { test: "Says yes", seed: 3, policy: "Ready check" });
+    const said = (text) => ({ speaker: "system", intent: text, text });
+    assert.deepEqual(transcript.turns.slice(0, 3), [said("Hi! Ready?"), { speaker: "user", intent: null, text: "yes" }, said("Great, let's begin.")]);
+    assert.deepEqual(transcript.turns.slice(3).map((t) => t.speaker), transcript.turns.slice(3).map(() => "system"));
+    assert.equal(await downloadButton.evaluate((b) => b === document.activeElement), true);
+    await shot(page, "08b-tests-download");
     // A save the server refuses (names have at most 200 characters) says so and keeps nothing.
     page.once("dialog", (d) => d.accept("x".repeat(201)));
     await page.getByRole("button", { name: "Save as test" }).click();

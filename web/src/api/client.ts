@@ -10,6 +10,7 @@ import type {
   SessionDetail,
   SessionEvent,
   SynthesisJob,
+  TranscriptJson,
   TurnResult,
   ValidationReport,
   VersionDetail,
@@ -152,6 +153,13 @@ export class ApiClient {
   }
   deleteTest(policyId: PolicySummary["id"], testId: PolicyTest["id"]): Promise<unknown> {
     return this.request("DELETE", `/api/policies/${policyId}/tests/${testId}`);
+  }
+  /**
+   * The policy's saved tests as transcripts, oldest first (one per test that has a turn): the
+   * file `dmpl evaluate` and "Learn from transcripts" read.
+   */
+  testTranscripts(policyId: PolicySummary["id"]): Promise<TranscriptJson[]> {
+    return this.request("GET", `/api/policies/${policyId}/tests/transcripts`);
   }
   /** Compile an appendix A text file to a document; a 422 carries errors by line and column. */
   compileText(text: string, source?: string): Promise<{ document: Json }> {

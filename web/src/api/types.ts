@@ -57,6 +57,21 @@ export interface PolicyTest extends PolicyTestBody {
   updated_at: string;
 }
 
+/** One turn of a transcript (docs/transcripts.md, the JSON form). */
+export interface TranscriptTurnJson {
+  speaker: "system" | "user" | "event";
+  intent: string | null;
+  text: string | null;
+  topic?: string | null;
+}
+
+/** A transcript in the JSON form: what `dmpl evaluate` and "Learn from transcripts" read. */
+export interface TranscriptJson {
+  id: string;
+  meta: JsonObject;
+  turns: TranscriptTurnJson[];
+}
+
 export type SessionStatus = "suspended" | "idle" | "ended" | "running" | string;
 
 export interface ActEvent {

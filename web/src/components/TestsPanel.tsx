@@ -1,4 +1,9 @@
+import { useId, useState } from "react";
+import { useApi } from "../api/context";
+import { downloadText } from "../dmpl/starter";
 import { payloadText, type TestOutcome, type TestTranscript } from "../state/chat";
+import { useRoute } from "../state/route";
+import { testTranscriptsFile } from "../state/testTranscripts";
 
 interface Props {
   tests: TestTranscript[];
@@ -6,10 +11,53 @@ interface Props {
   onRemove: (name: string) => void;
 }
 
+/**
+ * "Download as transcripts": the policy's tests (as the server has them) as one JSON transcript
+ * file, `<policy name>-tests.json`, for `dmpl evaluate` or "Learn from transcripts". The policy is
+ * the one the editor shows (the route's id).
+ */
+function DownloadTranscripts({ disabled }: { disabled: boolean }) {
+  const api = useApi();
+  const route = useRoute();
+  const hint = useId();
+  const [busy, setBusy] = useState(false);
+  const [problem, setProblem] = useState<string | null>(null);
+  const policyId = route.page === "editor" ? route.id : null;
+
+  const download = async () => {
+    if (policyId === null || busy) return;
+    setBusy(true);
+    setProblem(null);
+    try {
+      const file = await testTranscriptsFile(api, policyId);
+      if (file) downloadText(file.filename, file.text, "application/json");
+      else setProblem("The transcripts were not downloaded: the policy has no saved test with a turn in it.");
+    } catch (e) {
+      setProblem(`The transcripts were not downloaded: ${e instanceof Error ? e.message : String(e)}`);
+    } finally {
+      setBusy(false);
+    }
+  };
+
+  return (
+    <>
+      <div className="row" style={{ margin: "0 0 0.4rem", padding: 3 }}>
+        {/* Not disabled while busy: a focused button that becomes disabled loses the focus. */}
+        <button onClick={() => void download()} disabled={disabled || policyId === null} aria-busy={busy} aria-describedby={hint} style={{ whiteSpace: "nowrap" }}>
+          Download as transcripts
+        </button>
+        <span className="muted" id={hint}>one JSON file for <code>dmpl evaluate</code> or “Learn from transcripts”</span>
+      </div>
+      {problem && <div className="banner error small" role="alert">{problem}</div>}
+    </>
+  );
+}
+
 /** Saved test conversations and, after "Run tests", where each one diverges, side by side. */
 export function TestsPanel({ tests, outcomes, onRemove }: Props) {
   return (
     <div className="small">
+      <DownloadTranscripts disabled={tests.length === 0} />
       {tests.length === 0 && <p className="muted">Save a conversation as a test; “Run tests” replays every saved test against the current draft.</p>}
       {tests.map((t) => {
         const o = outcomes?.find((x) => x.name === t.name);
