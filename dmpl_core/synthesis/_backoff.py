@@ -8,7 +8,9 @@ user turn, or no input (a continuation). The layers, most specific first:
    one the policy's NLU is trained on (a real label, or for STAR the pseudo-intent), and
    each (``last_act``, label) is kept unless leave-one-transcript-out prediction shows that
    it hurts: the held-out transcript's turns are looked up with the label the NLU gives
-   them (below);
+   them (below). A user turn that the NLU reads as nothing (no label) is a context of its
+   own, (``last_act``, unread), counted on the turns the leave-one-out NLU could not read,
+   with the same check and at least two such turns after ``last_act``;
 2. (``prev_act``, ``last_act``, kind of input);
 3. (``last_act``, kind of input);
 4. the user turn's label alone: where the history seen in training has nothing to say;
@@ -28,7 +30,7 @@ from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
-from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, USER, Rule
+from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, UNREAD, USER, Rule
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph, ParseGraph
 
 GAP = -1  # the context after an unlabelled system turn: unknown
@@ -100,6 +102,10 @@ def _label_key(c: Context) -> object:
     return None if c.label is None or c.last == GAP else (c.last, c.label)
 
 
+def _unread_key(c: Context) -> object:
+    return (c.last, UNREAD) if c.kind == USER and c.label is None and c.last != GAP else None
+
+
 def _two_key(c: Context) -> object:
     return (c.last, c.kind)
 
@@ -148,6 +154,13 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None
                                                         for rows in per_labelled]:
         raise ValueError("the labelled graph must have the same act steps")
     label_gain = gains(per_labelled, _label_key, _two_key, per)
+    unread_gain = gains(per, _unread_key, _two_key)
+    by_unread: Counter[tuple[Prev, int]] = Counter()
+    unread_turns: Counter[Prev] = Counter()  # one turn is not a majority: at least two
+    for c in (c for rows in per for c in rows):
+        if _unread_key(c) is not None:
+            by_unread[(c.last, c.pattern)] += 1
+            unread_turns[c.last] += 1
     by_label: Counter[tuple[Prev, str, int]] = Counter()
     by_said: Counter[tuple[str, int]] = Counter()
     by_three: Counter[tuple[Prev, Prev, str, int]] = Counter()
@@ -175,6 +188,9 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None
     for (last, label, pid), n in by_label.items():
         if label_gain[(last, label)] >= 0:
             add(0, n, pid, {_at(last), f"in:{label}"})
+    for (last, pid), n in by_unread.items():
+        if unread_gain[(last, UNREAD)] >= 0 and unread_turns[last] >= 2:
+            add(0, n, pid, {_at(last), UNREAD})
     for (prev, last, kind, pid), n in by_three.items():
         add(1 if kind.startswith("in:") else 2, n, pid, {_prev(prev), _at(last), kind})
     for (last, kind, pid), n in by_two.items():

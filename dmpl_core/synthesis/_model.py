@@ -20,6 +20,7 @@ PREV_START = "prev:start"
 ANY = "input:any"
 NONE = "input:none"
 USER = "input:user"  # an input that is not one of the graph's events
+UNREAD = "input:unread"  # a user input without a label: its NLU could not read the text
 
 
 @dataclass(frozen=True)
@@ -57,11 +58,12 @@ class Compiled:
         keys += [f"prev:{i}" for i in range(n)]
         keys += [f"in:{x}" for x in labels] + [f"inp:{p}" for p in prefs]
         keys += [f"heard:{x}" for x in labels] + [f"heardp:{p}" for p in prefs]
+        keys.append(UNREAD)
         self.keys = keys
         self.bit = {k: 1 << i for i, k in enumerate(keys)}
         self.at_all = sum(self.bit[f"at:{i}"] for i in range(n)) | self.bit[START]
         user = self.bit[ANY] | self.bit[USER]
-        self.in_mask: dict[str, int] = {ANY_INPUT: user}
+        self.in_mask: dict[str, int] = {ANY_INPUT: user | self.bit[UNREAD]}
         self.heard_mask: dict[str, int] = {ANY_INPUT: 0}
         for x in labels:
             ps = [p for p in prefs if matches_prefix(x, p)]

@@ -20,7 +20,7 @@ import re
 from collections.abc import Sequence
 from typing import Any
 
-from dmpl_core.synthesis._model import ANY, MAX_BURST, NONE, PREV_START, START, USER, Rule
+from dmpl_core.synthesis._model import ANY, MAX_BURST, NONE, PREV_START, START, UNREAD, USER, Rule
 from dmpl_core.synthesis.andor import AndOrGraph
 
 MAX_EXAMPLES = 20
@@ -103,6 +103,8 @@ def _condition(key: str, names: Names) -> Any:
         return ["!", ["input"]]
     if key == USER:
         return ["&&", ["input"], ["==", KIND, lit(USER_KIND)]]
+    if key == UNREAD:  # the user said something that the NLU did not read as any intent
+        return ["&&", ["input"], ["==", ["get", lit("intent"), "_input"], None]]
     if kind == "at":
         return ["==", LAST, lit(names.step[int(arg)])]
     if kind == "prev":

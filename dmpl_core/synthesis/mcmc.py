@@ -17,7 +17,16 @@ import random
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
-from dmpl_core.synthesis._model import ANY, NONE, START, Compiled, Rule, prefixes, run_groups
+from dmpl_core.synthesis._model import (
+    ANY,
+    NONE,
+    START,
+    UNREAD,
+    Compiled,
+    Rule,
+    prefixes,
+    run_groups,
+)
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph
 
@@ -84,8 +93,10 @@ class _Problem:
             for st in states:
                 all_true &= st
                 any_true |= st
-            must[pid] = [k for k in c.keys if all_true & c.bit[k]]
-            mustnot[pid] = [k for k in c.keys if not any_true & c.bit[k]]
+            # an unread input is the context list's (``_backoff``), not the search's
+            keys = [k for k in c.keys if k != UNREAD]
+            must[pid] = [k for k in keys if all_true & c.bit[k]]
+            mustnot[pid] = [k for k in keys if not any_true & c.bit[k]]
         return must, mustnot
 
     def scores(self, rules: Sequence[Rule]) -> list[int]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dmpl_core.synthesis import ModelReplayer, build_graph
 from dmpl_core.synthesis._backoff import GAP, context_rules, contexts, gains
-from dmpl_core.synthesis._model import Compiled, Rule
+from dmpl_core.synthesis._model import UNREAD, Compiled, Rule
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 
@@ -114,3 +114,43 @@ def test_a_label_alone_speaks_where_the_history_is_new() -> None:
     without = [r for r in context_rules(g) if r.must != {"in:bye"}]
     rep = ModelReplayer(g, without)
     assert [p for _, p, _ in rep.teacher_forced(test)] == ["hi", "menu", "hi"]
+
+
+def _unread_train() -> list[Transcript]:
+    # after "ask", a "yes" is followed by "go"; what the NLU cannot read ("hm": an
+    # unlabelled turn, and no intent matches it) is followed by "repeat", twice
+    rows = [("U:yes", "go"), ("U:yes", "go"), ("U", "repeat"), ("U", "repeat"), ("U:yes", "go")]
+    return [_t(f"t{i}", "U:hello", "ask", u, act) for i, (u, act) in enumerate(rows)]
+
+
+def test_an_unread_user_turn_is_a_context_of_its_own() -> None:
+    g = build_graph(_unread_train(), pseudo_intents=False)
+    rules = context_rules(g)
+    ask = g.patterns.index(next(p for p in g.patterns if p.acts == ("ask",)))
+    assert any(r.must == {f"at:{ask}", UNREAD} for r in rules)
+    test = _t("n", "U:hello", "ask", "U", "repeat")
+    assert [p for _, p, _ in ModelReplayer(g, rules).teacher_forced(test)] == ["ask", "repeat"]
+    # (ask, a user turn) alone says "go", seen three times against two
+    rest = [r for r in rules if UNREAD not in r.must]
+    assert [p for _, p, _ in ModelReplayer(g, rest).teacher_forced(test)] == ["ask", "go"]
+    # an unread turn seen once after a step is not a majority: no rule for it
+    once = _unread_train()[:3] + _unread_train()[4:]
+    g = build_graph(once, pseudo_intents=False)
+    assert not any(UNREAD in r.must for r in context_rules(g))
+
+
+def test_the_document_tests_an_unread_input_as_the_executor_does() -> None:
+    from dmpl_core import load_program, validate
+    from dmpl_core.nlu import ExampleClassifier
+    from dmpl_core.synthesis import PolicyReplayer, evaluate, synthesize
+
+    train = _unread_train()
+    s = synthesize(train, seed=0, pseudo_intents=False)
+    assert validate(s.document).valid
+    assert any(UNREAD in r.must for r in s.rules)
+    test = [_t("n", "U:hello", "ask", "U", "repeat"), _t("m", "U:hello", "ask", "U:yes", "go")]
+    real = evaluate(PolicyReplayer(load_program(s.document)), test)
+    model = evaluate(ModelReplayer(s.graph, s.rules, ExampleClassifier(s.document["intents"])),
+                     test)
+    assert real == model
+    assert real["summary"]["accuracy"] == 1.0
