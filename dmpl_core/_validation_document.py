@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from dmpl_core._suggest import did_you_mean, near_miss
@@ -9,6 +10,7 @@ from dmpl_core._validation_names import (
     DMPL_VERSION,
     DOCUMENT_KEYS,
     EFFECTS,
+    NLU_KEYS,
     STATEMENT_KEYS,
     esc,
 )
@@ -75,6 +77,8 @@ def _document(doc: dict[Any, Any]) -> Walker:
         _preferences(w, doc["preferences"])
     if "intents" in doc:
         _intents(w, doc["intents"])
+    if "nlu" in doc:
+        _nlu(w, doc["nlu"])
     if "components" in doc:
         _components(w, comps)
     if "main" in doc:
@@ -225,6 +229,68 @@ def _intents(w: Walker, intents: Any) -> None:
             if not isinstance(ex, str):
                 w.error(f"{ptr}/{j}", "Each example must be a string (something a user might "
                         f"say), not {describe(ex)}.", code="bad_type")
+
+
+def _nlu(w: Walker, nlu: Any) -> None:
+    """``"nlu": {"threshold": t}``: the default classifier's settings (§7.1)."""
+    if not isinstance(nlu, dict):
+        w.error("/nlu", '"nlu" (the settings of the default classifier) must be an object '
+                f'such as {{"threshold": 0.3}}, not {describe(nlu)}.', '{"threshold": 0.3}',
+                code="bad_type")
+        return
+    for key in nlu:
+        if key in NLU_KEYS:
+            continue
+        if type(key) is not str:
+            w.error("/nlu", f"Object keys must be strings, not {describe(key)}.", code="not_json")
+            continue
+        hint = near_miss(key, NLU_KEYS, cutoff=0.5)
+        w.error("/nlu", f'Unknown key "{key}" in "nlu".{did_you_mean(hint)} The only setting '
+                'is "threshold", the confidence (0 to 1) an utterance needs to get an intent.',
+                hint, code="unknown_key")
+    if "threshold" in nlu:
+        _threshold(w, nlu["threshold"])
+
+
+def _threshold(w: Walker, value: Any) -> None:
+    ptr = "/nlu/threshold"
+    if type(value) is float and not math.isfinite(value):
+        w.not_json(value, ptr)
+        return
+    if type(value) is not int and type(value) is not float:
+        hint = None
+        if isinstance(value, str):
+            try:
+                number = float(value.strip().rstrip("%"))
+            except ValueError:
+                number = None
+            if number is not None and math.isfinite(number):
+                hint = _in_range(number / 100 if value.strip().endswith("%") else number)
+        w.error(ptr, 'The NLU "threshold" must be a number from 0 to 1 (the confidence an '
+                f"utterance needs to get an intent), not {describe(value)}."
+                + (f" Write it as a number: {hint}." if hint is not None else ""),
+                hint if hint is not None else "0.3", code="bad_type")
+        return
+    if not 0 <= value <= 1:
+        hint = _in_range(value)
+        meant = (f" If you meant {value:g} %, write {hint}." if _percent(value)
+                 else f" The nearest allowed value is {hint}.")
+        w.error(ptr, f'The NLU "threshold" must be from 0 to 1, but it is {value!r}. '
+                "0 gives every utterance its nearest intent, 1 only utterances that match an "
+                "example, "
+                f"and the default is 0.3.{meant}", hint, code="bad_threshold")
+
+
+def _in_range(number: float) -> str:
+    """A threshold to suggest for ``number``: a percentage read as a share, else clamped."""
+    if _percent(number):
+        number = number / 100
+    return f"{min(1.0, max(0.0, number)):g}"
+
+
+def _percent(number: float) -> bool:
+    """A whole number from 2 to 100 where a share is expected: probably a percentage."""
+    return 1 < number <= 100 and float(number).is_integer()
 
 
 def _components(w: Walker, comps: Any) -> None:

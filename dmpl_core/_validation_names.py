@@ -22,9 +22,10 @@ REQUIRED_MODIFIER: dict[str, str] = {"@set": "val", "@def": "val"}
 STATEMENT_KEYS: frozenset[str] = EFFECTS | FLAGS | META | frozenset(MODIFIERS)
 
 DOCUMENT_KEYS: tuple[str, ...] = (
-    "dmpl", "name", "description", "fluents", "utility", "preferences", "intents",
+    "dmpl", "name", "description", "fluents", "utility", "preferences", "intents", "nlu",
     "components", "main",
 )
+NLU_KEYS: tuple[str, ...] = ("threshold",)
 DMPL_VERSION = "1.0"
 
 SCHEME_KEYS: tuple[str, ...] = ("greedy", "depth", "mcts", "random")

@@ -230,7 +230,7 @@ class Walker:
             if hint is not None and hint in EFFECTS and not (EFFECTS & s.keys()):
                 suggested_effect = True
             extra = ""
-            if key in ("main", "fluents", "components", "utility", "intents"):
+            if key in ("main", "fluents", "components", "utility", "intents", "nlu"):
                 extra = ' That key belongs in a policy document (an object with "dmpl": "1.0").'
             self.error(ptr, f'Unknown key "{key}" in this statement.{did_you_mean(hint)}'
                        f"{extra}" + ("" if hint else " A statement may have: "

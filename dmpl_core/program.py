@@ -8,6 +8,7 @@ from typing import Any
 from ._compile import Compiled, Expr, compile_expr, is_literal
 from ._validation_names import EFFECT_ORDER
 from .errors import DmplError, Issue, ValidationError
+from .nlu import DEFAULT_THRESHOLD
 
 EFFECTS = EFFECT_ORDER
 ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK = range(9)
@@ -140,6 +141,7 @@ class Program:
         self.by_pointer: dict[str, Stmt] = {}
         self.fluents: dict[str, Any] = dict(document.get("fluents") or {})
         self.intents: dict[str, list[str]] = dict(document.get("intents") or {})
+        self.nlu_threshold: float = nlu_threshold(document)
         self.components: dict[str, Stmt] = {}
         for name, body in (document.get("components") or {}).items():
             self.components[name] = self._stmt(body, "/components/" + escape_pointer_token(name))
@@ -257,12 +259,22 @@ class Program:
 
     @property
     def classifier(self) -> Any:
-        """The default NLU (§7), built on first use from the document's ``intents``."""
+        """The default NLU (§7), built on first use from the document's ``intents`` with its
+        ``nlu.threshold`` (0.3 when the document has none)."""
         if self._classifier is None:
             from .nlu import ExampleClassifier
 
-            self._classifier = ExampleClassifier(self.intents)
+            self._classifier = ExampleClassifier(self.intents, self.nlu_threshold)
         return self._classifier
+
+
+def nlu_threshold(document: Any) -> float:
+    """The default classifier's threshold a document sets (``"nlu": {"threshold": t}``), or
+    the default 0.3. The document is assumed valid (``load_program`` checks it)."""
+    settings = document.get("nlu") if isinstance(document, dict) else None
+    if isinstance(settings, dict) and "threshold" in settings:
+        return float(settings["threshold"])
+    return DEFAULT_THRESHOLD
 
 
 def _check(doc: Any) -> list[Issue]:

@@ -69,6 +69,9 @@ def _only(obj: dict[str, Any], allowed: tuple[str, ...], pointer: str, what: str
 def _document(doc: Any) -> str:
     if not isinstance(doc, dict) or doc.get("dmpl") != "1.0" or "main" not in doc:
         raise Unfit("", 'the text syntax writes policy documents ({"dmpl": "1.0", "main": …})')
+    if "nlu" in doc:
+        raise Unfit("/nlu", "the NLU settings (the classifier's threshold) have no text form: "
+                    'remove "nlu" to format the document, and set it again in the JSON')
     _only(doc, _DOC_KEYS, "", "the document")
     functions, fork, fork_ptr = _split_main(doc)
     blocks = [_plan(fork, fork_ptr)]

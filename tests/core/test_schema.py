@@ -73,6 +73,9 @@ def test_schema_rejects_structurally_invalid_programs(case: dict[str, Any]) -> N
         {"dmpl": "1.0", "main": {"@pop": 1}, "utility": [{"fluent": "x", "points": []}]},
         {"dmpl": "1.0", "main": {"@pop": 1}, "intents": {"yes": "yes"}},
         {"dmpl": "1.0", "main": {"@pop": 1}, "preferences": [{"prefer": {}}]},
+        {"dmpl": "1.0", "main": {"@pop": 1}, "nlu": {"threshold": 1.5}},
+        {"dmpl": "1.0", "main": {"@pop": 1}, "nlu": {"threshold": "0.4"}},
+        {"dmpl": "1.0", "main": {"@pop": 1}, "nlu": {"level": 1}},
         {"dmpl": "2.0", "main": {"@pop": 1}},
         {"main": {"@pop": 1}},
         [{"@act": "`x`"}],
@@ -168,6 +171,9 @@ def documents() -> st.SearchStrategy[Any]:
                                        max_size=2),
             "components": st.dictionaries(st.sampled_from(["C", "D", ""]), statements(),
                                           max_size=2),
+            "nlu": st.fixed_dictionaries({}, optional={
+                "threshold": st.floats(-0.5, 1.5) | st.integers(-1, 2) | SCALARS,
+                "treshold": st.just(0.4)}) | SCALARS,
         })
 
 
