@@ -17,11 +17,12 @@ floor), driven by the same client at the same concurrency. Two modes:
 Then barge-in: ack-mode cake-vendor sessions whose every input arrives while the
 previous turn's acts are pending; the figure is from sending the barging input to
 the answer that carries the ``cancelled`` event and the first new act (the turn
-commits both at once), closed loop and paced. Every request loop is bounded in count
-and time and talks only to 127.0.0.1.
+commits both at once), closed loop and paced, for 1 and 32 users driven like the levels
+(split over the client processes, one connection each, starts spread by a think time).
+Every request loop is bounded in count and time and talks only to 127.0.0.1.
 
     python bench/chat_load.py [--seconds 4] [--levels 1,8,32,128] [--think-ms 200]
-                              [--modes closed,paced]
+                              [--modes closed,paced,barge]
 """
 
 from __future__ import annotations
@@ -189,6 +190,37 @@ async def run_level(url: str, n: int, seconds: float, work: Any) -> tuple[float,
     return len(lat) / elapsed, lat
 
 
+async def barge_worker(c: httpx.AsyncClient, policy: int, stop: float, lat: list[float],
+                       k: int) -> None:
+    """An ack-mode cake-vendor session: acts stay pending, so every next input barges in.
+    Records the time to the answer carrying the cancellation and the first new act."""
+    rng = random.Random(k)
+    await think(rng)
+    sid: str | None = None
+    i = 0
+    while time.monotonic() < stop:
+        if sid is None:
+            r = await post(c, "/api/sessions", {"policy_id": policy, "ack": True, "seed": k})
+            sid, i = r.json()["id"], 0
+        await think(rng)
+        if time.monotonic() >= stop:
+            return
+        t = time.perf_counter()
+        r = await post(c, f"/api/sessions/{sid}/input", {"text": f"what flavors {i}"})
+        dt = time.perf_counter() - t
+        i += 1
+        if r.status_code != 200:
+            sid = None
+            continue
+        body = r.json()
+        events = body["events"]
+        if events and events[0]["type"] == "cancelled" and any(
+                e["type"] == "act" for e in events):
+            lat.append(dt)
+        if body["status"] == "ended":
+            sid = None
+
+
 def run_level_procs(url: str, n: int, seconds: float, kind: str, policies: dict[str, int],
                     procs: int) -> tuple[float, list[float]]:
     """The level's sessions split over ``procs`` client processes (one client process
@@ -217,37 +249,12 @@ def client_main(url: str, kind: str, n: int, seconds: float, policies: dict[str,
     THINK_S = think_s
 
     def work(c: httpx.AsyncClient, stop: float, lat: list[float], k: int) -> Any:
+        if kind == "barge":
+            return barge_worker(c, policies["cake"], stop, lat, k)
         return dialogue_worker(c, policies, stop, lat, k)
 
-    tps, lat = asyncio.run(run_level(url, n, seconds, work if kind == "server" else floor_worker))
+    tps, lat = asyncio.run(run_level(url, n, seconds, floor_worker if kind == "floor" else work))
     print(json.dumps({"tps": tps, "lat": lat}))
-
-
-async def barge_in(url: str, policy: int, n: int, rounds: int, think_s: float) -> list[float]:
-    """Sessions in ack mode: acts stay pending, so every next input barges in."""
-    lat: list[float] = []
-    limits = httpx.Limits(max_connections=1, max_keepalive_connections=1)
-
-    async def one(k: int) -> None:
-        # One connection per user, as in the levels above (a shared pool costs the client).
-        async with httpx.AsyncClient(base_url=url, headers=HEADERS, timeout=60,
-                                     limits=limits) as c:
-            rng = random.Random(k)
-            sid = (await post(c, "/api/sessions", {"policy_id": policy, "ack": True,
-                                                   "seed": k})).json()["id"]
-            for i in range(rounds):
-                if think_s > 0:
-                    await asyncio.sleep(rng.uniform(0.5, 1.5) * think_s)
-                t = time.perf_counter()
-                r = await post(c, f"/api/sessions/{sid}/input", {"text": f"what flavors {i}"})
-                dt = time.perf_counter() - t
-                events = r.json().get("events", [])
-                if events and events[0]["type"] == "cancelled" and any(
-                        e["type"] == "act" for e in events):
-                    lat.append(dt)
-
-    await asyncio.gather(*(one(k) for k in range(n)))
-    return lat
 
 
 HEADERS: dict[str, str] = {}
@@ -297,8 +304,8 @@ def main() -> int:
                     help="client processes that share the sessions of a level (default 2)")
     ap.add_argument("--think-ms", type=float, default=200.0,
                     help="mean think time of a paced user (default 200)")
-    ap.add_argument("--modes", default="closed,paced", help="closed, paced or both")
-    ap.add_argument("--barge-rounds", type=int, default=10)
+    ap.add_argument("--modes", default="closed,paced,barge",
+                    help="any of closed, paced and barge (barge-in), comma-separated")
     ap.add_argument("--client", nargs=6, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.client:
@@ -353,12 +360,16 @@ def main() -> int:
             THINK_S = args.think_ms / 1000
             run_mode(f"paced (think time {args.think_ms * 0.5:.0f}-{args.think_ms * 1.5:.0f} ms)",
                      levels, args, (url, furl), policies, server.pid, floor.pid)
+        if "barge" not in modes:
+            return 0
         cake: int = next(v for k, v in ids.items() if k.lower().startswith("cake"))
         print("\nbarge-in (input while acts are pending -> cancelled + first new act), "
               "p50 / p95 / p99 ms")
         for think_s, label in ((0.0, "closed loop"), (args.think_ms / 1000, "paced")):
+            THINK_S = think_s
             for n in (1, 32):
-                blat = asyncio.run(barge_in(url, cake, n, args.barge_rounds, think_s))
+                _tps, blat = run_level_procs(url, n, args.seconds, "barge", {"cake": cake},
+                                             args.client_procs)
                 print(f"  {label:>11}, {n:>3} sessions ({len(blat)} cancellations): "
                       f"{fmt(blat)}", flush=True)
         print(f"server peak memory {peak_rss_mib(server.pid):.1f} MiB (VmHWM)")
