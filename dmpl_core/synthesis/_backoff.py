@@ -134,8 +134,54 @@ def gains(per: list[list[Context]], fine: Callable[[Context], object],
     return out
 
 
-def _steps(graph: AndOrGraph) -> list[list[Context]]:
+def context_steps(graph: AndOrGraph) -> list[list[Context]]:
+    """The contexts of every act step, per parse graph."""
     return [list(contexts(graph, pg)) for pg in graph.graphs]
+
+
+_steps = context_steps
+
+
+def _three_key(c: Context) -> object:
+    return None if GAP in (c.prev, c.last) else (c.prev, c.last, c.kind)
+
+
+def _said_key(c: Context) -> object:
+    return c.label
+
+
+def _kind_key(c: Context) -> object:
+    return None if c.kind == NONE else c.kind
+
+
+def loo_hits(seen: list[list[Context]], labelled: list[list[Context]]) -> int:
+    """Leave one transcript out: how many held-out act steps the context back-off predicts.
+
+    ``seen`` are the steps with the labels the NLU gives the held-out text, ``labelled`` the
+    same steps with the labels it is trained on. Each held-out step is predicted by the
+    majority of the other transcripts' counts in the first context that has one, in the order
+    of the decision list: (``last_act``, label) counted on ``labelled`` and looked up by the
+    reading, or (``last_act``, unread) for a turn the NLU cannot read (counted on ``seen``);
+    then (``prev_act``, ``last_act``, kind), (``last_act``, kind), the label alone, the kind
+    alone. This is how the policy's NLU threshold is chosen: it decides the readings."""
+    fine_label = (_label_key, labelled)
+    layers = [fine_label, (_unread_key, seen), (_three_key, labelled),
+              (lambda c: None if c.last == GAP else _two_key(c), labelled),
+              (_said_key, labelled), (_kind_key, labelled)]
+    totals = [_tally([c for rows in src for c in rows], key) for key, src in layers]
+    hits = 0
+    for k, held in enumerate(seen):
+        own = [_tally(src[k], key) for key, src in layers]
+        for c in held:
+            for (key, _), total, mine in zip(layers, totals, own, strict=True):
+                at = key(c)
+                if at is None:
+                    continue
+                guess = _majority(total.get(at), mine.get(at))
+                if guess is not None:
+                    hits += guess == c.pattern
+                    break
+    return hits
 
 
 def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None

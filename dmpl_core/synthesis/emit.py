@@ -142,8 +142,10 @@ def emit_document(
     events: set[str],
     goals: Sequence[int],
     name: str = "synthesized policy",
+    nlu_threshold: float | None = None,
 ) -> dict[str, Any]:
-    """The policy document for ``rules`` learned on ``graph``."""
+    """The policy document for ``rules`` learned on ``graph``; with ``nlu_threshold``, the
+    document sets its classifier's threshold (``"nlu": {"threshold": t}``)."""
     names = Names(graph, events)
     done_used = sorted({int(k[5:]) for r in rules for k in r.must | r.mustnot if k.startswith("done:")}
                        | set(goals))
@@ -197,6 +199,9 @@ def emit_document(
         "intents": intents,
         "main": main,
     }
+    if nlu_threshold is not None:
+        doc = {**{k: v for k, v in doc.items() if k != "main"},
+               "nlu": {"threshold": nlu_threshold}, "main": main}
     if utility:
         doc["utility"] = utility
     return doc

@@ -8,7 +8,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dmpl_core.errors import TranscriptError, TranscriptProblem
-from dmpl_core.synthesis._backoff import context_layers, layered
+from dmpl_core.nlu import DEFAULT_THRESHOLD
+from dmpl_core.synthesis._backoff import context_layers, context_steps, layered, loo_hits
 from dmpl_core.synthesis._model import Compiled, Rule, run
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
@@ -75,13 +76,16 @@ def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
     return rules
 
 
-def _cross_labelled(transcripts: Sequence[Transcript]) -> list[Transcript]:
-    """Unlabelled user turns relabelled by an NLU trained on the *other* transcripts'
-    pseudo-intents (leave one out): the search then sees the labels the policy will
-    really get on new text, and learns not to lean on pseudo-intents it cannot recover."""
-    from dmpl_core.nlu import ExampleClassifier
+THRESHOLDS: tuple[float, ...] = (0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
+"""The classifier thresholds synthesis chooses from (``_choose_threshold``)."""
 
-    per: list[list[tuple[int, str, str]]] = []
+Rows = list[list[tuple[int, str, str]]]  # per transcript: (turn index, pseudo-intent, text)
+Readings = list[list[tuple[str | None, float]]]  # per row: the nearest intent and its score
+
+
+def _unlabelled_rows(transcripts: Sequence[Transcript]) -> Rows:
+    """Per transcript, its unlabelled user turns that have a pseudo-intent."""
+    per: Rows = []
     for t in transcripts:
         rows = []
         for i, turn in enumerate(t.turns):
@@ -90,22 +94,81 @@ def _cross_labelled(transcripts: Sequence[Transcript]) -> list[Transcript]:
                 if label is not None:
                     rows.append((i, label, turn.text))
         per.append(rows)
-    if not any(per) or len(transcripts) < 2:
-        return list(transcripts)
-    out = []
-    for k, t in enumerate(transcripts):
+    return per
+
+
+def _readings(per: Rows) -> Readings:
+    """Each unlabelled turn read by an NLU trained on the *other* transcripts' pseudo-intents
+    (leave one out), as (nearest intent, score) before any threshold: a classifier with
+    threshold 0 gives its nearest intent whenever anything is similar, and the score says
+    which thresholds would keep it."""
+    from dmpl_core.nlu import ExampleClassifier
+
+    out: Readings = []
+    for k, rows_k in enumerate(per):
         examples: dict[str, list[str]] = {}
         for j, rows in enumerate(per):
             if j != k:
                 for _, label, text in rows:
                     examples.setdefault(label, []).append(text)
-        nlu = ExampleClassifier(examples) if examples else None
+        nlu = ExampleClassifier(examples, threshold=0.0) if examples else None
+        out.append([nlu.classify(text) if nlu is not None else (None, 0.0)
+                    for _, _, text in rows_k])
+    return out
+
+
+def _relabelled(transcripts: Sequence[Transcript], per: Rows, readings: Readings,
+                threshold: float) -> list[Transcript]:
+    """The transcripts with each unlabelled user turn given its leave-one-out reading at
+    ``threshold`` (``None`` below it: the turn is unread)."""
+    out = []
+    for t, rows, read in zip(transcripts, per, readings, strict=True):
         turns = list(t.turns)
-        for i, _, text in per[k]:
-            guess = nlu.classify(text)[0] if nlu is not None else None
-            turns[i] = Turn("user", guess, text, turns[i].topic)
+        for (i, _, text), (guess, score) in zip(rows, read, strict=True):
+            kept = guess if guess is not None and score >= threshold and score > 0.0 else None
+            turns[i] = Turn("user", kept, text, turns[i].topic)
         out.append(Transcript(t.id, tuple(turns), t.meta, t.source))
     return out
+
+
+def _cross_labelled(transcripts: Sequence[Transcript],
+                    threshold: float = DEFAULT_THRESHOLD) -> list[Transcript]:
+    """Unlabelled user turns relabelled by an NLU trained on the *other* transcripts'
+    pseudo-intents (leave one out): the search then sees the labels the policy will
+    really get on new text, and learns not to lean on pseudo-intents it cannot recover."""
+    per = _unlabelled_rows(transcripts)
+    if not any(per) or len(transcripts) < 2:
+        return list(transcripts)
+    return _relabelled(transcripts, per, _readings(per), threshold)
+
+
+def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph
+                      ) -> tuple[float, list[Transcript], dict[str, int]]:
+    """The classifier threshold for the policy, chosen on the training transcripts alone.
+
+    For each threshold of ``THRESHOLDS`` the unlabelled user turns are read by the
+    leave-one-out NLU at that threshold, and the context back-off predicts every held-out
+    act step from the other transcripts' counts (``loo_hits``). The threshold with the most
+    correct predictions wins; ties go to the one nearest the default 0.3, then the lower.
+    Returns the threshold, the transcripts as the NLU reads them at it, and the hits of each
+    threshold (for the report). Without unlabelled user turns the default is kept."""
+    per = _unlabelled_rows(transcripts)
+    if not any(per) or len(transcripts) < 2:
+        return DEFAULT_THRESHOLD, list(transcripts), {}
+    readings = _readings(per)
+    per_labelled = context_steps(labelled)
+    best: tuple[int, float, float] | None = None
+    chosen: list[Transcript] = []
+    hits: dict[str, int] = {}
+    for threshold in THRESHOLDS:
+        relabelled = _relabelled(transcripts, per, readings, threshold)
+        n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)), per_labelled)
+        hits[f"{threshold:g}"] = n
+        key = (-n, abs(threshold - DEFAULT_THRESHOLD), threshold)
+        if best is None or key < best:
+            best, chosen = key, relabelled
+    assert best is not None
+    return best[2], chosen, hits
 
 
 def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:
@@ -136,13 +199,15 @@ def synthesize(
     pseudo_intents: bool = True,
     on_plan: Callable[[int], None] | None = None,
     base: dict[str, Any] | None = None,
+    nlu_threshold: float | None = None,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
     Options without ``iterations`` are sized to the transcripts; ``on_plan`` is told the
     total number of search iterations (all chains) before the search starts, for progress bars.
     With a ``base`` policy, its locked statements are kept (``locked.py``); an invalid base
-    or a bad lock is a ``ValidationError``.
+    or a bad lock is a ``ValidationError``. The document's classifier threshold is
+    ``nlu_threshold`` when given, else chosen on the transcripts (``_choose_threshold``).
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
@@ -152,8 +217,13 @@ def synthesize(
     if base is not None and not locks:
         warnings.append("the base policy has no locked statement: nothing of it is kept")
     graph = labelled = build_graph(transcripts, pseudo_intents=pseudo_intents)
+    threshold = DEFAULT_THRESHOLD if nlu_threshold is None else nlu_threshold
+    threshold_hits: dict[str, int] = {}
     if pseudo_intents:
-        relabelled = _cross_labelled(transcripts)
+        if nlu_threshold is None:
+            threshold, relabelled, threshold_hits = _choose_threshold(transcripts, labelled)
+        else:
+            relabelled = _cross_labelled(transcripts, nlu_threshold)
         graph = build_graph(relabelled, pseudo_intents=False)
         graph.examples = labelled.examples
     if not graph.patterns:
@@ -170,7 +240,7 @@ def synthesize(
     context = context_layers(graph, labelled)
     graph = replace(graph, nlu_labels=labelled.labels())
     rules = layered(context, searched)
-    doc = emit_document(graph, rules, events, _goals(graph))
+    doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold)
     if base is not None:
         doc, kept_warnings = keep_locked(doc, base, locks)
         warnings.extend(kept_warnings)
@@ -189,5 +259,7 @@ def synthesize(
         "seconds": time.perf_counter() - started,
         "warnings": warnings,
         "locked": [x.pointer for x in locks],
+        "nlu_threshold": threshold,
+        "threshold_hits": threshold_hits,
     }
     return Synthesis(doc, graph, rules, report, warnings)

@@ -141,7 +141,6 @@ def test_an_unread_user_turn_is_a_context_of_its_own() -> None:
 
 def test_the_document_tests_an_unread_input_as_the_executor_does() -> None:
     from dmpl_core import load_program, validate
-    from dmpl_core.nlu import ExampleClassifier
     from dmpl_core.synthesis import PolicyReplayer, evaluate, synthesize
 
     train = _unread_train()
@@ -150,7 +149,7 @@ def test_the_document_tests_an_unread_input_as_the_executor_does() -> None:
     assert any(UNREAD in r.must for r in s.rules)
     test = [_t("n", "U:hello", "ask", "U", "repeat"), _t("m", "U:hello", "ask", "U:yes", "go")]
     real = evaluate(PolicyReplayer(load_program(s.document)), test)
-    model = evaluate(ModelReplayer(s.graph, s.rules, ExampleClassifier(s.document["intents"])),
+    model = evaluate(ModelReplayer(s.graph, s.rules, load_program(s.document).classifier),
                      test)
     assert real == model
     assert real["summary"]["accuracy"] == 1.0

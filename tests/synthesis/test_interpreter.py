@@ -23,7 +23,6 @@ if not hasattr(dmpl_core, "Session"):
 @pytest.mark.parametrize("folder", ["cake", "star"])
 def test_document_replays_like_the_model(data_dir: Path, folder: str) -> None:
     from dmpl_core import load_program, validate
-    from dmpl_core.nlu import ExampleClassifier
 
     root = data_dir / folder
     train = load_transcripts([root / "train"] if folder == "star" else [root])[:4]
@@ -33,7 +32,7 @@ def test_document_replays_like_the_model(data_dir: Path, folder: str) -> None:
     if folder == "star":  # the history fluents are in play
         assert {"last_act", "prev_act", "last_input"} <= set(s.document["fluents"])
     real = PolicyReplayer(load_program(s.document))
-    model = ModelReplayer(s.graph, s.rules, ExampleClassifier(s.document["intents"]))
+    model = ModelReplayer(s.graph, s.rules, load_program(s.document).classifier)
     for data in (train, test):
         a, b = evaluate(real, data), evaluate(model, data)
         assert [e["free_run"] for e in a["transcripts"]] == [e["free_run"] for e in b["transcripts"]]
