@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from dmpl_core.errors import TranscriptError, TranscriptProblem
+from dmpl_core.errors import DmplError, TranscriptError, TranscriptProblem
 from dmpl_core.nlu import DEFAULT_THRESHOLD
 from dmpl_core.synthesis._backoff import context_layers, context_steps, layered, loo_hits
 from dmpl_core.synthesis._model import Compiled, Rule, run
@@ -211,6 +211,10 @@ def synthesize(
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
+    if nlu_threshold is not None and (isinstance(nlu_threshold, bool)
+                                      or not isinstance(nlu_threshold, int | float)
+                                      or not 0.0 <= nlu_threshold <= 1.0):
+        raise DmplError(f"NLU threshold must be a number from 0 to 1, not {nlu_threshold!r}")
     started = time.perf_counter()
     locks = base_locks(base) if base is not None else []
     warnings = _warnings(transcripts)

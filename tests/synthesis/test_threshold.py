@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
+from dmpl_core.errors import DmplError
 from dmpl_core.nlu import DEFAULT_THRESHOLD
 from dmpl_core.program import load_program
 from dmpl_core.synthesis import Options, load_transcripts, synthesize
@@ -53,6 +56,12 @@ def test_a_given_threshold_is_written_and_read_with(data_dir: Path) -> None:
     unread = [sum(1 for t in _cross_labelled(train, x) for turn in t.turns
                   if turn.speaker == "user" and turn.intent is None) for x in (0.15, 0.45)]
     assert unread[0] < unread[1]  # a stricter NLU leaves more turns unread
+
+
+@pytest.mark.parametrize("bad", [1.5, -0.1, True, "0.3"])
+def test_a_given_threshold_outside_0_to_1_is_refused(data_dir: Path, bad: object) -> None:
+    with pytest.raises(DmplError, match="from 0 to 1"):
+        synthesize(_star(data_dir), seed=0, options=FAST, nlu_threshold=bad)  # type: ignore[arg-type]
 
 
 def test_the_chosen_reading_is_the_one_the_search_sees(data_dir: Path) -> None:
