@@ -161,11 +161,25 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]]) -> int:
     same steps with the labels it is trained on. Each held-out step is predicted by the
     majority of the other transcripts' counts in the first context that has one, in the order
     of the decision list: (``last_act``, label) counted on ``labelled`` and looked up by the
-    reading, or (``last_act``, unread) for a turn the NLU cannot read (counted on ``seen``);
+    reading, or (``last_act``, unread) for a turn the NLU cannot read (counted on ``seen``),
+    each only when the list keeps it (the same leave-one-out checks as ``context_layers``);
     then (``prev_act``, ``last_act``, kind), (``last_act``, kind), the label alone, the kind
     alone. This is how the policy's NLU threshold is chosen: it decides the readings."""
-    fine_label = (_label_key, labelled)
-    layers = [fine_label, (_unread_key, seen), (_three_key, labelled),
+    label_gain = gains(labelled, _label_key, _two_key, seen)
+    unread_gain = gains(seen, _unread_key, _two_key)
+    unread_turns = Counter(c.last for rows in seen for c in rows if _unread_key(c) is not None)
+
+    def kept_label(c: Context) -> object:
+        key = _label_key(c)
+        return key if key is not None and label_gain[key] >= 0 else None
+
+    def kept_unread(c: Context) -> object:
+        key = _unread_key(c)
+        return (key if key is not None and unread_gain[key] >= 0 and unread_turns[c.last] >= 2
+                else None)
+
+    fine_label = (kept_label, labelled)
+    layers = [fine_label, (kept_unread, seen), (_three_key, labelled),
               (lambda c: None if c.last == GAP else _two_key(c), labelled),
               (_said_key, labelled), (_kind_key, labelled)]
     totals = [_tally([c for rows in src for c in rows], key) for key, src in layers]

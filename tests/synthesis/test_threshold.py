@@ -98,3 +98,10 @@ def test_loo_hits_counts_the_back_off_predictions_by_hand() -> None:
     # Every turn unread: the other transcripts' unread turns say 2, 1 (a tie) and 1. 0 of 3.
     blind = [[_step(0, None, 1)], [_step(0, None, 2)], [_step(0, None, 2)]]
     assert loo_hits(blind, labelled) == 0
+    # A label the decision list's own check drops is not used: two of three "b" turns read as
+    # "a" make (after 0, "a") predict worse than the back-off, so the policy has no such rule,
+    # and those turns back off to (last_act, user turn), which says 2. 3 of 4 (with the "a"
+    # rule it would be 1 of 4).
+    four = [[_step(0, "a", 1)], [_step(0, "b", 2)], [_step(0, "b", 2)], [_step(0, "b", 2)]]
+    dragged = [[_step(0, "a", 1)], [_step(0, "a", 2)], [_step(0, "a", 2)], [_step(0, "b", 2)]]
+    assert loo_hits(dragged, four) == 3
