@@ -38,12 +38,17 @@ function AddName({ label, onAdd, placeholder }: { label: string; onAdd: (name: s
   );
 }
 
-/** Fluents (starting values), utility rules, intents with examples, and components. */
+/** The default classifier's threshold when a document sets none (`dmpl_core.nlu`). */
+const DEFAULT_THRESHOLD = 0.3;
+
+/** Fluents (starting values), utility rules, intents with examples (and how sure the
+ * classifier must be), and components. */
 export function DataPanels({ doc, issues, onChange }: Props) {
   const fluents = isObject(doc.fluents) ? doc.fluents : {};
   const utility = Array.isArray(doc.utility) ? doc.utility : [];
   const intents = isObject(doc.intents) ? doc.intents : {};
   const components = isObject(doc.components) ? doc.components : {};
+  const nlu = isObject(doc.nlu) ? doc.nlu : {};
   const put = (key: string, value: Json | undefined, field: string) => {
     const next: JsonObject = { ...doc };
     if (value === undefined) delete next[key];
@@ -115,6 +120,16 @@ export function DataPanels({ doc, issues, onChange }: Props) {
           );
         })}
         <AddName label="Add intent" placeholder="label, e.g. answer.yes" onAdd={(n) => put("intents", { ...intents, [n]: [] }, "intents")} />
+        <div style={{ maxWidth: 420, marginTop: "0.8rem" }}>
+          <NumberField
+            label="How sure the bot must be before it takes words as an intent (0 to 1)"
+            value={typeof nlu.threshold === "number" ? nlu.threshold : DEFAULT_THRESHOLD}
+            min={0} max={1} step={0.05}
+            onChange={(v) => put("nlu", { ...nlu, threshold: v }, "nlu")}
+          />
+          <p className="muted small">Lower: more guesses, some wrong. Higher: more “I didn’t get that”. {DEFAULT_THRESHOLD} when not set.</p>
+          <IssuesAt issues={issues} prefix="/nlu" />
+        </div>
       </section>
 
       <section aria-labelledby="components-title">

@@ -95,12 +95,12 @@ export function TextField(props: { label: string; value: string; onChange: (v: s
   );
 }
 
-export function NumberField(props: { label: string; value: number; min?: number; onChange: (v: number) => void }) {
+export function NumberField(props: { label: string; value: number; min?: number; max?: number; step?: number; onChange: (v: number) => void }) {
   const id = useId();
   return (
     <div className="field">
       <label htmlFor={id}>{props.label}</label>
-      <input id={id} type="number" min={props.min} value={props.value} onChange={(e) => {
+      <input id={id} type="number" min={props.min} max={props.max} step={props.step} value={props.value} onChange={(e) => {
         const n = Number(e.target.value);
         if (e.target.value !== "" && Number.isFinite(n)) props.onChange(n);
       }} />

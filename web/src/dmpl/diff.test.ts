@@ -20,6 +20,12 @@ describe("statement diff", () => {
     const rows = diffDocuments(v1, structuredClone(v1));
     expect(rows.every((r) => r.kind === "same")).toBe(true);
   });
+  it("shows a change of the classifier's threshold among the settings", () => {
+    const rows = diffDocuments({ ...(v1 as object), nlu: { threshold: 0.3 } } as Json,
+                               { ...(v1 as object), nlu: { threshold: 0.45 } } as Json);
+    const changed = rows.filter((r) => r.kind === "changed");
+    expect(changed.map((r) => [r.right!.pointer, r.right!.section])).toEqual([["/nlu", "settings"]]);
+  });
   it("shows a removal on the left only", () => {
     const rows = diffDocuments(v2, v1);
     const removed = rows.find((r) => r.kind === "removed")!;

@@ -35,7 +35,7 @@ function ownOf(stmt: Json | undefined): Json {
 export function diffEntries(doc: Json): DiffEntry[] {
   const out: DiffEntry[] = [];
   if (isPolicyDocument(doc)) {
-    for (const key of ["name", "description"]) {
+    for (const key of ["name", "description", "nlu"]) {
       if (key in doc) out.push({ pointer: `/${key}`, depth: 0, section: "settings", own: JSON.stringify([key, doc[key]]), value: doc[key] });
     }
     for (const key of ["fluents", "intents"] as const) {

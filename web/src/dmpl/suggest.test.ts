@@ -17,6 +17,13 @@ describe("applying suggestions", () => {
     const fixed = applySuggestion(doc, { pointer: "/main/@run", message: "no component", suggestion: "Question" });
     expect((fixed as any).main["@run"]).toBe("`Question`");
   });
+  it("renames misspelt keys of the document's NLU settings", () => {
+    const doc: Json = { dmpl: "1.0", NLU: { treshold: 0.4 }, main: { "@act": "`x`" } };
+    const top = applySuggestion(doc, { pointer: "", message: 'unknown key "NLU"', suggestion: "nlu" });
+    expect(top).toEqual({ dmpl: "1.0", nlu: { treshold: 0.4 }, main: { "@act": "`x`" } });
+    const inner = applySuggestion(top as Json, { pointer: "/nlu", message: 'unknown key "treshold"', suggestion: "threshold" });
+    expect((inner as any).nlu).toEqual({ threshold: 0.4 });
+  });
   it("gives up on advice that is not an edit", () => {
     const doc: Json = { "@set": "`a`" };
     expect(applySuggestion(doc, { pointer: "", message: "needs val", suggestion: "add a val" })).toBeNull();

@@ -5,7 +5,8 @@ import { EFFECTS, isObject } from "./statements";
 import { isLiteral, toLiteral } from "./words";
 
 const STATEMENT_KEYS = new Set<string>([...EFFECTS, "if", "await", "once", "val", "args", "import", "scheme", "id", "note"]);
-const DOCUMENT_KEYS = new Set(["dmpl", "name", "description", "fluents", "utility", "preferences", "intents", "components", "main"]);
+const DOCUMENT_KEYS = new Set(["dmpl", "name", "description", "fluents", "utility", "preferences", "intents", "nlu", "components", "main"]);
+const NLU_KEYS = new Set(["threshold"]);
 
 function distance(a: string, b: string): number {
   const d = Array.from({ length: a.length + 1 }, (_, i) => [i, ...Array<number>(b.length).fill(0)]);
@@ -39,11 +40,11 @@ export function applySuggestion(doc: Json, issue: Issue): Json | null {
   if (target === undefined) return null;
   const word = suggestedWord(issue.suggestion);
   if (isObject(target)) {
-    const allowed = issue.pointer === "" && "main" in target ? DOCUMENT_KEYS : STATEMENT_KEYS;
+    const allowed = issue.pointer === "" && "main" in target ? DOCUMENT_KEYS : issue.pointer === "/nlu" ? NLU_KEYS : STATEMENT_KEYS;
     if (!allowed.has(word) || word in target) return null;
     const unknown = Object.keys(target).filter((k) => !allowed.has(k) && !DOCUMENT_KEYS.has(k));
     const near = unknown
-      .map((k) => ({ k, d: distance(k, word) }))
+      .map((k) => ({ k, d: distance(k.toLowerCase(), word.toLowerCase()) }))  // "NLU" is a near miss of "nlu"
       .filter((c) => c.d <= Math.max(2, Math.floor(word.length / 2)))
       .sort((a, b) => a.d - b.d);
     if (near.length === 0) return null;
