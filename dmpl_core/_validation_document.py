@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Collection, Iterator
 from typing import Any
 
 from dmpl_core._suggest import did_you_mean, near_miss
@@ -40,6 +41,19 @@ def walk_program(doc: Any) -> Walker:
     return walker
 
 
+def _unknown_keys(w: Walker, obj: dict[Any, Any], allowed: Collection[str],
+                  ptr: str) -> Iterator[str]:
+    """The string keys of ``obj`` not in ``allowed`` (a key that is not a string is
+    reported at ``ptr`` here)."""
+    for key in obj:
+        if key in allowed:
+            continue
+        if type(key) is not str:
+            w.error(ptr, f"Object keys must be strings, not {describe(key)}.", code="not_json")
+            continue
+        yield key
+
+
 def _document(doc: dict[Any, Any]) -> Walker:
     comps = doc.get("components")
     names = {k for k in comps if type(k) is str} if isinstance(comps, dict) else set()
@@ -50,12 +64,7 @@ def _document(doc: dict[Any, Any]) -> Walker:
     elif doc["dmpl"] != DMPL_VERSION or type(doc["dmpl"]) is not str:
         w.error("/dmpl", f'"dmpl" must be the string "{DMPL_VERSION}" (the language version), '
                 f"not {json_repr(doc['dmpl'])}.", DMPL_VERSION, code="bad_version")
-    for key in doc:
-        if key in DOCUMENT_KEYS:
-            continue
-        if type(key) is not str:
-            w.error("", f"Object keys must be strings, not {describe(key)}.", code="not_json")
-            continue
+    for key in _unknown_keys(w, doc, DOCUMENT_KEYS, ""):
         hint = near_miss(key, DOCUMENT_KEYS)
         extra = ""
         if key in STATEMENT_KEYS:
@@ -238,12 +247,7 @@ def _nlu(w: Walker, nlu: Any) -> None:
                 f'such as {{"threshold": 0.3}}, not {describe(nlu)}.', '{"threshold": 0.3}',
                 code="bad_type")
         return
-    for key in nlu:
-        if key in NLU_KEYS:
-            continue
-        if type(key) is not str:
-            w.error("/nlu", f"Object keys must be strings, not {describe(key)}.", code="not_json")
-            continue
+    for key in _unknown_keys(w, nlu, NLU_KEYS, "/nlu"):
         hint = near_miss(key, NLU_KEYS, cutoff=0.5)
         w.error("/nlu", f'Unknown key "{key}" in "nlu".{did_you_mean(hint)} The only setting '
                 'is "threshold", the confidence (0 to 1) an utterance needs to get an intent.',
