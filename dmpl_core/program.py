@@ -8,7 +8,7 @@ from typing import Any
 from ._compile import Compiled, Expr, compile_expr, is_literal
 from ._validation_names import EFFECT_ORDER
 from .errors import DmplError, Issue, ValidationError
-from .nlu import DEFAULT_THRESHOLD
+from .nlu import DEFAULT_THRESHOLD, ExampleClassifier
 
 EFFECTS = EFFECT_ORDER
 ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK = range(9)
@@ -262,8 +262,6 @@ class Program:
         """The default NLU (§7), built on first use from the document's ``intents`` with its
         ``nlu.threshold`` (0.3 when the document has none)."""
         if self._classifier is None:
-            from .nlu import ExampleClassifier
-
             self._classifier = ExampleClassifier(self.intents, self.nlu_threshold)
         return self._classifier
 

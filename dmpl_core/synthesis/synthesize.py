@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dmpl_core.errors import DmplError, TranscriptError, TranscriptProblem
-from dmpl_core.nlu import DEFAULT_THRESHOLD
+from dmpl_core.nlu import DEFAULT_THRESHOLD, ExampleClassifier
 from dmpl_core.synthesis._backoff import context_layers, context_steps, layered, loo_hits
 from dmpl_core.synthesis._model import Compiled, Rule, run
 from dmpl_core.synthesis.alignment import nw_score
@@ -102,8 +102,6 @@ def _readings(per: Rows) -> Readings:
     (leave one out), as (nearest intent, score) before any threshold: a classifier with
     threshold 0 gives its nearest intent whenever anything is similar, and the score says
     which thresholds would keep it."""
-    from dmpl_core.nlu import ExampleClassifier
-
     out: Readings = []
     for k, rows_k in enumerate(per):
         examples: dict[str, list[str]] = {}

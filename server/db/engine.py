@@ -114,14 +114,13 @@ class Database:
     def write_conn(self) -> Connection:
         return self._writer.connect()
 
-    def inline(self, wait_ms: int) -> InlineConnection | None:
-        """The event loop's connection (SQLite on a file only), made on first use;
-        its writes wait at most ``wait_ms`` (fixed by the first call)."""
+    def inline(self) -> InlineConnection | None:
+        """The event loop's connection (SQLite on a file only), made on first use."""
         if self._inline is None:
             database = self.engine.url.database
             if self.postgres or not database or database == ":memory:":
                 return None
-            self._inline = InlineConnection(database, self._writer_lock, wait_ms)
+            self._inline = InlineConnection(database, self._writer_lock)
         return self._inline
 
     def checkpoint(self) -> tuple[int, int, int]:

@@ -19,6 +19,10 @@ import sqlite3
 import threading
 from typing import Any
 
+INLINE_LOCK_WAIT_MS = 5
+"""How long an inline write waits for SQLite's write lock (this process's or another's)
+before the turn hands its commit to the pool."""
+
 CHECKPOINT_EVERY = 250
 """Inline commits between two background checkpoints (a turn writes a few pages)."""
 
@@ -27,7 +31,8 @@ class InlineConnection:
     """Reads run without a transaction (each statement on its own, as the engine's
     readers do on the hot path); a write is one ``BEGIN IMMEDIATE`` … ``commit``."""
 
-    def __init__(self, path: str, writer_lock: threading.Lock, wait_ms: int) -> None:
+    def __init__(self, path: str, writer_lock: threading.Lock,
+                 wait_ms: int = INLINE_LOCK_WAIT_MS) -> None:
         # Made on whichever thread first needs it, used by the loop's thread only.
         self._raw = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
         self._raw.execute("PRAGMA journal_mode=WAL")

@@ -43,20 +43,17 @@ def _policy_version(db: Database, programs: ProgramCache, policy_id: int,
     """``(version number, content hash, compiled program)``; the document is read only
     when its program is not cached. On ``inline`` (the event loop's connection) it is
     not: the program is then ``None``."""
-    head = None
-    if inline is not None:
-        head = db.hot.policy_head(inline, policy_id, version)
+    s: Connection | InlineConnection = inline or db.read_conn()
+    try:
+        head = db.hot.policy_head(s, policy_id, version)
         if head is not None:
-            return head[0], head[1], programs.peek(head[1])
-    else:
-        with db.read_conn() as s:
-            head = db.hot.policy_head(s, policy_id, version)
-            if head is not None:
-                number, digest = head
-                program = programs.peek(digest)
-                if program is None:
-                    program = programs.get(digest, db.hot.document(s, policy_id, number))
-                return number, digest, program
+            number, digest = head
+            program = programs.peek(digest)
+            if program is None and inline is None:
+                program = programs.get(digest, db.hot.document(s, policy_id, number))
+            return number, digest, program
+    finally:
+        s.close()  # (the inline connection stays open)
     with db.read() as orm:  # say what is missing
         policy = repo.find(orm, policy_id)
         if policy is None:

@@ -41,10 +41,6 @@ from server.runtime._store import (
 )
 from server.runtime.notify import announce_log
 
-INLINE_LOCK_WAIT_MS = 5
-"""How long a turn run on the event loop waits for SQLite's write lock before it hands
-its commit to the pool."""
-
 TRACE_TYPES = frozenset({"plan", "replan", "warning"})
 RESPONSE_TYPES = frozenset({"act", "cancelled", "error", "diagnostic", "end"}) | TRACE_TYPES
 
@@ -280,14 +276,14 @@ class TurnWork:
     def try_inline(self, budget_ms: float) -> TurnResult | None:
         """An idle SQLite session's whole turn, waiting for nothing long: begin, one slice
         of at most ``budget_ms``, and the commit if the write lock comes free within
-        ``INLINE_LOCK_WAIT_MS`` (writers hold it for well under a millisecond).
+        ``server.db.inline.INLINE_LOCK_WAIT_MS`` (writers hold it for well under a millisecond).
 
         Meant for the event loop, where a short turn costs far less than a hop to a
         worker thread (and its GIL hand-offs). ``None``: not finished; ``step`` goes on
         from where this stopped, nothing repeated and nothing lost.
         """
         assert self.arrival is not None and not self.db.postgres
-        inline = self.db.inline(INLINE_LOCK_WAIT_MS)
+        inline = self.db.inline()
         if inline is None or not self._begin_fresh(inline):
             return None
         slice_ms, self.slice_ms = self.slice_ms, budget_ms

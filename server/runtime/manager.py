@@ -13,7 +13,7 @@ from server.db.engine import Database
 from server.db.inline import CHECKPOINT_EVERY
 from server.runtime import _store
 from server.runtime._start import Started, StartWork
-from server.runtime._turn import INLINE_LOCK_WAIT_MS, TurnResult
+from server.runtime._turn import TurnResult
 from server.runtime.actor import Actor
 from server.runtime.bus import Entry, EventBus
 from server.runtime.notify import InputListener
@@ -120,7 +120,7 @@ class SessionManager:
         is compiled, a start turn within the budget, the write lock free at once."""
         if self.inline_turn_ms <= 0 or work.policy_id is None:
             return None  # (a draft is hashed and maybe compiled: not on the loop)
-        inline = self.db.inline(INLINE_LOCK_WAIT_MS)
+        inline = self.db.inline()
         if inline is None or not (work.prepare(inline) and work.run(self.inline_turn_ms)):
             return None
         writer = inline.writer()
@@ -133,7 +133,7 @@ class SessionManager:
     def committed_inline(self) -> None:
         """After a commit on the event loop's connection: every ``CHECKPOINT_EVERY``
         of them, checkpoint the log in the pool (that connection never does)."""
-        inline = self.db.inline(INLINE_LOCK_WAIT_MS)
+        inline = self.db.inline()
         if inline is None or inline.commits < CHECKPOINT_EVERY:
             return
         if self._checkpoint is None or self._checkpoint.done():

@@ -30,8 +30,8 @@ def _rows(db: Database) -> list[int]:
 
 
 def test_a_write_commits_and_gives_the_lock_to_the_engines_writers(db: Database) -> None:
-    inline = db.inline(5)
-    assert inline is not None and db.inline(50) is inline  # one per database
+    inline = db.inline()
+    assert inline is not None and db.inline() is inline  # one per database
     writer = inline.writer()
     assert writer is not None
     writer.cursor().execute("INSERT INTO t VALUES (1)")
@@ -43,7 +43,7 @@ def test_a_write_commits_and_gives_the_lock_to_the_engines_writers(db: Database)
 
 
 def test_a_rolled_back_write_leaves_nothing_and_frees_the_lock(db: Database) -> None:
-    inline = db.inline(5)
+    inline = db.inline()
     assert inline is not None
     writer = inline.writer()
     assert writer is not None
@@ -56,7 +56,7 @@ def test_a_rolled_back_write_leaves_nothing_and_frees_the_lock(db: Database) -> 
 
 
 def test_it_does_not_wait_for_a_writer_of_this_process(db: Database) -> None:
-    inline = db.inline(5)
+    inline = db.inline()
     assert inline is not None
     holding, release = threading.Event(), threading.Event()
 
@@ -82,7 +82,7 @@ def test_it_does_not_wait_for_a_writer_of_this_process(db: Database) -> None:
 
 
 def test_it_does_not_wait_for_another_processes_writer(db: Database, tmp_path: Path) -> None:
-    inline = db.inline(5)
+    inline = db.inline()
     assert inline is not None
     other = sqlite3.connect(tmp_path / "x.db", isolation_level=None)
     other.execute("BEGIN IMMEDIATE")
@@ -103,13 +103,13 @@ def test_it_does_not_wait_for_another_processes_writer(db: Database, tmp_path: P
 def test_a_memory_database_has_none() -> None:
     memory = Database("sqlite://")
     try:
-        assert memory.inline(5) is None
+        assert memory.inline() is None
     finally:
         memory.dispose()
 
 
 def test_inline_commits_leave_the_log_to_be_checkpointed(db: Database) -> None:
-    inline = db.inline(5)
+    inline = db.inline()
     assert inline is not None
     db.checkpoint()
     page = "x" * 4000  # about a page a commit: past SQLite's automatic 1000

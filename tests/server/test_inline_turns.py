@@ -116,7 +116,7 @@ async def test_the_log_is_checkpointed_off_the_loop(running: Running) -> None:
 
         db.checkpoint = counted
         s = await make_session(client, await make_policy(client, ECHO))
-        inline = db.inline(5)
+        inline = db.inline()
         assert inline is not None
         for k in range(CHECKPOINT_EVERY + 10):
             r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": f"{k}"})
