@@ -139,7 +139,31 @@ def context_steps(graph: AndOrGraph) -> list[list[Context]]:
     return [list(contexts(graph, pg)) for pg in graph.graphs]
 
 
-_steps = context_steps
+@dataclass(frozen=True)
+class _Checks:
+    """The leave-one-out checks that decide which label and unread contexts the decision
+    list keeps (the same for the list and for ``loo_hits``, which scores it)."""
+
+    label_gain: Counter[object]
+    unread_gain: Counter[object]
+    unread_turns: Counter[Prev]  # one turn is not a majority: at least two
+
+    def keeps_label(self, key: object) -> bool:
+        """``key``: a (``last_act``, label) context."""
+        return self.label_gain[key] >= 0
+
+    def keeps_unread(self, last: Prev) -> bool:
+        return self.unread_gain[(last, UNREAD)] >= 0 and self.unread_turns[last] >= 2
+
+
+def _checks(seen: list[list[Context]], labelled: list[list[Context]]) -> _Checks:
+    """``seen``: the steps with the labels the NLU gives; ``labelled``: the same steps with
+    the labels it is trained on."""
+    return _Checks(
+        gains(labelled, _label_key, _two_key, seen),
+        gains(seen, _unread_key, _two_key),
+        Counter(c.last for rows in seen for c in rows if _unread_key(c) is not None),
+    )
 
 
 def _three_key(c: Context) -> object:
@@ -165,18 +189,15 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]]) -> int:
     each only when the list keeps it (the same leave-one-out checks as ``context_layers``);
     then (``prev_act``, ``last_act``, kind), (``last_act``, kind), the label alone, the kind
     alone. This is how the policy's NLU threshold is chosen: it decides the readings."""
-    label_gain = gains(labelled, _label_key, _two_key, seen)
-    unread_gain = gains(seen, _unread_key, _two_key)
-    unread_turns = Counter(c.last for rows in seen for c in rows if _unread_key(c) is not None)
+    checks = _checks(seen, labelled)
 
     def kept_label(c: Context) -> object:
         key = _label_key(c)
-        return key if key is not None and label_gain[key] >= 0 else None
+        return key if key is not None and checks.keeps_label(key) else None
 
     def kept_unread(c: Context) -> object:
         key = _unread_key(c)
-        return (key if key is not None and unread_gain[key] >= 0 and unread_turns[c.last] >= 2
-                else None)
+        return key if key is not None and checks.keeps_unread(c.last) else None
 
     fine_label = (kept_label, labelled)
     layers = [fine_label, (kept_unread, seen), (_three_key, labelled),
@@ -208,19 +229,16 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None
     itself. The label layers count ``labelled``; a (``last_act``, label) rule is kept unless
     leaving transcripts out, with the held-out turns read as the NLU reads them, shows that
     it predicts worse than (``last_act``, kind)."""
-    per = _steps(graph)
-    per_labelled = per if labelled is None else _steps(labelled)
+    per = context_steps(graph)
+    per_labelled = per if labelled is None else context_steps(labelled)
     if [[c.pattern for c in rows] for rows in per] != [[c.pattern for c in rows]
                                                         for rows in per_labelled]:
         raise ValueError("the labelled graph must have the same act steps")
-    label_gain = gains(per_labelled, _label_key, _two_key, per)
-    unread_gain = gains(per, _unread_key, _two_key)
+    checks = _checks(per, per_labelled)
     by_unread: Counter[tuple[Prev, int]] = Counter()
-    unread_turns: Counter[Prev] = Counter()  # one turn is not a majority: at least two
     for c in (c for rows in per for c in rows):
         if _unread_key(c) is not None:
             by_unread[(c.last, c.pattern)] += 1
-            unread_turns[c.last] += 1
     by_label: Counter[tuple[Prev, str, int]] = Counter()
     by_said: Counter[tuple[str, int]] = Counter()
     by_three: Counter[tuple[Prev, Prev, str, int]] = Counter()
@@ -246,10 +264,10 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None
         ranked.append(((tier, -n, -overall[pid], pid), Rule(pid, frozenset(keys))))
 
     for (last, label, pid), n in by_label.items():
-        if label_gain[(last, label)] >= 0:
+        if checks.keeps_label((last, label)):
             add(0, n, pid, {_at(last), f"in:{label}"})
     for (last, pid), n in by_unread.items():
-        if unread_gain[(last, UNREAD)] >= 0 and unread_turns[last] >= 2:
+        if checks.keeps_unread(last):
             add(0, n, pid, {_at(last), UNREAD})
     for (prev, last, kind, pid), n in by_three.items():
         add(1 if kind.startswith("in:") else 2, n, pid, {_prev(prev), _at(last), kind})

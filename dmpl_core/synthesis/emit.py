@@ -197,11 +197,9 @@ def emit_document(
         "an action pattern guarded by the conditions the search kept.",
         "fluents": fluents,
         "intents": intents,
+        **({} if nlu_threshold is None else {"nlu": {"threshold": nlu_threshold}}),
         "main": main,
     }
-    if nlu_threshold is not None:
-        doc = {**{k: v for k, v in doc.items() if k != "main"},
-               "nlu": {"threshold": nlu_threshold}, "main": main}
     if utility:
         doc["utility"] = utility
     return doc
