@@ -32,6 +32,7 @@ import unicodedata
 from collections.abc import Iterable
 from typing import Any
 
+from dmpl_core.synthesis import intent_of
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 MAX_ID = 80
@@ -44,10 +45,8 @@ def _string(value: Any) -> str | None:
 
 def act_turn(payload: Any) -> Turn:
     """The system turn of one act payload."""
-    if isinstance(payload, dict):
-        intent, text = _string(payload.get("intent")), _string(payload.get("text"))
-    else:
-        intent = text = _string(payload)
+    intent = intent_of(payload) or None  # the evaluator's reading; an empty one is no label
+    text = _string(payload.get("text") if isinstance(payload, dict) else payload)
     if intent is None and text is None:
         text = json.dumps(payload, ensure_ascii=False, sort_keys=True)
     return Turn("system", intent, text)
