@@ -1,4 +1,5 @@
 /** Shapes of the DMPL server's public API (issue 4), as the studio uses them. */
+import type { Turn } from "../dmpl/transcripts";
 
 export type Json = null | boolean | number | string | Json[] | { [key: string]: Json };
 export type JsonObject = { [key: string]: Json };
@@ -57,19 +58,11 @@ export interface PolicyTest extends PolicyTestBody {
   updated_at: string;
 }
 
-/** One turn of a transcript (docs/transcripts.md, the JSON form). */
-export interface TranscriptTurnJson {
-  speaker: "system" | "user" | "event";
-  intent: string | null;
-  text: string | null;
-  topic?: string | null;
-}
-
 /** A transcript in the JSON form: what `dmpl evaluate` and "Learn from transcripts" read. */
 export interface TranscriptJson {
   id: string;
   meta: JsonObject;
-  turns: TranscriptTurnJson[];
+  turns: Turn[];
 }
 
 export type SessionStatus = "suspended" | "idle" | "ended" | "running" | string;
