@@ -14,6 +14,7 @@ from dmpl_core._validation_document import walk_program
 from dmpl_core._validation_locks import find_locks
 from dmpl_core._validation_names import MAX_DOCUMENT_CHARS, MAX_ISSUES, esc
 from dmpl_core._validation_warnings import program_warnings
+from dmpl_core._validation_writers import writer_warnings
 from dmpl_core.errors import Issue, ValidationError
 
 
@@ -60,6 +61,7 @@ def _validate(doc: Any) -> ValidationReport:
     warnings = walker.warnings + program_warnings(walker)
     if not walker.errors:  # a valid document is bounded in depth: the lock walk can recurse
         warnings += find_locks(doc)[1]
+        warnings += writer_warnings(doc)
     warnings.sort(key=_document_order)
     return ValidationReport(_capped(walker.errors, "errors"), _capped(warnings, "warnings"))
 
