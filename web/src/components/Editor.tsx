@@ -1,11 +1,13 @@
 import { lazy, Suspense, useCallback, useEffect, useMemo, useReducer, useRef, useState, type FormEvent } from "react";
 import { ApiError } from "../api/client";
 import { useApi } from "../api/context";
-import type { Json, PolicyDetail } from "../api/types";
-import { canRemove, duplicate, insertAfter, insertInside, moveBefore, moveBy, remove, type EditResult } from "../dmpl/edits";
+import type { Json, JsonObject, PolicyDetail } from "../api/types";
+import { compileAsk, newAsk } from "../dmpl/ask";
+import { canRemove, changeKind, duplicate, insertAfter, insertInside, moveBefore, moveBy, remove, type EditResult, type Kind } from "../dmpl/edits";
+import { knownNames } from "../dmpl/names";
 import { getAt, setAt } from "../dmpl/pointer";
-import { hideCollapsed, isObject, isPolicyDocument, newStatement, outlineRowsSince, type Effect, type OutlineRow } from "../dmpl/statements";
-import { applySuggestion } from "../dmpl/suggest";
+import { hideCollapsed, isObject, isPolicyDocument, newStatement, outlineRowsSince, type OutlineRow } from "../dmpl/statements";
+import { applySuggestion, suggestionLabel } from "../dmpl/suggest";
 import { draftReducer, draftText, initDraft, isDirty } from "../state/draft";
 import { groupByStatement, locateIssues, type LocatedIssue } from "../state/issues";
 import { useValidation } from "../state/useValidation";
@@ -31,6 +33,13 @@ const VIEWS: [View, string][] = [
   ["data", "Fluents, utility & intents"],
   ["history", "History"],
 ];
+
+/** The header's count: errors and warnings apart (“No problems” only when there are neither). */
+export function problemCount(errors: number, warnings: number): string {
+  if (errors === 0 && warnings === 0) return "No problems";
+  const e = `${errors === 0 ? "No" : errors} error${errors === 1 ? "" : "s"}`;
+  return warnings === 0 ? e : `${e} · ${warnings} warning${warnings === 1 ? "" : "s"}`;
+}
 
 export function Editor({ policyId, onAuthError }: { policyId: string; onAuthError: () => void }) {
   const api = useApi();
@@ -82,6 +91,11 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   }, [validation.report, statementSet]);
   const byStatement = useMemo(() => groupByStatement(issues), [issues]);
   const errorCount = issues.filter((i) => i.severity === "error").length;
+  const warningCount = issues.length - errorCount;
+  const known = useMemo(() => knownNames(doc), [doc]);
+  // The outline a syntax error in the code view leaves on screen (stale, read-only).
+  const lastGood = useRef<OutlineRow[]>([]);
+  if (draft.syntaxError === null) lastGood.current = rows;
   const dirty = isDirty(draft);
 
   const edit = useCallback((next: Json, field?: string) => dispatch({ type: "edit", doc: next, field }), []);
@@ -166,6 +180,13 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   if (!policy) return <main className="page"><p className="muted">Opening…</p></main>;
 
   const components = isPolicyDocument(doc) && isObject(doc.components) ? Object.keys(doc.components) : [];
+  // A new Ask block fills a variable no other step uses yet.
+  const make = (k: Kind): JsonObject => {
+    if (k !== "ask") return newStatement(k);
+    let name = "answer";
+    for (let n = 2; known.includes(name); n++) name = `answer${n}`;
+    return compileAsk(newAsk(name));
+  };
   const sel = selected !== null && getAt(doc, selected) !== undefined ? selected : null;
   const intents = isPolicyDocument(doc) && isObject(doc.intents) ? Object.keys(doc.intents) : [];
 
@@ -179,7 +200,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
         </span>
         <span className="status" aria-live="polite" data-testid="validity">
           {draft.syntaxError ? "The JSON has a mistake" : validation.checking ? "Checking…" : validation.failure ? `Could not check: ${validation.failure}` :
-            validation.report ? (errorCount ? `${errorCount} problem${errorCount > 1 ? "s" : ""}` : "No problems") : ""}
+            validation.report ? problemCount(errorCount, warningCount) : ""}
         </span>
         <span className="grow" />
         <LearnedScores policyId={policy.id} />
@@ -193,12 +214,16 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
           <TabList label="Views of the policy" tabs={VIEWS} value={view} onChange={setView} idPrefix="tab" controls="view-panel" />
           <div className="view" id="view-panel" role="tabpanel" aria-labelledby={`tab-${view}`}>
             {view === "outline" && (
-              draft.syntaxError ? (
-                <div className="banner error" style={{ margin: "1rem" }}>The code view has a JSON mistake (line {draft.syntaxError.line}); fix it there or undo to see the outline.</div>
-              ) : (
+              <>
+                {draft.syntaxError && (
+                  <div className="banner error" role="alert" style={{ margin: "0.5rem 1rem" }}>
+                    The code view has a JSON mistake at line {draft.syntaxError.line}, column {draft.syntaxError.column}: {draft.syntaxError.message}. The outline below is the last good version (it is out of date and cannot be edited); fix the mistake in the code view or undo.
+                  </div>
+                )}
+                <div className={draft.syntaxError ? "stale" : undefined} inert={draft.syntaxError !== null} style={{ height: "100%" }} data-testid={draft.syntaxError ? "stale-outline" : undefined}>
                 <Outline
                   doc={doc}
-                  rows={rows}
+                  rows={draft.syntaxError ? lastGood.current : rows}
                   selected={sel}
                   collapsed={collapsed}
                   issues={byStatement}
@@ -219,7 +244,8 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
                     document.querySelector<HTMLElement>(".side-body select, .side-body input")?.focus();
                   }}
                 />
-              )
+                </div>
+              </>
             )}
             {view === "code" && (
               <Suspense fallback={<p className="muted" style={{ padding: "1rem" }}>Opening the code view…</p>}>
@@ -245,7 +271,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
                   <span className={`badge ${i.severity}`}>{i.severity === "error" ? "error" : "warning"}</span>
                   <button className="link" onClick={() => jumpTo(i.at)}>{i.message}</button>
                   <span className="where">{i.pointer || "(document)"}</span>
-                  {i.suggestion && canApply(i) && <button className="small" onClick={() => onApply(i)}>Apply “{i.suggestion}”</button>}
+                  {i.suggestion && canApply(i) && <button className="small" onClick={() => onApply(i)}>{suggestionLabel(i) ?? `Apply “${i.suggestion}”`}</button>}
                 </div>
               ))}
             </div>
@@ -263,10 +289,22 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
                   issues={byStatement.get(sel) ?? []}
                   components={components}
                   onChange={(stmt, field) => edit(setAt(doc, sel, stmt), `${sel}#${field}`)}
+                  onEditDoc={(next, select, field) => {
+                    edit(next, field ? `${select}#${field}` : undefined);
+                    setSelected(select);
+                  }}
+                  onKind={(k) => {
+                    const r = changeKind(doc, sel, k, make(k));
+                    edit(r.doc);
+                    setSelected(r.select);
+                    if (r.moved) setNotice({ kind: "ok", text: r.moved });
+                  }}
+                  onProblem={(text) => setNotice({ kind: "error", text })}
+                  known={known}
                   onApply={onApply}
                   canApply={canApply}
-                  onAddAfter={(e: Effect) => guarded(() => insertAfter(doc, sel, newStatement(e)))}
-                  onAddInside={(e: Effect) => guarded(() => insertInside(doc, sel, newStatement(e)))}
+                  onAddAfter={(k: Kind) => guarded(() => insertAfter(doc, sel, make(k)))}
+                  onAddInside={(k: Kind) => guarded(() => insertInside(doc, sel, make(k)))}
                   onDuplicate={() => guarded(() => duplicate(doc, sel))}
                   onDelete={() => guarded(() => remove(doc, sel))}
                   canDelete={canRemove(doc, sel)}

@@ -1,23 +1,17 @@
 import { useId, useState } from "react";
 import { isLocked, noteText, withLock } from "../dmpl/locks";
 import type { Json, JsonObject } from "../api/types";
-import { getAt } from "../dmpl/pointer";
-import { EFFECT_LABELS, EFFECTS, effectOf, isObject, newStatement, type Effect } from "../dmpl/statements";
+import { getAt, setAt as setAtPointer } from "../dmpl/pointer";
+import { EFFECT_LABELS, EFFECTS, effectOf, isObject } from "../dmpl/statements";
 import { isLiteral, literalText, statementWords, toLiteral } from "../dmpl/words";
 import type { LocatedIssue } from "../state/issues";
+import { readAsk } from "../dmpl/ask";
+import type { Kind } from "../dmpl/edits";
+import { suggestionLabel } from "../dmpl/suggest";
+import { AskForm } from "./AskForm";
 import { ExprField, NumberField, TextField } from "./fields";
+import { ConditionField, TemplateField, ValueField } from "./plainFields";
 import { Words } from "./Words";
-
-const FLAGS = ["if", "await", "once", "id", "note"];
-
-/** The statement with another effect, keeping its conditions, id and note. */
-export function changeEffect(stmt: JsonObject, effect: Effect): JsonObject {
-  const out: JsonObject = {};
-  for (const k of FLAGS) if (k in stmt) out[k] = stmt[k];
-  const fresh = newStatement(effect);
-  for (const [k, v] of Object.entries(fresh)) if (!FLAGS.includes(k)) out[k] = v;
-  return out;
-}
 
 function withKey(stmt: JsonObject, key: string, value: Json | undefined): JsonObject {
   const out: JsonObject = { ...stmt };
@@ -32,10 +26,16 @@ interface Props {
   issues: LocatedIssue[];
   components: string[];
   onChange: (stmt: Json, field: string) => void;
+  /** An edit beyond the statement (intents, the root fork); `select` is the step's pointer after it. */
+  onEditDoc: (doc: Json, select: string, field?: string) => void;
+  onKind: (kind: Kind) => void;
+  onProblem: (message: string) => void;
+  /** Variable names the policy sets. */
+  known: string[];
   onApply: (issue: LocatedIssue) => void;
   canApply: (issue: LocatedIssue) => boolean;
-  onAddAfter: (effect: Effect) => void;
-  onAddInside: (effect: Effect) => void;
+  onAddAfter: (kind: Kind) => void;
+  onAddInside: (kind: Kind) => void;
   onDuplicate: () => void;
   onDelete: () => void;
   canDelete: boolean;
@@ -52,31 +52,16 @@ function schemeKind(s: Json | undefined): Scheme {
   return "greedy";
 }
 
-function Condition({ stmt, set }: { stmt: JsonObject; set: (key: string, v: Json | undefined) => void }) {
-  const id = useId();
-  const cond = stmt.if;
-  const says = Array.isArray(cond) && cond[0] === "input" && cond.length === 2 && isLiteral(cond[1]) ? literalText(cond[1] as string) : null;
-  const mode = cond === undefined ? "always" : says !== null ? "says" : "expr";
-  return (
-    <>
-      <div className="field">
-        <label htmlFor={id}>Only when</label>
-        <select id={id} value={mode} onChange={(e) => {
-          const m = e.target.value;
-          set("if", m === "always" ? undefined : m === "says" ? ["input", "`yes`"] : cond ?? true);
-        }}>
-          <option value="always">always</option>
-          <option value="says">the user says…</option>
-          <option value="expr">a condition holds…</option>
-        </select>
-      </div>
-      {mode === "says" && (
-        <TextField label="The user says (an intent or the words)" value={says ?? ""} onChange={(v) => set("if", ["input", toLiteral(v)])} />
-      )}
-      {mode === "expr" && <ExprField label="Condition" value={cond} onChange={(v) => set("if", v)} />}
-    </>
-  );
+/** The step with the other order: wait for the answer first, then check the condition. */
+export function waitThenCheck(stmt: JsonObject): JsonObject {
+  const outer: JsonObject = {};
+  for (const k of ["id", "note", "once"]) if (k in stmt) outer[k] = stmt[k];
+  const inner: JsonObject = {};
+  for (const [k, v] of Object.entries(stmt)) if (!["id", "note", "once", "await"].includes(k)) inner[k] = v;
+  return { await: stmt.await ?? ["input"], ...outer, "@do": [inner] };
 }
+
+const KIND_LABELS: [Kind, string][] = [["ask", "Ask for a value"], ...EFFECTS.map((e): [Kind, string] => [e, EFFECT_LABELS[e]])];
 
 /** A form for the selected statement's fields, in plain words. */
 export function Inspector(p: Props) {
@@ -85,17 +70,19 @@ export function Inspector(p: Props) {
   const kindId = useId();
   const schemeId = useId();
   const componentId = useId();
-  const [addKind, setAddKind] = useState<Effect>("@act");
+  const [addKind, setAddKind] = useState<Kind>("@act");
   if (raw === undefined) return <p className="muted">Select a step in the outline to edit it.</p>;
   const stmt: JsonObject = isObject(raw) ? raw : {};
   const effect = effectOf(stmt);
   const set = (key: string, v: Json | undefined) => p.onChange(withKey(stmt, key, v), key);
   const awaitInput = Array.isArray(stmt.await) && stmt.await.length === 1 && stmt.await[0] === "input";
   const container = effect === "@do" || effect === "@fork";
+  const intents: JsonObject = isObject(p.doc) && isObject((p.doc as JsonObject).intents) ? ((p.doc as JsonObject).intents as JsonObject) : {};
+  const ask = readAsk(stmt, intents, p.doc);
 
   return (
     <section className="inspector" aria-label="Selected step">
-      <h2>{effect ? EFFECT_LABELS[effect] : "A step"}</h2>
+      <h2>{ask ? "Ask for a value" : effect ? EFFECT_LABELS[effect] : "A step"}</h2>
       <p className="sentence"><Words words={statementWords(stmt)} /></p>
       <div className="toolbar" role="toolbar" aria-label="Step actions">
         <button onClick={() => p.onMove(-1)} aria-label="Move up" title="Move up (Alt+↑)">↑</button>
@@ -105,8 +92,8 @@ export function Inspector(p: Props) {
       </div>
       <div className="row" style={{ marginBottom: "0.8rem" }}>
         <label htmlFor={addId} className="sr-only">Kind of step to add</label>
-        <select id={addId} value={addKind} onChange={(e) => setAddKind(e.target.value as Effect)} className="grow">
-          {EFFECTS.map((e) => <option key={e} value={e}>{EFFECT_LABELS[e]}</option>)}
+        <select id={addId} value={addKind} onChange={(e) => setAddKind(e.target.value as Kind)} className="grow">
+          {KIND_LABELS.map(([k, l]) => <option key={k} value={k}>{l}</option>)}
         </select>
         <button onClick={() => p.onAddAfter(addKind)}>Add after</button>
         <button onClick={() => p.onAddInside(addKind)} title={container ? undefined : "Turns this step into a sequence of steps"}>Add inside</button>
@@ -119,8 +106,8 @@ export function Inspector(p: Props) {
               <strong>{i.severity === "error" ? "Problem" : "Warning"}:</strong> {i.message}
               {i.suggestion && (
                 <div className="row" style={{ marginTop: "0.3rem" }}>
-                  <span className="grow">Suggestion: <code>{i.suggestion}</code></span>
-                  {p.canApply(i) && <button onClick={() => p.onApply(i)}>Apply suggestion</button>}
+                  <span className="grow">{suggestionLabel(i) ? null : <>Suggestion: <code>{i.suggestion}</code></>}</span>
+                  {p.canApply(i) && <button onClick={() => p.onApply(i)}>{suggestionLabel(i) ?? "Apply suggestion"}</button>}
                 </div>
               )}
             </div>
@@ -131,16 +118,21 @@ export function Inspector(p: Props) {
       <div className="section-title">What it does</div>
       <div className="field">
         <label htmlFor={kindId}>Kind of step</label>
-        <select id={kindId} value={effect ?? ""} onChange={(e) => p.onChange(changeEffect(stmt, e.target.value as Effect), "kind")}>
+        <select id={kindId} value={ask ? "ask" : effect ?? ""} onChange={(e) => p.onKind(e.target.value as Kind)}>
           {effect === null && <option value="">(none — choose one)</option>}
-          {EFFECTS.map((e) => <option key={e} value={e}>{EFFECT_LABELS[e]}</option>)}
+          {KIND_LABELS.map(([k, l]) => <option key={k} value={k}>{l}</option>)}
         </select>
       </div>
-      {effect === "@act" && <ExprField label="Say" text value={stmt["@act"]} onChange={(v) => set("@act", v)} hint="The words the bot says, or any JSON payload for the client." />}
+      {ask && <AskForm doc={p.doc} pointer={p.pointer} ask={ask} known={p.known} onEdit={(d, ptr) => p.onEditDoc(d, ptr, "ask")} onProblem={p.onProblem} />}
+      {effect === "@act" && <TemplateField label="Say" value={stmt["@act"]} onChange={(v) => set("@act", v)} known={p.known} />}
       {effect === "@set" && (
         <>
-          <ExprField label="Remember as (variable name)" text value={stmt["@set"]} onChange={(v) => set("@set", v)} />
-          <ExprField label="Value" value={stmt.val} onChange={(v) => set("val", v)} hint="A value or expression, e.g. true, 3 or [&quot;get&quot;, &quot;`text`&quot;, &quot;_input&quot;]" />
+          {isLiteral(stmt["@set"]) || stmt["@set"] === undefined ? (
+            <TextField label="Remember as (variable name)" value={isLiteral(stmt["@set"]) ? literalText(stmt["@set"] as string) : ""} onChange={(v) => set("@set", toLiteral(v.trim()))} />
+          ) : (
+            <ExprField label="Remember as (advanced: names)" value={stmt["@set"]} onChange={(v) => set("@set", v)} />
+          )}
+          <ValueField label="Value" value={stmt.val} onChange={(v) => set("val", v)} known={p.known} />
         </>
       )}
       {effect === "@def" && <ExprField label="Name and parameters" value={stmt["@def"]} onChange={(v) => set("@def", v)} hint="The body is the step inside." />}
@@ -165,7 +157,7 @@ export function Inspector(p: Props) {
       )}
       {effect === "@pop" && <ExprField label="Give back" value={stmt["@pop"]} onChange={(v) => set("@pop", v)} hint="null finishes without a value." />}
       {effect === "@hop" && <NumberField label="How many levels up to repeat" min={1} value={typeof stmt["@hop"] === "number" ? stmt["@hop"] : 1} onChange={(v) => set("@hop", v)} />}
-      {effect === "@fork" && (
+      {effect === "@fork" && !ask && (
         <>
           <div className="field">
             <label htmlFor={schemeId}>How to choose</label>
@@ -185,20 +177,35 @@ export function Inspector(p: Props) {
         </>
       )}
 
-      <div className="section-title">When</div>
-      <Condition stmt={stmt} set={set} />
-      <div className="field">
-        <label className="check">
-          <input type="checkbox" checked={"await" in stmt} onChange={(e) => set("await", e.target.checked ? ["input"] : undefined)} />
-          Wait for the user’s answer first
-        </label>
-      </div>
-      {"await" in stmt && !awaitInput && <ExprField label="Wait until" value={stmt.await} onChange={(v) => set("await", v)} />}
+      {!ask && (
+        <>
+          <div className="section-title">When</div>
+          <ConditionField value={stmt.if} onChange={(v) => set("if", v)} intents={intents} known={p.known}
+            onIntents={(next, cond) => {
+              const withIntents = isObject(p.doc) ? { ...(p.doc as JsonObject), intents: next } : p.doc;
+              p.onEditDoc(setAtPointer(withIntents, p.pointer, { ...stmt, if: cond }), p.pointer, "intents");
+            }} />
+          <div className="field">
+            <label className="check">
+              <input type="checkbox" checked={"await" in stmt} onChange={(e) => set("await", e.target.checked ? ["input"] : undefined)} />
+              Wait for the user’s answer first
+            </label>
+          </div>
+          {"await" in stmt && !awaitInput && <ExprField label="Wait until" value={stmt.await} onChange={(v) => set("await", v)} />}
+          {"await" in stmt && "if" in stmt && (
+            <div className="notice" role="note">
+              “Only when” is checked <strong>before</strong> waiting: it is about what was known before the answer, not the answer.
+              <button type="button" className="small" onClick={() => p.onChange(waitThenCheck(stmt), "order")}>Wait first, then check</button>
+            </div>
+          )}
+        </>
+      )}
       <div className="field">
         <label className="check">
           <input type="checkbox" checked={stmt.once === true} onChange={(e) => set("once", e.target.checked ? true : undefined)} />
           Only once per conversation
         </label>
+        <div className="hint">Once it has run, this step is skipped for the rest of the conversation, also when the conversation starts over from the top.</div>
       </div>
 
       <div className="section-title">For people</div>

@@ -3,6 +3,7 @@ import { isLocked, noteText } from "../dmpl/locks";
 import type { Json } from "../api/types";
 import { getAt } from "../dmpl/pointer";
 import { isObject, type OutlineRow } from "../dmpl/statements";
+import { endOfConversation, type FlowNote } from "../dmpl/flow";
 import { statementWords, wordsToString } from "../dmpl/words";
 import type { LocatedIssue } from "../state/issues";
 import { Words } from "./Words";
@@ -22,15 +23,22 @@ const KIND: Record<string, [string, string]> = {
   "@fork": ["Choose", "k-fork"],
 };
 
-type Item = { kind: "head"; root: string; pointer: string } | { kind: "row"; row: OutlineRow };
+type Item = { kind: "head"; root: string; pointer: string } | { kind: "row"; row: OutlineRow } | { kind: "end"; note: FlowNote };
 
-/** The rows plus a heading before each root (main, then each component). */
-export function outlineItems(rows: OutlineRow[]): Item[] {
+/** The rows plus a heading before each root (main, then each component), and after main's
+ * steps what happens then (the conversation starts over, or ends). */
+export function outlineItems(rows: OutlineRow[], end?: FlowNote): Item[] {
   const items: Item[] = [];
+  let inMain = false;
   for (const row of rows) {
-    if (row.depth === 0) items.push({ kind: "head", root: row.root, pointer: row.pointer });
+    if (row.depth === 0) {
+      if (inMain && end) items.push({ kind: "end", note: end });
+      inMain = row.root === "main";
+      items.push({ kind: "head", root: row.root, pointer: row.pointer });
+    }
     items.push({ kind: "row", row });
   }
+  if (inMain && end) items.push({ kind: "end", note: end });
   return items;
 }
 
@@ -76,7 +84,7 @@ interface RowProps {
 const Row = memo(function Row(p: RowProps) {
   const { row, stmt } = p;
   const words = statementWords(stmt);
-  const [label, cls] = row.effect ? KIND[row.effect] : ["Step", ""];
+  const [label, cls] = row.block === "ask" ? ["Ask", "k-ask"] : row.block === "handler" ? ["Anytime", "k-ask"] : row.effect ? KIND[row.effect] : ["Step", ""];
   const note = isObject(stmt) && typeof stmt.note === "string" ? stmt.note : null;
   const errors = p.issues?.filter((i) => i.severity === "error").length ?? 0;
   const warnings = (p.issues?.length ?? 0) - errors;
@@ -126,7 +134,8 @@ const Row = memo(function Row(p: RowProps) {
 /** The statements as an indented, virtualised tree of plain-words rows. */
 export function Outline(props: Props) {
   const { rows, selected } = props;
-  const items = useMemo(() => outlineItems(rows), [rows]);
+  const end = useMemo(() => endOfConversation(props.doc), [props.doc]);
+  const items = useMemo(() => outlineItems(rows, end), [rows, end]);
   const indexOf = useMemo(() => {
     const m = new Map<string, number>();
     items.forEach((it, i) => {
@@ -200,6 +209,13 @@ export function Outline(props: Props) {
       <div style={{ height: items.length * ROW_HEIGHT, position: "relative" }}>
         {visible.map((it, k) => {
           const i = first + k;
+          if (it.kind === "end") {
+            return (
+              <div key="end" className={`flow-end ${it.note.warn ? "warn" : ""}`} style={{ top: i * ROW_HEIGHT, minHeight: ROW_HEIGHT }} role="note" data-testid="conversation-end">
+                {it.note.warn ? "⚠ " : "↻ "}{it.note.text}
+              </div>
+            );
+          }
           if (it.kind === "head") {
             return (
               <div key={"h:" + it.pointer} className="root-head" style={{ top: i * ROW_HEIGHT, height: ROW_HEIGHT }} aria-hidden="true">

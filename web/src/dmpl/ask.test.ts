@@ -83,3 +83,17 @@ describe("the Ask block", () => {
     expect(r.ok && (r.doc as JsonObject).intents).toEqual({ yes: ["sure", "yes", "yep"] });
   });
 });
+
+describe("intents made while typing", () => {
+  it("an intent of a value that is renamed goes when nothing else tests it", () => {
+    const start = docWith({ "@do": [{ "@act": "`Hi`" }] }, { yes: ["yes"] });
+    const typing: Ask = { ...size, anytime: false, values: [{ value: "s", intent: "size_s", synonyms: [] }] };
+    const r1 = applyAsk(start, "/main/@do/0", null, typing);
+    if (!r1.ok) throw new Error(r1.message);
+    expect(Object.keys((r1.doc as JsonObject).intents as JsonObject)).toEqual(["yes", "size_s"]);
+    const done: Ask = { ...typing, values: [{ value: "small", intent: "size_small", synonyms: [] }] };
+    const r2 = applyAsk(r1.doc, r1.pointer, typing, done);
+    if (!r2.ok) throw new Error(r2.message);
+    expect((r2.doc as JsonObject).intents).toEqual({ yes: ["yes"], size_small: ["small"] });
+  });
+});

@@ -299,6 +299,17 @@ export function applyAsk(doc: Json, pointer: string, before: Ask | null, a: Ask)
     for (const v of a.values) if (v.value.trim() !== "") intents[v.intent] = mergeExamples(intents[v.intent], [v.value, ...v.synonyms]);
     next = { ...(next as JsonObject), intents };
   }
+  // An intent this block made for a value that is gone (or renamed while typing) goes too,
+  // unless another step still tests it.
+  const gone = (before?.values ?? []).map((v) => v.intent).filter((i) => !a.values.some((v) => v.intent === i));
+  if (gone.length > 0 && isObject((next as JsonObject).intents)) {
+    const { intents: _drop, ...rest } = next as JsonObject;
+    void _drop;
+    const text = JSON.stringify(rest);
+    const intents = { ...((next as JsonObject).intents as JsonObject) };
+    for (const i of gone) if (!text.includes(JSON.stringify(toLiteral(i)))) delete intents[i];
+    next = { ...(next as JsonObject), intents };
+  }
   const oldHandler = before ? findHandler(next, before) : null;
   const handler = compileHandler(a);
   if (oldHandler === null && handler === null) return { ok: true, doc: next, pointer: ptr };

@@ -1,5 +1,6 @@
 import type { Json } from "../api/types";
-import { canRemove, duplicate, insertAfter, insertInside, moveBefore, moveBy, remove } from "./edits";
+import { canRemove, changeKind, duplicate, insertAfter, insertInside, moveBefore, moveBy, remove } from "./edits";
+import { getAt } from "./pointer";
 
 const doc = (): Json => ({
   dmpl: "1.0",
@@ -64,5 +65,32 @@ describe("outline rows", () => {
     const hidden = hideCollapsed(outlineRows(doc()), collapsed);
     expect(hidden.map((r) => r.pointer)).toEqual(["/main", "/main/@do/0", "/main/@do/1", "/main/@do/2", "/components/Q"]);
     expect(outlineRows(doc(), collapsed)).toEqual(hidden);
+  });
+});
+
+describe("changing a step's kind keeps what it holds", () => {
+  const eight: Json = { dmpl: "1.0", main: { "@do": [{ note: "n", "@do": Array.from({ length: 8 }, (_, i) => ({ "@act": `\`s${i}\`` })) }, { "@act": "`end`" }] } };
+  it("a sequence becomes a choice with the same eight options", () => {
+    const r = changeKind(eight, "/main/@do/0", "@fork", { "@fork": [] });
+    expect((getAt(r.doc, "/main/@do/0/@fork") as Json[]).length).toBe(8);
+    expect(getAt(r.doc, "/main/@do/0/note")).toBe("n");
+    expect(r.moved).toBeNull();
+  });
+  it("a sequence that becomes a say puts its steps after it", () => {
+    const r = changeKind(eight, "/main/@do/0", "@act", { "@act": "`Hello!`" });
+    const list = getAt(r.doc, "/main/@do") as Json[];
+    expect(list.length).toBe(10);
+    expect(list[1]).toEqual({ "@act": "`s0`" });
+    expect(list[9]).toEqual({ "@act": "`end`" });
+    expect(r.moved).toBe("The 8 steps that were inside now follow it.");
+  });
+  it("at the root they follow it in a sequence", () => {
+    const r = changeKind({ dmpl: "1.0", main: { "@fork": [{ "@act": "`a`" }] } }, "/main", "@pop", { "@pop": null });
+    expect(getAt(r.doc, "/main")).toEqual({ "@do": [{ "@pop": null }, { "@act": "`a`" }] });
+    expect(r.select).toBe("/main/@do/0");
+  });
+  it("a say that becomes a sequence is its first step", () => {
+    const r = changeKind(doc(), "/main/@do/0", "@do", { "@do": [{ "@act": "`Hello!`" }] });
+    expect(getAt(r.doc, "/main/@do/0")).toEqual({ "@do": [{ "@act": "`a`" }] });
   });
 });

@@ -1,7 +1,7 @@
 /** Structural edits a writer makes in the outline; each returns a new document and the pointer to select. */
-import type { Json } from "../api/types";
+import type { Json, JsonObject } from "../api/types";
 import { childPointer, getAt, insertAt, isWithin, lastToken, parentPointer, removeAt, setAt } from "./pointer";
-import { effectOf } from "./statements";
+import { effectOf, isObject, type Effect } from "./statements";
 
 export interface EditResult {
   doc: Json;
@@ -100,4 +100,66 @@ export function moveBefore(doc: Json, pointer: string, target: string): EditResu
   }
   const without = removeAt(doc, pointer);
   return { doc: insertAt(without, targetList, index, stmt), select: childPointer(targetList, index) };
+}
+
+/** A kind a writer can give a step: a DMPL effect, or the Ask-for block. */
+export type Kind = Effect | "ask";
+
+const FLAG_KEYS = ["if", "await", "once", "id", "note"];
+
+/** The statements a step holds (its @do/@fork items, or a @def body). */
+function heldStatements(stmt: JsonObject): Json[] {
+  const e = effectOf(stmt);
+  if ((e === "@do" || e === "@fork") && Array.isArray(stmt[e])) return stmt[e] as Json[];
+  if (e === "@def" && isObject(stmt.val)) return [stmt.val];
+  return [];
+}
+
+/**
+ * Give the step at `pointer` another kind without losing anything: a sequence and a choice swap
+ * their list; a step that cannot hold steps puts the ones it held right after itself (or, at the
+ * root, in a sequence with it); a plain step that becomes a sequence or a choice is its first
+ * item. `moved` says what happened, for the writer.
+ */
+export function changeKind(doc: Json, pointer: string, kind: Kind, fresh: JsonObject): EditResult & { moved: string | null } {
+  const raw = getAt(doc, pointer);
+  const stmt: JsonObject = isObject(raw) ? raw : {};
+  const held = heldStatements(stmt);
+  const flags: JsonObject = {};
+  for (const k of FLAG_KEYS) if (k in stmt) flags[k] = stmt[k];
+  const container = kind === "@do" || kind === "@fork";
+  const effect = effectOf(stmt);
+  let next: JsonObject;
+  let moved: string | null = null;
+  if (kind === "ask") {
+    // The block has its own condition: the step's own flags go on a sequence around it.
+    const { note, id, ...guards } = flags;
+    next = { ...fresh, ...(note !== undefined ? { note } : {}), ...(id !== undefined ? { id } : {}) };
+    if (Object.keys(guards).length > 0) next = { ...guards, "@do": [next] };
+  } else {
+    next = { ...flags };
+    for (const [k, v] of Object.entries(fresh)) if (!FLAG_KEYS.includes(k)) next[k] = v;
+  }
+  let after: Json[] = [];
+  if (container && held.length > 0) next[kind] = held;
+  else if (container && effect !== null && effect !== "@do" && effect !== "@fork") {
+    const inner: JsonObject = {};
+    for (const [k, v] of Object.entries(stmt)) if (!FLAG_KEYS.includes(k)) inner[k] = v;
+    if (effect !== "@def") {
+      next[kind] = [inner];
+      moved = "The step is now the first one inside.";
+    }
+  }
+  if (!container && held.length > 0) after = held;
+  if (after.length === 0) return { doc: setAt(doc, pointer, next), select: pointer, moved };
+  const n = after.length;
+  const what = `${n} step${n === 1 ? "" : "s"} that ${n === 1 ? "was" : "were"} inside`;
+  const pos = listPosition(doc, pointer);
+  if (pos) {
+    let d = setAt(doc, pointer, next);
+    after.forEach((s, i) => (d = insertAt(d, pos.list, pos.index + 1 + i, s)));
+    return { doc: d, select: pointer, moved: `The ${what} now follow${n === 1 ? "s" : ""} it.` };
+  }
+  const wrapped: JsonObject = { "@do": [next, ...after] };
+  return { doc: setAt(doc, pointer, wrapped), select: childPointer(childPointer(pointer, "@do"), 0), moved: `The ${what} now follow${n === 1 ? "s" : ""} it in a sequence.` };
 }

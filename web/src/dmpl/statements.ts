@@ -1,5 +1,6 @@
 /** What a DMPL statement is (semantics §3) and the outline of a document's statements. */
 import type { Json, JsonObject } from "../api/types";
+import { isAsk, readHandler } from "./ask";
 import { childPointer, getAt } from "./pointer";
 
 export const EFFECTS = ["@act", "@set", "@def", "@run", "@use", "@pop", "@hop", "@do", "@fork"] as const;
@@ -66,6 +67,15 @@ export interface OutlineRow {
   hasChildren: boolean;
   /** A branch of a fork (shown as "option"). */
   inFork: boolean;
+  /** A building block shown as one row: an Ask-for block, or its "change at any time" branch. */
+  block?: "ask" | "handler";
+}
+
+/** The building block a statement is (shown as one row, its statements hidden), if any. */
+export function blockOf(stmt: Json | undefined, effect: Effect | null): "ask" | "handler" | undefined {
+  if (effect === "@do" && isAsk(stmt)) return "ask";
+  if (effect === "@fork" && readHandler(stmt) !== null) return "handler";
+  return undefined;
 }
 
 /** The document's statements in reading order, skipping the children of collapsed statements. */
@@ -77,6 +87,11 @@ export function outlineRows(doc: Json, collapsed: ReadonlySet<string> = new Set(
     let list: string | null = null;
     let items: Json[] = [];
     let body = false;
+    const block = blockOf(stmt, effect);
+    if (block) {
+      rows.push({ pointer, depth, root, parentList, index, effect, hasChildren: false, inFork, block });
+      return;
+    }
     if (effect === "@do" || effect === "@fork") {
       const arr = (stmt as JsonObject)[effect];
       if (Array.isArray(arr)) {
@@ -100,6 +115,7 @@ export function outlineRows(doc: Json, collapsed: ReadonlySet<string> = new Set(
 /** The child statements a statement's outline rows come from (its @do/@fork items, or a @def body). */
 function outlineChildren(stmt: Json | undefined): { effect: Effect | null; items: Json[] | null; body: Json | undefined } {
   const effect = effectOf(stmt);
+  if (blockOf(stmt, effect)) return { effect: null, items: null, body: undefined };
   if (effect === "@do" || effect === "@fork") {
     const arr = (stmt as JsonObject)[effect];
     return { effect, items: Array.isArray(arr) ? arr : null, body: undefined };

@@ -1,5 +1,5 @@
 import type { Json } from "../api/types";
-import { applySuggestion } from "./suggest";
+import { applySuggestion, suggestionLabel } from "./suggest";
 
 describe("applying suggestions", () => {
   it("renames a misspelt statement key, keeping its value and order", () => {
@@ -28,5 +28,20 @@ describe("applying suggestions", () => {
     const doc: Json = { "@set": "`a`" };
     expect(applySuggestion(doc, { pointer: "", message: "needs val", suggestion: "add a val" })).toBeNull();
     expect(applySuggestion(doc, { pointer: "", message: "m" })).toBeNull();
+  });
+});
+
+describe("writer warnings' one-click fixes", () => {
+  it("makes words an intent with a merge patch of the document", () => {
+    const doc = { dmpl: "1.0", intents: { yes: ["yes"] }, main: { if: ["input", "`small please`"], "@act": "`ok`" } };
+    const issue = { pointer: "/main/if/1", message: "m", code: "input_not_intent", suggestion: '{"intents": {"small please": ["small please"]}}' };
+    expect(suggestionLabel(issue)).toBe("Make it an intent");
+    expect(applySuggestion(doc, issue)).toEqual({ ...doc, intents: { yes: ["yes"], "small please": ["small please"] } });
+  });
+  it("puts a step in the other order", () => {
+    const doc = { dmpl: "1.0", main: { "@do": [{ if: ["input", "`yes`"], await: ["input"], "@act": "`ok`" }] } };
+    const fixed = { await: ["input"], "@do": [{ if: ["input", "`yes`"], "@act": "`ok`" }] };
+    const issue = { pointer: "/main/@do/0", message: "m", code: "condition_before_wait", suggestion: JSON.stringify(fixed) };
+    expect(applySuggestion(doc, issue)).toEqual({ dmpl: "1.0", main: { "@do": [fixed] } });
   });
 });

@@ -33,9 +33,38 @@ function renameKey(obj: { [k: string]: Json }, key: string, to: string): { [k: s
   return out;
 }
 
+/** RFC 7386 JSON merge patch. */
+function mergePatch(target: Json | undefined, patch: Json): Json {
+  if (!isObject(patch)) return patch;
+  const out: { [k: string]: Json } = isObject(target) ? { ...target } : {};
+  for (const [k, v] of Object.entries(patch)) {
+    if (v === null) delete out[k];
+    else out[k] = mergePatch(out[k], v);
+  }
+  return out;
+}
+
+/** The button's words for a one-click fix that is more than a spelling (writer warnings). */
+export function suggestionLabel(issue: Issue): string | null {
+  if (issue.code === "input_not_intent") return "Make it an intent";
+  if (issue.code === "condition_before_wait") return "Wait first, then check";
+  return null;
+}
+
 /** The document with the issue's suggestion applied, or null when it is advice for a person. */
 export function applySuggestion(doc: Json, issue: Issue): Json | null {
   if (!issue.suggestion) return null;
+  // Writer warnings carry their fix as JSON: a merge patch of the document, or the new statement.
+  if (issue.code === "input_not_intent" || issue.code === "condition_before_wait") {
+    let fix: Json;
+    try {
+      fix = JSON.parse(issue.suggestion) as Json;
+    } catch {
+      return null;
+    }
+    if (issue.code === "input_not_intent") return isObject(doc) && isObject(fix) ? mergePatch(doc, fix) : null;
+    return getAt(doc, issue.pointer) !== undefined && isObject(fix) ? setAt(doc, issue.pointer, fix) : null;
+  }
   const target = getAt(doc, issue.pointer);
   if (target === undefined) return null;
   const word = suggestedWord(issue.suggestion);

@@ -17,7 +17,7 @@ describe("plain words", () => {
   });
   it("reads logic, comparisons and definitions", () => {
     expect(say({ if: ["&&", "greeted", ["!", "known_flavor"]], "@pop": null, once: true })).toBe(
-      "if greeted and not known_flavor: finish here (only once)",
+      "if greeted and not known_flavor: finish here (only once per conversation)",
     );
     expect(say({ "@def": ["", "`double`", "`x`"], val: { "@pop": ["*", 2, "x"] } })).toBe("define double(x)");
     expect(say({ "@set": "`n`", val: ["+", "n", 1] })).toBe("remember n = n + 1");
@@ -34,5 +34,22 @@ describe("plain words", () => {
   });
   it("says when a statement has no effect", () => {
     expect(say({ if: true })).toMatch(/nothing to do/);
+  });
+});
+
+describe("what the outline says about the whole conversation", () => {
+  it("says where it starts over, ends, or only loops", async () => {
+    const { endOfConversation } = await import("./flow");
+    const loops = endOfConversation({ dmpl: "1.0", main: { "@do": [{ "@act": "`Hi`", once: true }, { await: ["input"], "@act": "`ok`" }] } });
+    expect(loops.warn).toBe(true);
+    expect(loops.text).toMatch(/starts over from the top, and it never ends/);
+    const ends = endOfConversation({ dmpl: "1.0", main: { "@do": [{ "@act": "`Bye`" }, { "@pop": null }] } });
+    expect(ends).toEqual({ text: "The conversation ends after the last step.", warn: false });
+    const sometimes = endOfConversation({ dmpl: "1.0", main: { "@do": [{ if: ["input", "`bye`"], "@pop": null }, { "@act": "`x`" }] } });
+    expect(sometimes.warn).toBe(false);
+    expect(sometimes.text).toMatch(/it ends only at a “finish” step/);
+  });
+  it("reads a step that checks before it waits in that order", () => {
+    expect(say({ if: ["input", "`yes`"], await: ["input"], "@act": "`Great`" })).toBe("if the user says “yes” (checked before waiting): wait for the user’s answer, then say “Great”");
   });
 });

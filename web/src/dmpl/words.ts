@@ -1,5 +1,6 @@
 /** Plain-words renderings of DMPL statements and expressions, for writers who never read JSON. */
 import type { Json } from "../api/types";
+import { readAsk, readHandler, type Ask } from "./ask";
 import { effectOf, isObject } from "./statements";
 
 /** A piece of a sentence: plain words, a quotation (q), a variable name (n) or raw code (c). */
@@ -184,12 +185,28 @@ export function guardWords(stmt: Json | undefined): Words {
     if (Array.isArray(a) && a.length === 1 && a[0] === "input") out.push({ t: "wait for the user’s answer, then " });
     else out.push({ t: "wait until " }, ...exprWords(a), { t: ", then " });
   }
-  if ("if" in stmt) out.unshift({ t: "if " }, ...exprWords(stmt.if), { t: ": " });
+  // "only if" is checked before the wait (§3.2): say so when a step has both.
+  if ("if" in stmt) out.unshift({ t: "if " }, ...exprWords(stmt.if), { t: "await" in stmt ? " (checked before waiting): " : ": " });
   return out;
+}
+
+/** An Ask-for block in words: “ask “What size…?” and remember the answer as size (small or large)”. */
+export function askWords(a: Ask): Words {
+  const q: Words = [{ t: "ask " }, { t: a.question, k: "q" }, { t: " and remember the answer as " }, { t: a.variable, k: "n" }];
+  const what =
+    a.answer === "text" ? "any words" : a.answer === "intent" ? "one of the intents" : a.values.map((v) => v.value).join(a.values.length === 2 ? " or " : ", ");
+  const again = a.answer === "text" ? "" : a.tries === 0 ? "; asks again until understood" : `; ${a.tries} tries, then ${a.giveUp === "finish" ? "finishes" : `takes “${a.giveUpValue}”`}`;
+  return [...q, { t: ` (${what}${again})` }];
 }
 
 /** The whole statement as one sentence. */
 export function statementWords(stmt: Json | undefined): Words {
-  const once = isObject(stmt) && stmt.once === true ? [{ t: " (only once)" }] : [];
+  const once = isObject(stmt) && stmt.once === true ? [{ t: " (only once per conversation)" }] : [];
+  const ask = readAsk(stmt);
+  if (ask) return [...askWords(ask), ...once];
+  const handler = readHandler(stmt);
+  if (handler) {
+    return [{ t: "whenever the user says another " }, { t: handler.variable, k: "n" }, { t: ` (${handler.values.join(", ")}), even during a later question: remember it and start over from the top` }];
+  }
   return [...guardWords(stmt), ...effectWords(stmt), ...once];
 }
