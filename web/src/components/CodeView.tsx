@@ -47,6 +47,7 @@ export function CodeView(props: Props) {
 
   useEffect(() => {
     let textTimer: ReturnType<typeof setTimeout> | undefined;
+    let pending = false;
     let cursorTimer: ReturnType<typeof setTimeout> | undefined;
     const extensions: Extension[] = [
       lineNumbers(),
@@ -63,7 +64,9 @@ export function CodeView(props: Props) {
       EditorView.updateListener.of((u) => {
         if (u.docChanged) {
           clearTimeout(textTimer);
+          pending = true;
           textTimer = setTimeout(() => {
+            pending = false;
             const text = u.view.state.doc.toString();
             emitted.current = text;
             latest.current.onText(text);
@@ -83,6 +86,8 @@ export function CodeView(props: Props) {
     return () => {
       clearTimeout(textTimer);
       clearTimeout(cursorTimer);
+      // Leaving the code view within the debounce must not lose the last keystrokes.
+      if (pending && view.current) latest.current.onText(view.current.state.doc.toString());
       view.current?.destroy();
       view.current = null;
     };

@@ -280,7 +280,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
         <aside className="side" aria-label="Step details and chat">
           <TabList label="Side panel" tabs={SIDES} value={side} onChange={setSide} />
           <div className="side-body">
-            <div hidden={side !== "step"}>
+            <div hidden={side !== "step"} inert={draft.syntaxError !== null}>
               {sel !== null ? (
                 <Inspector
                   key={sel}

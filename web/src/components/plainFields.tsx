@@ -349,7 +349,7 @@ function UserSays(p: ConditionProps) {
               <button type="button" onClick={() => {
                 const name = intentName(words);
                 p.onIntents({ ...p.intents, [name]: [...examples(name), words.trim()] }, ["input", toLiteral(name)]);
-              }}>Make it an intent</button>
+              }}>Make “{words.trim()}” an intent</button>
             )}
             {!matched && names.length > 0 && (
               <>
