@@ -14,8 +14,10 @@ withStudio(async (s) => {
 });
 
 const images = path.join(repoDir, "docs", "images");
-async function picture(name) {
+async function picture(name, { top = false } = {}) {
   mkdirSync(images, { recursive: true });
+  // The step's form from its start (it scrolls as the writer works down it).
+  if (top) await page.locator(".side-body").evaluate((e) => { e.scrollTop = 0; });
   await page.screenshot({ path: path.join(images, `${name}.png`) });
 }
 
@@ -85,7 +87,11 @@ describe("building the coffee-order bot in words", () => {
     await row("/main/@fork/0").waitFor();
     assert.match(await label("/main/@fork/0"), /^whenever the user says another size \(small, large\)/);
     assert.match(await label("/main/@fork/1/@do/1"), /^ask “What size would you like, small or large\?” and remember the answer as size \(small or large; asks again until understood\)/);
-    await picture("first-bot-1-ask");
+    await picture("first-bot-1-ask", { top: true });
+    // The "at any time" branch points back at its question.
+    await row("/main/@fork/0").click();
+    await page.getByRole("button", { name: "Show the question" }).click();
+    assert.equal(await row("/main/@fork/1/@do/1").getAttribute("aria-selected"), "true");
 
     // Ask about milk: yes or no.
     await addAfter("Ask for a value");
@@ -198,14 +204,30 @@ describe("safe editing", () => {
     await page.getByRole("tab", { name: "Outline" }).click();
   });
 
+  test("a value is text or a variable, chosen apart (no backticks)", async () => {
+    await row("/main/@do/0").click();
+    await addAfter("Remember a value");
+    await field("Remember as (variable name)").fill("mood");
+    await field("Value").fill("happy");
+    assert.match(await label("/main/@do/1"), /^remember mood = “happy”$/);
+    await page.getByLabel("Value: kind of value").selectOption({ label: "a variable" });
+    await field("Value").fill("mood");
+    assert.match(await label("/main/@do/1"), /^remember mood = mood$/);
+    await field("Value").fill("my mood");
+    await page.getByText("“my mood” is not a variable name").waitFor();
+    assert.match(await label("/main/@do/1"), /^remember mood = mood$/);
+    await page.getByRole("button", { name: "Delete" }).click();
+  });
+
   test("a JSON mistake in the code view keeps the last good outline, marked out of date", async () => {
+    await row("/main/@do/0").click();
     await page.getByRole("tab", { name: "Code" }).click();
-    const line = page.locator(".cm-line", { hasText: '"dmpl": "1.0"' });
+    const line = page.locator(".cm-line", { hasText: '"@act": "`Hello! Are you ready to start?`",' });
     await line.click();
     await page.keyboard.press("End");
-    await page.keyboard.press("Backspace");  // the comma after "1.0"
+    await page.keyboard.press("Backspace");  // the comma before "note"
     await page.getByRole("tab", { name: "Outline" }).click();
-    const banner = page.getByRole("alert").filter({ hasText: "The code view has a JSON mistake at line 3" });
+    const banner = page.getByRole("alert").filter({ hasText: /The code view has a JSON mistake at line \d+, column \d+/ });
     await banner.waitFor();
     await page.getByTestId("stale-outline").waitFor();
     assert.match(await label("/main/@do/0"), /say “Hello! Are you ready to start\?”/);

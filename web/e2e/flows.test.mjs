@@ -34,7 +34,7 @@ describe("writing a policy", () => {
     for (let i = 0; i < 3; i++) await page.keyboard.press("ArrowRight");
     await page.keyboard.press("Shift+ArrowRight");
     await page.keyboard.type("k");
-    await page.getByTestId("validity").getByText("1 problem").waitFor();
+    await page.getByTestId("validity").getByText("1 error").waitFor();
     await page.locator(".cm-lint-marker-error").first().waitFor();
     await shot(page, "03-code-view-error");
 

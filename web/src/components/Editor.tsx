@@ -300,6 +300,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
                     if (r.moved) setNotice({ kind: "ok", text: r.moved });
                   }}
                   onProblem={(text) => setNotice({ kind: "error", text })}
+                  onSelect={setSelected}
                   known={known}
                   onApply={onApply}
                   canApply={canApply}

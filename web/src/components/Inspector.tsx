@@ -5,7 +5,7 @@ import { getAt, setAt as setAtPointer } from "../dmpl/pointer";
 import { EFFECT_LABELS, EFFECTS, effectOf, isObject } from "../dmpl/statements";
 import { isLiteral, literalText, statementWords, toLiteral } from "../dmpl/words";
 import type { LocatedIssue } from "../state/issues";
-import { readAsk } from "../dmpl/ask";
+import { askPointerFor, readAsk, readHandler } from "../dmpl/ask";
 import type { Kind } from "../dmpl/edits";
 import { suggestionLabel } from "../dmpl/suggest";
 import { AskForm } from "./AskForm";
@@ -30,6 +30,7 @@ interface Props {
   onEditDoc: (doc: Json, select: string, field?: string) => void;
   onKind: (kind: Kind) => void;
   onProblem: (message: string) => void;
+  onSelect: (pointer: string) => void;
   /** Variable names the policy sets. */
   known: string[];
   onApply: (issue: LocatedIssue) => void;
@@ -123,6 +124,16 @@ export function Inspector(p: Props) {
           {KIND_LABELS.map(([k, l]) => <option key={k} value={k}>{l}</option>)}
         </select>
       </div>
+      {readHandler(stmt) && (() => {
+        const h = readHandler(stmt)!;
+        const at = askPointerFor(p.doc, h.variable);
+        return (
+          <div className="notice" role="note">
+            This branch is part of the question that fills <strong>{h.variable}</strong> (“The user may change this at any time”): change it there.
+            {at && <button type="button" className="small" onClick={() => p.onSelect(at)}>Show the question</button>}
+          </div>
+        );
+      })()}
       {ask && <AskForm doc={p.doc} pointer={p.pointer} ask={ask} known={p.known} onEdit={(d, ptr) => p.onEditDoc(d, ptr, "ask")} onProblem={p.onProblem} />}
       {effect === "@act" && <TemplateField label="Say" value={stmt["@act"]} onChange={(v) => set("@act", v)} known={p.known} />}
       {effect === "@set" && (

@@ -348,3 +348,17 @@ export function applyAsk(doc: Json, pointer: string, before: Ask | null, a: Ask)
   }
   return { ok: true, doc: next, pointer: ptr };
 }
+
+/** The pointer of the Ask block filling `variable` in the conversation, for "show the question". */
+export function askPointerFor(doc: Json, variable: string): string | null {
+  const main = isObject(doc) ? doc.main : undefined;
+  if (!isObject(main) || !Array.isArray(main["@fork"])) return null;
+  const branches = main["@fork"];
+  for (let b = 0; b < branches.length; b++) {
+    const steps = isObject(branches[b]) ? (branches[b] as JsonObject)["@do"] : undefined;
+    if (!Array.isArray(steps)) continue;
+    const i = steps.findIndex((s) => readAsk(s)?.variable === variable);
+    if (i >= 0) return `/main/@fork/${b}/@do/${i}`;
+  }
+  return null;
+}

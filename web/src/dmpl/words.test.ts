@@ -53,3 +53,9 @@ describe("what the outline says about the whole conversation", () => {
     expect(say({ if: ["input", "`yes`"], await: ["input"], "@act": "`Great`" })).toBe("if the user says “yes” (checked before waiting): wait for the user’s answer, then say “Great”");
   });
 });
+
+describe("templates in words", () => {
+  it("reads a Say template as written", () => {
+    expect(say({ "@act": ["+", "`So that's one `", ["to_str", "size"], "` coffee`"] })).toBe("say “So that's one {size} coffee”");
+  });
+});

@@ -2,6 +2,7 @@
 import type { Json } from "../api/types";
 import { readAsk, readHandler, type Ask } from "./ask";
 import { effectOf, isObject } from "./statements";
+import { templateOf } from "./template";
 
 /** A piece of a sentence: plain words, a quotation (q), a variable name (n) or raw code (c). */
 export interface Seg {
@@ -134,6 +135,9 @@ export function effectWords(stmt: Json | undefined): Words {
   switch (effect) {
     case "@act": {
       if (isLiteral(v)) return [{ t: "say " }, { t: literalText(v), k: "q" }];
+      // A template reads as the writer wrote it: “So that's one {size} coffee”.
+      const template = templateOf(v);
+      if (template !== null) return [{ t: "say " }, { t: template, k: "q" }];
       // A payload with words and an intent (as synthesis writes them): the words, then the intent.
       if (isObject(v) && isLiteral(v["`text`"])) {
         const intent = v["`intent`"];
@@ -207,6 +211,14 @@ export function statementWords(stmt: Json | undefined): Words {
   const handler = readHandler(stmt);
   if (handler) {
     return [{ t: "whenever the user says another " }, { t: handler.variable, k: "n" }, { t: ` (${handler.values.join(", ")}), even during a later question: remember it and start over from the top` }];
+  }
+  // The fork an Ask block's "at any time" makes around the conversation.
+  if (isObject(stmt) && Array.isArray(stmt["@fork"]) && !("scheme" in stmt) && stmt["@fork"].length > 1) {
+    const branches = stmt["@fork"];
+    const last = branches[branches.length - 1];
+    if (isObject(last) && !("if" in last) && branches.slice(0, -1).every((b) => readHandler(b) !== null)) {
+      return [...guardWords(stmt), { t: "the conversation below, listening all along for changed answers (first)" }, ...once];
+    }
   }
   return [...guardWords(stmt), ...effectWords(stmt), ...once];
 }
