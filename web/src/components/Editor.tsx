@@ -1,4 +1,4 @@
-import { lazy, Suspense, useCallback, useEffect, useMemo, useReducer, useRef, useState, type FormEvent } from "react";
+import { lazy, Suspense, useCallback, useDeferredValue, useEffect, useMemo, useReducer, useRef, useState, type FormEvent } from "react";
 import { ApiError } from "../api/client";
 import { useApi } from "../api/context";
 import type { Json, JsonObject, PolicyDetail } from "../api/types";
@@ -92,7 +92,10 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   const byStatement = useMemo(() => groupByStatement(issues), [issues]);
   const errorCount = issues.filter((i) => i.severity === "error").length;
   const warningCount = issues.length - errorCount;
-  const known = useMemo(() => knownNames(doc), [doc]);
+  // The names the policy sets, for pickers and flags: a walk of the document (≈ 10–30 ms for
+  // 1 MB), so deferred behind typing and only while the step form shows.
+  const namesDoc = useDeferredValue(doc);
+  const known = useMemo(() => (side === "step" ? knownNames(namesDoc) : []), [namesDoc, side]);
   // The outline a syntax error in the code view leaves on screen (stale, read-only).
   const lastGood = useRef<OutlineRow[]>([]);
   if (draft.syntaxError === null) lastGood.current = rows;
