@@ -37,12 +37,17 @@ function Text(props: { label: string; value: string; onChange: (v: string) => vo
 export function AskForm({ doc, pointer, ask, known, onEdit, onProblem }: Props) {
   const [draft, setDraft] = useState<Ask>(ask);
   const [errors, setErrors] = useState<AskErrors>({});
+  // Bumped when the document changes the block from outside, so uncontrolled inputs re-read it.
+  const [generation, setGeneration] = useState(0);
   const answerId = useId();
   const giveUpId = useId();
   const stmtKey = JSON.stringify(compileAsk(ask)) + String(ask.anytime) + JSON.stringify(ask.values);
   // Undo, redo or the code view changed the block: show what the document now says.
   useEffect(() => {
-    if (JSON.stringify(compileAsk(draft)) + String(draft.anytime) + JSON.stringify(draft.values) !== stmtKey) setDraft(ask);
+    if (JSON.stringify(compileAsk(draft)) + String(draft.anytime) + JSON.stringify(draft.values) !== stmtKey) {
+      setDraft(ask);
+      setGeneration((g) => g + 1);
+    }
     // eslint-disable-next-line react-hooks/exhaustive-deps
   }, [stmtKey]);
   const vars = known.includes(draft.variable) ? known : [...known, draft.variable];
@@ -91,7 +96,7 @@ export function AskForm({ doc, pointer, ask, known, onEdit, onProblem }: Props) 
       {draft.answer === "values" && (
         <div className="field" role="group" aria-label="Answers that count">
           {draft.values.map((v, i) => (
-            <div key={i} className="value-row">
+            <div key={`${generation}-${i}`} className="value-row">
               <input aria-label={`Answer ${i + 1}`} value={v.value} placeholder="value, e.g. small" onChange={(e) => {
                 const value = e.target.value;
                 // A value typed for the first time gets its own intent, named after it.

@@ -94,3 +94,16 @@ describe("changing a step's kind keeps what it holds", () => {
     expect(getAt(r.doc, "/main/@do/0")).toEqual({ "@do": [{ "@act": "`a`" }] });
   });
 });
+
+describe("a step that becomes an Ask block", () => {
+  it("keeps its note and id on the block and its condition on a sequence around it", async () => {
+    const { compileAsk, newAsk, readAsk } = await import("./ask");
+    const d: Json = { dmpl: "1.0", main: { "@do": [{ if: ["input", "`go`"], note: "n", id: "q", "@act": "`Hi`" }] } };
+    const r = changeKind(d, "/main/@do/0", "ask", compileAsk(newAsk("answer")));
+    const outer = getAt(r.doc, "/main/@do/0") as { if: Json; "@do": Json[] };
+    expect(outer.if).toEqual(["input", "`go`"]);
+    const block = readAsk(outer["@do"][0]);
+    expect(block?.note).toBe("n");
+    expect(block?.id).toBe("q");
+  });
+});
