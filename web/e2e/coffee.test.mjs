@@ -6,14 +6,18 @@ import assert from "node:assert/strict";
 import { mkdirSync } from "node:fs";
 import path from "node:path";
 import { describe, test } from "node:test";
-import { repoDir, withStudio } from "./helpers.mjs";
+import { artifacts, repoDir, withStudio } from "./helpers.mjs";
 
 let page;
 withStudio(async (s) => {
   ({ page } = s);
 });
 
-const images = path.join(repoDir, "docs", "images");
+// The walkthrough's pictures in docs/ are refreshed only when asked (DMPL_DOCS_SCREENSHOTS=1), so a
+// test run never rewrites tracked files.
+const images = process.env.DMPL_DOCS_SCREENSHOTS === "1"
+  ? path.join(repoDir, "docs", "images")
+  : path.join(artifacts, "walkthrough");
 async function picture(name, { top = false } = {}) {
   mkdirSync(images, { recursive: true });
   // The step's form from its start (it scrolls as the writer works down it).
