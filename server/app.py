@@ -80,9 +80,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         lifespan=lifespan,
     )
     errors.install(app)
-    # Sessions first: routes are matched in order, and chat turns are most requests.
-    for router in (sessions.router, health.router, policies.router, textsyntax.router,
-                   transcripts.router, synthesis.router, channel.router, policy_tests.router):
+    # The chat paths first: routes are matched in order (each a regular expression, ≈ 10%
+    # of a channel message's time when its route came seventh), and chat turns are most
+    # requests. The prefixes are disjoint, so the order changes no answer.
+    for router in (channel.router, sessions.router, health.router, policies.router,
+                   textsyntax.router, transcripts.router, synthesis.router,
+                   policy_tests.router):
         app.include_router(router)
     if settings.cors_origins:
         app.add_middleware(

@@ -31,6 +31,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="policy files to create or update on start")
     p.add_argument("--examples", action="store_true", help="load the bundled example policies")
     p.add_argument("--log-level", default="info", choices=["debug", "info", "warning", "error"])
+    p.add_argument("--access-log", action="store_true",
+                   help="log every request (off by default: a line per chat message costs "
+                   "about 5%% of a turn's server time)")
 
 
 def settings_from(args: argparse.Namespace) -> Settings:
@@ -59,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"dmpl serve: {where}/ (API docs at {where}/docs, health at {where}/healthz)",
           file=sys.stderr, flush=True)
     try:
-        uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
+        uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level,
+                    access_log=args.access_log or settings.access_log)
     except LoadError as exc:
         print(f"dmpl serve: {exc}", file=sys.stderr)
         return 2

@@ -39,6 +39,9 @@ class Settings(BaseSettings):
     synthesis_workers: int = Field(default=1, description="Worker processes for synthesis jobs.")
     web_dir: str | None = Field(default=None, description="Built studio served at / when set.")
     print_token: bool = True
+    access_log: bool = Field(
+        default=False, description="Log every request (`dmpl serve --access-log` too)."
+    )
     load: list[str] = Field(
         default_factory=list, description="Policy files loaded (created or updated) on start."
     )

@@ -8,13 +8,11 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, Query
 from pydantic import BaseModel, ConfigDict, Field
-from sqlalchemy import select, update
 
 from server.api.sessions import submit_input, turn_response
-from server.db import policies as repo
-from server.db.models import SessionRow
 from server.deps import Services, Svc, unauthorized
 from server.errors import ApiError
+from server.runtime._turn import TurnResult
 
 router = APIRouter(tags=["channel"])
 
@@ -31,31 +29,51 @@ _locks: weakref.WeakValueDictionary[tuple[int, str], asyncio.Lock] = (
 )
 
 
-def _policy(svc: Services, ref: str | None) -> tuple[int, bool]:
+async def _policy(svc: Services, ref: str | None) -> tuple[int, bool]:
+    """``(id, public)`` of the policy ``?policy=`` names (or the default one)."""
     ref = ref or svc.settings.default_policy
     if not ref:
         raise ApiError(422, "name the policy with ?policy=ID_OR_NAME (no default is configured)",
                        code="invalid", pointer="?policy")
-    with svc.db.read() as s:
-        policy = repo.find(s, ref)
-        if policy is None:
+    refs = svc.runtime.refs
+    found = refs.policy(ref)
+    if found is None:
+        generation = refs.generation
+        found = await svc.runtime.read(svc.db.hot.policy_ref, ref)
+        if found is None:
             raise ApiError(404, f"no policy {ref!r}", code="not_found", pointer="?policy")
-        return policy.id, policy.public
+        refs.keep_policy(ref, found, generation)
+    return found
 
 
-def _sender_session(svc: Services, policy_id: int, sender: str) -> str | None:
-    """The sender's live session; an ended one is released so that a new one can start."""
-    with svc.db.write() as s, s.begin():
-        row = s.scalars(
-            select(SessionRow).where(SessionRow.policy_id == policy_id,
-                                     SessionRow.sender == sender)
-        ).first()
-        if row is None:
+async def _sender_session(svc: Services, policy_id: int, sender: str) -> str | None:
+    """The sender's live session in the database; an ended one is released so that a
+    new one can start."""
+    found = await svc.runtime.read(svc.db.hot.sender_session, policy_id, sender)
+    if found is None:
+        return None
+    sid, status = found
+    if status == "ended":
+        await svc.runtime.io(_release, svc, sid)
+        return None
+    return sid
+
+
+def _release(svc: Services, session_id: str) -> None:
+    with svc.db.write_conn() as c, c.begin():
+        svc.db.hot.release_sender(c, session_id)
+
+
+async def _cached_turn(svc: Services, session_id: str, text: str | None,
+                       intent: str | None) -> TurnResult | None:
+    """The turn on the session the sender was last seen with; ``None`` when that session
+    has ended or is gone meanwhile (nothing was stored: the sender is looked up again)."""
+    try:
+        return await submit_input(svc, session_id, text, intent)
+    except ApiError as exc:
+        if exc.status == 404 or exc.errors[0].get("code") == "session_ended":
             return None
-        if row.status == "ended":
-            s.execute(update(SessionRow).where(SessionRow.id == row.id).values(sender=None))
-            return None
-        return row.id
+        raise
 
 
 def to_messages(sender: str, events: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -83,24 +101,35 @@ async def rest_webhook(
     A message ``/name`` is the intent ``name``. A new sender (or one whose session
     ended) starts a session; its opening acts come first in the answer.
     """
-    policy_id, public = await svc.runtime.io(_policy, svc, policy)
+    policy_id, public = await _policy(svc, policy)
     if not public and not svc.tokens.accepts(authorization):
         raise unauthorized()
-    key = (policy_id, body.sender)
-    lock = _locks.get(key)
-    if lock is None:
-        lock = _locks[key] = asyncio.Lock()
-    events: list[dict[str, Any]] = []
-    async with lock:
-        sid = await svc.runtime.io(_sender_session, svc, policy_id, body.sender)
-        if sid is None:
-            started = await svc.runtime.start(policy_id, None, None, sender=body.sender)
-            sid = started.row["id"]
-            events.extend(started.events)
     text: str | None = body.message
     intent = None
     if body.message.startswith("/") and len(body.message) > 1 and " " not in body.message:
         text, intent = None, body.message[1:]
-    result = await submit_input(svc, sid, text, intent)
+    refs = svc.runtime.refs
+    events: list[dict[str, Any]] = []
+    result = None
+    sid = refs.session(policy_id, body.sender)
+    if sid is not None:
+        result = await _cached_turn(svc, sid, text, intent)
+        if result is None:
+            refs.forget_session(policy_id, body.sender)
+    if result is None:
+        key = (policy_id, body.sender)
+        lock = _locks.get(key)
+        if lock is None:
+            lock = _locks[key] = asyncio.Lock()
+        async with lock:
+            sid = await _sender_session(svc, policy_id, body.sender)
+            if sid is None:
+                started = await svc.runtime.start(policy_id, None, None, sender=body.sender)
+                sid = started.row["id"]
+                events.extend(started.events)
+            refs.keep_session(policy_id, body.sender, sid)
+        result = await submit_input(svc, sid, text, intent)
+    if result.status == "ended":
+        refs.forget_session(policy_id, body.sender)
     events.extend(turn_response(result)["events"])
     return to_messages(body.sender, events)

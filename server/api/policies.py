@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 from fastapi import APIRouter, Depends
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select
+from sqlalchemy.orm import Session
 
 from server._core import canonical_json, validate
 from server.db import policies as repo
 from server.db.models import Policy
 from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
+from server.runtime.notify import announce_policy
 
 router = APIRouter(prefix="/api", tags=["policies"], dependencies=[Depends(require_token)])
 
@@ -65,6 +69,19 @@ def check_document(svc: Services, document: Any) -> None:
         raise ApiError(422, "invalid document", errors=report["errors"])
 
 
+@contextmanager
+def _writing(svc: Services) -> Iterator[Session]:
+    """A write transaction on policies. After it, the chat channel's in-memory answers
+    about policies are dropped; on PostgreSQL the other processes are told at commit."""
+    try:
+        with svc.db.write() as s, s.begin():
+            yield s
+            if svc.db.postgres:
+                announce_policy(s)
+    finally:
+        svc.runtime.refs.forget_policies()
+
+
 def _get(svc: Svc, s: Any, policy_id: int) -> Policy:
     policy: Policy | None = s.get(Policy, policy_id)
     if policy is None:
@@ -75,7 +92,7 @@ def _get(svc: Svc, s: Any, policy_id: int) -> Policy:
 @router.post("/policies", status_code=201)
 def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
     check_document(svc, body.document)
-    with svc.db.write() as s, s.begin():
+    with _writing(svc) as s:
         if repo.by_name(s, body.name) is not None:
             raise ApiError(409, f"a policy named {body.name!r} exists", code="conflict",
                            pointer="/name")
@@ -88,7 +105,7 @@ def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
 @router.put("/policies/{policy_id}")
 def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc) -> dict[str, Any]:
     check_document(svc, body.document)
-    with svc.db.write() as s, s.begin():
+    with _writing(svc) as s:
         policy = _get(svc, s, policy_id)
         version, created = repo.add_version(
             s, policy, body.document, author=body.author, message=body.message
@@ -101,7 +118,7 @@ def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc) -> dict[str, Any
 
 @router.patch("/policies/{policy_id}")
 def patch_policy(policy_id: int, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
-    with svc.db.write() as s, s.begin():
+    with _writing(svc) as s:
         policy = _get(svc, s, policy_id)
         if body.name is not None and body.name != policy.name:
             if repo.by_name(s, body.name) is not None:

@@ -103,6 +103,14 @@ class HotSql:
             "last_act_seq = :last_act, settled_seq = :settled, status = :status, "
             "turns = :turns, state = COALESCE(:state, state) WHERE id = :sid"
         )
+        self._policy_by_id = q("SELECT id, public FROM policies WHERE id = :ref")
+        self._policy_by_name = q("SELECT id, public FROM policies WHERE name = :ref")
+        self._sender_session = q(
+            "SELECT id, status FROM sessions WHERE policy_id = :pid AND sender = :sender"
+        )
+        self._release_sender = q(
+            "UPDATE sessions SET sender = NULL WHERE id = :sid AND status = 'ended'"
+        )
         self._mark_done = q(
             "UPDATE session_inputs SET status = 'done', outcome = :outcome, done_at = :now, "
             "first_event = :first, last_event = :last WHERE id = :id"
@@ -159,6 +167,31 @@ class HotSql:
         cur.execute(self._policy_head, {"pid": policy_id, "version": version})
         found = cur.fetchone()
         return None if found is None else (int(found[0]), str(found[1]))
+
+    def policy_ref(self, conn: Conn, ref: str) -> tuple[int, bool] | None:
+        """``(id, public)`` of the policy ``ref`` names: its id when all digits, else its
+        name (as ``server.db.policies.find``)."""
+        cur = self._cursor(conn)
+        if ref.isdigit():
+            if int(ref) >= 2**63:  # no such row, and more than the driver can bind
+                return None
+            cur.execute(self._policy_by_id, {"ref": int(ref)})
+        else:
+            cur.execute(self._policy_by_name, {"ref": ref})
+        found = cur.fetchone()
+        return None if found is None else (int(found[0]), bool(found[1]))
+
+    def sender_session(self, conn: Conn, policy_id: int,
+                       sender: str) -> tuple[str, str] | None:
+        """``(session id, status)`` of the session holding ``sender`` for the policy."""
+        cur = self._cursor(conn)
+        cur.execute(self._sender_session, {"pid": policy_id, "sender": sender})
+        found = cur.fetchone()
+        return None if found is None else (str(found[0]), str(found[1]))
+
+    def release_sender(self, conn: Conn, session_id: str) -> None:
+        """An ended session gives up its sender, so that a new session can take it."""
+        self._cursor(conn).execute(self._release_sender, {"sid": session_id})
 
     def document(self, conn: Conn, policy_id: int, number: int) -> Any:
         cur = self._cursor(conn)

@@ -17,6 +17,7 @@ from server.runtime._turn import TurnResult
 from server.runtime.actor import Actor
 from server.runtime.bus import Entry, EventBus
 from server.runtime.notify import InputListener
+from server.runtime.refs import ChannelRefs
 from server.settings import Settings
 
 T = TypeVar("T")
@@ -30,6 +31,7 @@ class SessionManager:
         self.programs = programs
         self.bus = EventBus(self._read_log)
         self.actors: dict[str, Actor] = {}
+        self.refs = ChannelRefs()
         self.recovering: set[int] = set()
         # PostgreSQL turns wait for row locks and the network: never on the event loop.
         self.inline_turn_ms = 0.0 if db.postgres else settings.inline_turn_ms
@@ -50,7 +52,8 @@ class SessionManager:
         url = self.db.engine.url.set(drivername="postgresql")
         self.listener = InputListener(url.render_as_string(hide_password=False),
                                       self._remote_input, on_log=self._remote_log,
-                                      on_listen=self.bus.catch_up_all)
+                                      on_policy=self._remote_policy,
+                                      on_listen=self._listening)
         self.listener.start()
         try:
             async with asyncio.timeout(wait_s):
@@ -58,6 +61,14 @@ class SessionManager:
         except TimeoutError:
             log.warning("input listener not connected yet; barge-in from other processes "
                         "waits for it")
+
+    def _listening(self) -> None:
+        """(Re)started listening: what was announced meanwhile is lost."""
+        self.bus.catch_up_all()
+        self.refs.forget_policies()
+
+    def _remote_policy(self, _what: str, _number: int) -> None:
+        self.refs.forget_policies()
 
     def _remote_input(self, session_id: str, input_id: int) -> None:
         actor = self.actors.get(session_id)
@@ -86,6 +97,22 @@ class SessionManager:
         """
         loop = asyncio.get_running_loop()
         return await loop.run_in_executor(self.io_executor, fn, *args)
+
+    async def read(self, fn: Callable[..., T], *args: Any) -> T:
+        """``fn(connection, *args)``: a short indexed read. On SQLite it runs on the event
+        loop's own connection (a thread hop costs more than the read); elsewhere on a
+        pooled connection in the I/O pool."""
+        inline = self.db.inline() if self.inline_turn_ms > 0 else None
+        if inline is not None:
+            return fn(inline, *args)
+        return await self.io(self._read_pooled, fn, *args)
+
+    def _read_pooled(self, fn: Callable[..., T], *args: Any) -> T:
+        with self.db.read_conn() as c:
+            try:
+                return fn(c, *args)
+            finally:
+                c.rollback()
 
     def actor(self, session_id: str) -> Actor:
         actor = self.actors.get(session_id)

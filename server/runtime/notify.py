@@ -7,6 +7,8 @@ The payload is ``"<session id> <input id> <origin>"``; ``origin`` names the send
 process, whose own actor already knows of the input. A transaction that appends to a
 session's log sends ``NOTIFY dmpl_log`` with ``"<session id> <last log id> <origin>"``
 (``0``: the session was deleted), so streams elsewhere read what they have not seen.
+A transaction that writes a policy sends ``NOTIFY dmpl_policy`` (``"policy 0 <origin>"``),
+so the chat channel's in-memory policy lookups (``server.runtime.refs``) are dropped.
 Notifications are a hint, never the record: one missed (the listener was reconnecting)
 only costs that barge-in, or delays a stream until the next one (and the listener
 catches every stream up when it reconnects), since ordering, recovery and the log rest
@@ -27,6 +29,7 @@ from sqlalchemy.orm import Session
 
 CHANNEL = "dmpl_input"
 LOG_CHANNEL = "dmpl_log"
+POLICY_CHANNEL = "dmpl_policy"
 ORIGIN = secrets.token_hex(8)
 """This process, as named in the payloads it sends."""
 
@@ -56,6 +59,11 @@ def announce_log(s: Connection | Session, session_id: str, last_event: int) -> N
                         "payload": f"{session_id} {last_event} {ORIGIN}"})
 
 
+def announce_policy(s: Connection | Session) -> None:
+    """Notify the other processes, at ``s``'s commit, that a policy was written."""
+    s.execute(_NOTIFY, {"channel": POLICY_CHANNEL, "payload": f"policy 0 {ORIGIN}"})
+
+
 def parse(payload: str) -> tuple[str, int] | None:
     """``(session id, number)`` of another process's notice; ``None`` for our own or
     for a payload that is not ours to read."""
@@ -72,11 +80,13 @@ class InputListener:
     what was announced while it was not listening is lost."""
 
     def __init__(self, conninfo: str, on_input: OnInput, *, on_log: OnLog | None = None,
+                 on_policy: OnLog | None = None,
                  on_listen: Callable[[], None] | None = None, backoff_s: float = 0.5,
                  max_backoff_s: float = 10.0, keepalive_s: float = KEEPALIVE_S) -> None:
         self.conninfo = conninfo
         self.on_input = on_input
         self.on_log = on_log
+        self.on_policy = on_policy
         self.on_listen = on_listen
         self.backoff_s = backoff_s
         self.max_backoff_s = max_backoff_s
@@ -116,6 +126,8 @@ class InputListener:
             await conn.execute(f"LISTEN {CHANNEL}")
             if self.on_log is not None:
                 await conn.execute(f"LISTEN {LOG_CHANNEL}")
+            if self.on_policy is not None:
+                await conn.execute(f"LISTEN {POLICY_CHANNEL}")
             self.connections += 1
             self.backend_pid = conn.info.backend_pid
             self.listening.set()
@@ -135,7 +147,8 @@ class InputListener:
         parsed = parse(payload)
         if parsed is None:
             return
-        handler = self.on_log if channel == LOG_CHANNEL else self.on_input
+        handler = (self.on_log if channel == LOG_CHANNEL
+                   else self.on_policy if channel == POLICY_CHANNEL else self.on_input)
         if handler is not None:
             self._call(handler, *parsed)
 
