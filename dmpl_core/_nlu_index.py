@@ -1,51 +1,141 @@
-"""A fitted TF-IDF index over example utterances, queried without sklearn's per-call overhead.
+"""A TF-IDF index over example utterances, fitted and queried with plain numpy.
 
-Imported only when a classifier with examples is built (scikit-learn takes a while to load).
-scikit-learn fits the vocabulary and the idf weights; a query is then vectorised with the
-fitted analyzer and scored with plain numpy, which is many times faster per call than
-``TfidfVectorizer.transform`` on one short string.
+It computes what scikit-learn's ``TfidfVectorizer`` (character 2–4-grams within word
+boundaries, ``char_wb``, and whole words; sublinear tf, smoothed idf, rows of unit length)
+would, with the same analyzers and the same floating-point operations in the same order
+(``tests/core/test_nlu_index.py`` compares the two), but without importing scikit-learn
+and scipy: together about a second and 80 MiB that a chat server otherwise spends before
+its first turn. A query is vectorised with the same analyzer and scored against the fitted
+rows, which is many times faster per call than ``TfidfVectorizer.transform`` on one string.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import unicodedata
 from collections import Counter
 from collections.abc import Callable, Sequence
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy import sparse
-from sklearn.feature_extraction.text import TfidfVectorizer, strip_accents_unicode
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
 _PUNCTUATION = re.compile(r"[^\w\s]+")
+_WHITE_SPACES = re.compile(r"\s\s+")
+_WORD = re.compile(r"(?u)\b\w+\b")
+_NGRAMS = (2, 4)
+
+
+def _strip_accents(s: str) -> str:
+    """scikit-learn's ``strip_accents_unicode``: NFKD, combining marks dropped."""
+    if s.isascii():
+        return s
+    return "".join(c for c in unicodedata.normalize("NFKD", s) if not unicodedata.combining(c))
 
 
 def _clean(text: str) -> str:
     """Lower case, no accents, punctuation as spaces: "Cake, I guess!" and "cake i guess" match."""
-    return _PUNCTUATION.sub(" ", strip_accents_unicode(text.lower()))
+    return _PUNCTUATION.sub(" ", _strip_accents(text.lower()))
+
+
+def char_grams(text: str) -> list[str]:
+    """Character 2–4-grams of each word padded with a space (``analyzer="char_wb"``)."""
+    out: list[str] = []
+    append = out.append
+    low, high = _NGRAMS
+    for w in _WHITE_SPACES.sub(" ", _clean(text)).split():
+        w = " " + w + " "
+        w_len = len(w)
+        for n in range(low, high + 1):
+            offset = 0
+            append(w[offset:offset + n])
+            while offset + n < w_len:
+                offset += 1
+                append(w[offset:offset + n])
+            if offset == 0:  # a word shorter than n is counted once
+                break
+    return out
+
+
+def words(text: str) -> list[str]:
+    """Whole words (``analyzer="word"``, ``token_pattern=r"(?u)\\b\\w+\\b"``)."""
+    return _WORD.findall(_clean(text))
+
+
+class _Fitted:
+    """A vocabulary (term → column, columns in term order), its idf weights and the
+    examples' unit rows, each row's entries in order of the terms' first appearance."""
+
+    def __init__(self, analyze: Callable[[str], list[str]], texts: Sequence[str]) -> None:
+        first: dict[str, int] = {}  # term → order of first appearance in the examples
+        counted: list[dict[int, int]] = []
+        for text in texts:
+            counts: dict[int, int] = {}
+            for term in analyze(text):
+                k = first.setdefault(term, len(first))
+                counts[k] = counts.get(k, 0) + 1
+            counted.append(counts)
+        if not first:
+            raise ValueError("no example has a term")
+        terms = sorted(first)
+        column = np.empty(len(terms), dtype=np.int64)  # first-appearance order → column
+        for col, term in enumerate(terms):
+            column[first[term]] = col
+        self.vocabulary = {term: col for col, term in enumerate(terms)}
+        df = np.zeros(len(terms), dtype=np.float64)
+        for counts in counted:
+            df[column[list(counts)]] += 1.0
+        n = len(texts)
+        # idf = ln((1 + n) / (1 + df)) + 1, as scikit-learn computes it
+        df += 1.0
+        idf = np.full_like(df, fill_value=n + 1, dtype=np.float64)
+        idf /= df
+        np.log(idf, out=idf)
+        idf += 1.0
+        self.idf = idf
+        self.rows: list[tuple[IntArray, FloatArray]] = []
+        for counts in counted:
+            order = sorted(counts)  # by first appearance, as scikit-learn stores a row
+            cols = column[order]
+            data = np.asarray([counts[k] for k in order], dtype=np.float64)
+            np.log(data, data)  # sublinear tf: 1 + ln(tf)
+            data += 1.0
+            data *= idf[cols]
+            norm_sq = 0.0
+            for v in data.tolist():  # the same sequential sum as scikit-learn's l2 norm
+                norm_sq += v * v
+            if norm_sq != 0.0:
+                data /= math.sqrt(norm_sq)
+            self.rows.append((cols, data))
 
 
 class _Channel:
     """One vectoriser (characters or words) over the rows: examples, then label centroids."""
 
     def __init__(self, analyzer: Callable[[str], list[str]], vocabulary: dict[str, int],
-                 idf: FloatArray, rows: Any, n_examples: int) -> None:
+                 idf: FloatArray, rows: list[tuple[IntArray, FloatArray]],
+                 n_examples: int) -> None:
         self._analyze = analyzer
         self._vocabulary = vocabulary
         self._idf = idf
         # A feature no example has still counts in the query's norm, weighted like the rarest
         # feature, so words the examples never use lower the similarity instead of vanishing.
         self._unseen_idf = math.log(1.0 + n_examples) + 1.0
-        csc = rows.tocsc()
-        self._indptr: IntArray = csc.indptr.astype(np.int64)
-        self._rows: IntArray = csc.indices.astype(np.int64)
-        self._data: FloatArray = csc.data.astype(np.float64)
-        self._n_rows = int(rows.shape[0])
+        # Column-major: a query gathers the stored entries of its own columns.
+        n_cols = len(vocabulary)
+        row_of = np.concatenate([np.full(len(c), i, dtype=np.int64)
+                                 for i, (c, _) in enumerate(rows)])
+        cols = np.concatenate([c for c, _ in rows])
+        data = np.concatenate([d for _, d in rows])
+        order = np.lexsort((row_of, cols))  # by column, rows ascending within a column
+        self._indptr: IntArray = np.zeros(n_cols + 1, dtype=np.int64)
+        np.cumsum(np.bincount(cols, minlength=n_cols), out=self._indptr[1:])
+        self._rows: IntArray = row_of[order]
+        self._data: FloatArray = data[order]
+        self._n_rows = len(rows)
 
     def similarities(self, text: str) -> FloatArray:
         """Cosine similarity of ``text`` to every row (zeros when no feature is shared)."""
@@ -77,15 +167,23 @@ class _Channel:
         return np.asarray(sums, dtype=np.float64)
 
 
-def _with_centroids(matrix: Any, owners: IntArray, n_labels: int) -> Any:
-    """Stack each label's unit-length mean example under the example rows."""
-    n = matrix.shape[0]
-    assign = sparse.csr_matrix((np.ones(n), (owners, np.arange(n))), shape=(n_labels, n))
-    sums = sparse.csr_matrix(assign @ matrix)
-    norms = np.sqrt(np.asarray(sums.multiply(sums).sum(axis=1)).ravel())
-    norms[norms == 0.0] = 1.0
-    centroids = sparse.diags(1.0 / norms) @ sums
-    return sparse.vstack([matrix, centroids]).tocsr()
+def _with_centroids(rows: list[tuple[IntArray, FloatArray]], owners: IntArray,
+                    n_labels: int, n_cols: int) -> list[tuple[IntArray, FloatArray]]:
+    """The example rows followed by each label's unit-length mean example: the sum of its
+    examples' rows (in example order), times the reciprocal of its norm."""
+    sums = np.zeros((n_labels, n_cols), dtype=np.float64)
+    for (cols, data), label in zip(rows, owners.tolist(), strict=True):
+        sums[label, cols] += data
+    out = list(rows)
+    for label in range(n_labels):
+        cols = np.flatnonzero(sums[label])
+        data = sums[label, cols]
+        norm_sq = 0.0
+        for v in data.tolist():
+            norm_sq += v * v
+        norm = math.sqrt(norm_sq) if norm_sq != 0.0 else 1.0
+        out.append((cols.astype(np.int64), data * (1.0 / norm)))
+    return out
 
 
 class ExampleIndex:
@@ -98,20 +196,14 @@ class ExampleIndex:
         self._n_labels = n_labels
         self._nearest_weight = nearest_weight
         self._channels: list[_Channel | None] = []
-        for vec in (
-            TfidfVectorizer(analyzer="char_wb", ngram_range=(2, 4), sublinear_tf=True,
-                            preprocessor=_clean, dtype=np.float64),
-            TfidfVectorizer(analyzer="word", ngram_range=(1, 1), sublinear_tf=True,
-                            preprocessor=_clean, dtype=np.float64, token_pattern=r"(?u)\b\w+\b"),
-        ):
+        for analyze in (char_grams, words):
             try:
-                matrix = vec.fit_transform(texts)
+                fitted = _Fitted(analyze, texts)
             except ValueError:  # no example has a word in it: this channel has no vocabulary
                 self._channels.append(None)
                 continue
-            rows = _with_centroids(matrix, self._owners, n_labels)
-            self._channels.append(_Channel(vec.build_analyzer(), dict(vec.vocabulary_),
-                                           np.asarray(vec.idf_, dtype=np.float64), rows,
+            rows = _with_centroids(fitted.rows, self._owners, n_labels, len(fitted.vocabulary))
+            self._channels.append(_Channel(analyze, fitted.vocabulary, fitted.idf, rows,
                                            len(texts)))
         self._char_weight = char_weight if self._channels[1] is not None else 1.0
 
@@ -119,10 +211,10 @@ class ExampleIndex:
         """Each label's similarity to ``text`` in 0..1: its nearest example blended with its
         centroid, characters blended with words."""
         n_rows = self._n_examples + self._n_labels
-        chars, words = (
+        chars, whole = (
             np.zeros(n_rows) if c is None else c.similarities(text) for c in self._channels
         )
-        blend = self._char_weight * chars + (1.0 - self._char_weight) * words
+        blend = self._char_weight * chars + (1.0 - self._char_weight) * whole
         nearest = np.zeros(self._n_labels, dtype=np.float64)
         np.maximum.at(nearest, self._owners, blend[: self._n_examples])
         centroid = blend[self._n_examples:]

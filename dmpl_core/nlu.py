@@ -131,8 +131,8 @@ class ExampleClassifier:
     """The default NLU: nearest example by TF-IDF similarity, exact matches first.
 
     Deterministic and independent of the order of the table: labels are kept in sorted order,
-    and among equal scores the label that sorts first wins. Building needs scikit-learn
-    (imported only when there is at least one example); classifying does not call it.
+    and among equal scores the label that sorts first wins. Building needs numpy (imported
+    only when there is at least one example), not scikit-learn: see ``_nlu_index``.
     """
 
     def __init__(self, intents: Mapping[str, Sequence[str]],

@@ -37,7 +37,8 @@ from server.settings import Settings
 
 def _warm_nlu() -> None:
     """Build a classifier once, so that the first conversation of the process does not
-    wait about a second for scikit-learn to load."""
+    wait for numpy to load (the classifier no longer needs scikit-learn, which took about
+    a second: see ``dmpl_core._nlu_index``)."""
     ExampleClassifier({"warm": ["up"]}).classify("warm up")
 
 

@@ -22,7 +22,6 @@ from sqlalchemy import Connection, text
 
 from server.db.engine import Database
 from server.jobs import _store
-from server.jobs._worker import run_job
 
 log = logging.getLogger("server.jobs")
 OWNER_LOCK = 4243  # first key of the two-key advisory locks that mark live owners
@@ -90,6 +89,10 @@ class JobRunner:
         task.add_done_callback(self.tasks.discard)
 
     async def _run(self, job_id: int) -> None:
+        # Imported at the first job: it brings in the synthesis package, which a server
+        # that only chats never needs (the worker process imports it again anyway).
+        from server.jobs._worker import run_job
+
         loop = asyncio.get_running_loop()
         try:
             status = await loop.run_in_executor(

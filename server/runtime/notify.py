@@ -22,7 +22,6 @@ import logging
 import secrets
 from collections.abc import Callable
 
-import psycopg
 from sqlalchemy import Connection
 from sqlalchemy import text as text_sql
 from sqlalchemy.orm import Session
@@ -121,6 +120,8 @@ class InputListener:
                 delay = min(delay * 2, self.max_backoff_s)
 
     async def _listen(self) -> None:
+        import psycopg  # here: a SQLite server never needs it (a quarter second to import)
+
         conn = await psycopg.AsyncConnection.connect(self.conninfo, autocommit=True)
         try:
             await conn.execute(f"LISTEN {CHANNEL}")
