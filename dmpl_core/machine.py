@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from ._state import MachineState
 from .errors import DmplRuntimeError
 from .limits import Limits
 from .nlu import normalize_text
@@ -167,6 +168,29 @@ class Machine:
         self.sim_best_vars: dict[str, Any] | None = None  # the situation of the best pass end
         self.sim_pop_vars: dict[str, Any] | None = None
         self.sim_acts: list[Any] = []
+
+    # -- the state as one object (``_state``) ------------------------------------------------------
+
+    def snapshot(self) -> MachineState:
+        """Where the machine stands, by reference (``.copy()`` it to keep it)."""
+        return MachineState(self.vars, self.frames, self.pending, self.pending_skip,
+                            self.force_pass, self.once, self.inp, self.input_norm,
+                            self.input_consumed, self.ret_visible, self.ret_value, self.rng)
+
+    def restore(self, st: MachineState) -> None:
+        """Stand where ``st`` says (taken over by reference)."""
+        self.vars = self.env = st.vars
+        self.frames = st.frames
+        self.pending = st.pending
+        self.pending_skip = st.pending_skip
+        self.force_pass = st.force_pass
+        self.once = st.once
+        self.inp = st.inp
+        self.input_norm = st.input_norm
+        self.input_consumed = st.input_consumed
+        self.ret_visible = st.ret_visible
+        self.ret_value = st.ret_value
+        self.rng = st.rng
 
     # -- the context operators see ----------------------------------------------------------------
 

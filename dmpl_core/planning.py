@@ -18,7 +18,7 @@ from .machine import (
     SimBudget,
 )
 from .program import GREEDY, MCTS, RANDOM, Stmt
-from .values import freeze, truthy
+from .values import truthy
 
 HANDLED = -1  # a nested decision already settled the simulated path
 
@@ -68,10 +68,7 @@ def spawn(m: Machine, budget: SimBudget, horizon: int, depth: int, passes: int) 
     """A simulation copy of ``m`` (§6.3): cheap, because values are never mutated in place."""
     c = Machine.__new__(Machine)
     c.__dict__.update(m.__dict__)
-    c.vars = dict(m.vars)
-    c.env = c.vars
-    c.frames = [f.copy() for f in m.frames]
-    c.once = set(m.once)
+    c.restore(m.snapshot().copy())
     c.sim = True
     c.sim_budget = budget
     c.sim_horizon = horizon
@@ -213,30 +210,7 @@ def decide(m: Machine, s: Stmt) -> int | None:
 
 
 def _state_key(m: Machine) -> Any:
-    frames = tuple(
-        (
-            f.component,
-            None if f.saved is None else freeze(f.saved),
-            tuple((c[0], c[1].sid, c[2] if len(c) > 2 else -1) for c in f.stack),
-            f.in_pass,
-            f.progress,
-            freeze(f.args),
-        )
-        for f in m.frames
-    )
-    inp = m.inp
-    input_key = None if inp is None else freeze(inp)
-    return (
-        freeze(m.vars),
-        frames,
-        frozenset(m.once),
-        input_key,
-        m.input_consumed,
-        m.ret_visible,
-        freeze(m.ret_value),
-        m.rng if m.program.uses_random else 0,
-        m.force_pass,
-    )
+    return m.snapshot().key(m.program.uses_random)
 
 
 def _decide_in_simulation(m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool]]) -> int | None:
@@ -285,19 +259,7 @@ def _merge_best(m: Machine, best: float, passes: float, situation: dict[str, Any
 
 
 def _adopt(m: Machine, child: Machine, shift: int) -> None:
-    m.vars = dict(child.vars)
-    m.env = m.vars
-    m.frames = [f.copy() for f in child.frames]
-    m.once = set(child.once)
-    m.inp = child.inp
-    m.input_norm = child.input_norm
-    m.input_consumed = child.input_consumed
-    m.ret_visible = child.ret_visible
-    m.ret_value = child.ret_value
-    m.rng = child.rng
-    m.pending = child.pending
-    m.pending_skip = child.pending_skip
-    m.force_pass = child.force_pass
+    m.restore(child.snapshot().copy())
     m.sim_passes = child.sim_passes + shift
     m.sim_acts.extend(child.sim_acts)
     _merge_best(m, child.sim_best, child.sim_best_passes + shift, child.sim_best_vars)

@@ -8,11 +8,11 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ._state import MachineState
 from .errors import DmplError, DmplRuntimeError
 from .limits import Limits
 from .machine import (
     AWAIT_C,
-    CURSOR_NAMES,
     ENDED,
     IDLE,
     NEW,
@@ -220,26 +220,7 @@ class Session(Machine):
             "format": STATE_FORMAT,
             "status": self.status,
             "seed": self.seed,
-            "rng": self.rng,
-            "vars": encode(self.vars),
-            "frames": [
-                {
-                    "component": f.component,
-                    "saved": None if f.saved is None else encode(f.saved),
-                    "args": encode(f.args),
-                    "stack": [[CURSOR_NAMES[c[0]], c[1].pointer, *c[2:]] for c in f.stack],
-                    "in_pass": f.in_pass,
-                    "progress": f.progress,
-                }
-                for f in self.frames
-            ],
-            "pending": None if self.pending is None else self.pending.pointer,
-            "pending_skip_if": self.pending_skip,
-            "force_pass": self.force_pass,
-            "once": sorted(self.once),
-            "input": self.inp,
-            "input_consumed": self.input_consumed,
-            "return": {"visible": self.ret_visible, "value": encode(self.ret_value)},
+            **self.snapshot().to_json(),
             "result": encode(self.result),
             "act_seq": self.act_seq,
             "replan": {"needed": self.replan_needed, "from": self.replan_from},
@@ -271,33 +252,9 @@ class Session(Machine):
         cls, program: Program, state: dict[str, Any], limits: Limits | None, nlu: Any
     ) -> Session:
         s = cls(program, int(state["seed"]), limits, nlu)
-        stmt = program.stmt_at
         s.status = state["status"]
-        s.rng = int(state["rng"])
-        s.vars = decode(state["vars"], stmt, BUILTINS)
-        s.env = s.vars
-        frames = []
-        for fs in state["frames"]:
-            comp = fs["component"]
-            root = program.main if comp is None else program.components[comp]
-            saved = None if fs["saved"] is None else decode(fs["saved"], stmt, BUILTINS)
-            f = Frame(comp, root, saved, decode(fs["args"], stmt, BUILTINS))
-            f.stack = [[CURSOR_NAMES.index(c[0]), stmt(c[1]), *c[2:]] for c in fs["stack"]]
-            f.in_pass = bool(fs["in_pass"])
-            f.progress = bool(fs["progress"])
-            frames.append(f)
-        s.frames = frames
-        s.pending = None if state["pending"] is None else stmt(state["pending"])
-        s.pending_skip = bool(state["pending_skip_if"])
-        s.force_pass = bool(state["force_pass"])
-        s.once = set(state["once"])
-        s.inp = state["input"]
-        text = s.inp.get("text") if s.inp else None
-        s.input_norm = normalize_text(text) if isinstance(text, str) else None
-        s.input_consumed = bool(state["input_consumed"])
-        s.ret_visible = bool(state["return"]["visible"])
-        s.ret_value = decode(state["return"]["value"], stmt, BUILTINS)
-        s.result = decode(state["result"], stmt, BUILTINS)
+        s.restore(MachineState.from_json(state, program))
+        s.result = decode(state["result"], program.stmt_at, BUILTINS)
         s.act_seq = int(state["act_seq"])
         s.replan_needed = bool(state["replan"]["needed"])
         s.replan_from = state["replan"]["from"]
