@@ -4,7 +4,8 @@ For 1, 8, 32 and 128 concurrent sessions running multi-turn dialogues (planet
 trivia and the cake vendor; a turn is a session start or an input) it prints turns
 per second, p50/p95/p99 latency and the server's peak memory, beside the same
 figures for a bare FastAPI endpoint that writes one SQLite row per request (the
-floor), driven by the same client at the same concurrency. Two modes:
+floor), driven by the same client at the same concurrency (a standard-library HTTP/1.1
+client, ``bench/_client.py``: httpx needed much of the second core itself). Two modes:
 
 - closed loop: each session sends its next input as soon as the answer came. The
   server is saturated at every level, so the mean latency is concurrency /
@@ -42,7 +43,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import httpx
+from _client import Connection, Response, get_json
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "dmpl_core" / "examples"
@@ -84,9 +85,9 @@ def wait_up(url: str, proc: subprocess.Popen[bytes]) -> None:
         if proc.poll() is not None:
             raise SystemExit(f"server exited with {proc.returncode}")
         try:
-            if httpx.get(url + "/healthz", timeout=1).status_code == 200:
-                return
-        except httpx.HTTPError:
+            get_json(url + "/healthz", timeout=1)
+            return
+        except OSError:
             time.sleep(0.1)
     raise SystemExit("server did not come up")
 
@@ -118,12 +119,9 @@ def floor_app(db_path: str) -> Any:
 
 # -- clients ---------------------------------------------------------------------------------
 
-async def post(c: httpx.AsyncClient, path: str, body: dict[str, Any]) -> httpx.Response:
-    """POST, retried once on a connection the server closed as idle (keep-alive race)."""
-    try:
-        return await c.post(path, json=body)
-    except (httpx.ReadError, httpx.RemoteProtocolError):
-        return await c.post(path, json=body)
+async def post(c: Connection, path: str, body: dict[str, Any]) -> Response:
+    """POST (retried once on a connection the server closed as idle: keep-alive race)."""
+    return await c.post(path, body)
 
 
 THINK_S = 0.0  # mean think time between a user's inputs (paced mode); 0: closed loop
@@ -134,7 +132,7 @@ async def think(rng: random.Random) -> None:
         await asyncio.sleep(rng.uniform(0.5, 1.5) * THINK_S)
 
 
-async def dialogue_worker(c: httpx.AsyncClient, policies: dict[str, int], stop: float,
+async def dialogue_worker(c: Connection, policies: dict[str, int], stop: float,
                           lat: list[float], k: int) -> None:
     names = list(DIALOGUES)
     rng = random.Random(k)
@@ -159,7 +157,7 @@ async def dialogue_worker(c: httpx.AsyncClient, policies: dict[str, int], stop: 
         await think(rng)
 
 
-async def floor_worker(c: httpx.AsyncClient, stop: float, lat: list[float], k: int) -> None:
+async def floor_worker(c: Connection, stop: float, lat: list[float], k: int) -> None:
     rng = random.Random(k)
     i = 0
     await think(rng)
@@ -172,11 +170,9 @@ async def floor_worker(c: httpx.AsyncClient, stop: float, lat: list[float], k: i
 
 
 async def run_level(url: str, n: int, seconds: float, work: Any) -> tuple[float, list[float]]:
-    # One client (one connection) per simulated user, as browsers are: a shared httpx
-    # pool costs the client CPU that grows with its size and caps both servers near 100.
-    limits = httpx.Limits(max_connections=1, max_keepalive_connections=1)
-    clients = [httpx.AsyncClient(base_url=url, headers=HEADERS, timeout=60, limits=limits)
-               for _ in range(n)]
+    # One connection per simulated user, as browsers are; the standard-library client
+    # (``_client``), since httpx's own CPU capped the floor it measured.
+    clients = [Connection(url, HEADERS) for _ in range(n)]
     try:
         warm: list[float] = []
         await asyncio.gather(*(work(c, time.monotonic() + 0.5, warm, k)
@@ -190,7 +186,7 @@ async def run_level(url: str, n: int, seconds: float, work: Any) -> tuple[float,
     return len(lat) / elapsed, lat
 
 
-async def barge_worker(c: httpx.AsyncClient, policy: int, stop: float, lat: list[float],
+async def barge_worker(c: Connection, policy: int, stop: float, lat: list[float],
                        k: int) -> None:
     """An ack-mode cake-vendor session: acts stay pending, so every next input barges in.
     Records the time to the answer carrying the cancellation and the first new act."""
@@ -248,7 +244,7 @@ def client_main(url: str, kind: str, n: int, seconds: float, policies: dict[str,
     HEADERS["Authorization"] = os.environ["BENCH_AUTH"]
     THINK_S = think_s
 
-    def work(c: httpx.AsyncClient, stop: float, lat: list[float], k: int) -> Any:
+    def work(c: Connection, stop: float, lat: list[float], k: int) -> Any:
         if kind == "barge":
             return barge_worker(c, policies["cake"], stop, lat, k)
         return dialogue_worker(c, policies, stop, lat, k)
@@ -342,7 +338,7 @@ def main() -> int:
     try:
         wait_up(url, server)
         wait_up(furl, floor)
-        listed = httpx.get(url + "/api/policies", headers=HEADERS).json()
+        listed = get_json(url + "/api/policies", HEADERS)
         ids = {p["name"]: p["id"] for p in listed}
         policies = {key: next(v for n, v in ids.items() if n.lower().startswith(key.split("_")[0]))
                     for key in DIALOGUES}
