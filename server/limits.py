@@ -26,8 +26,13 @@ class BodyLimit:
             await self.app(scope, receive, send)
             return
         for name, value in scope.get("headers", []):
-            if name == b"content-length" and value.isdigit() and int(value) > self.limit:
-                await self._reject(send)
+            if name == b"content-length" and value.isdigit():
+                if int(value) > self.limit:
+                    await self._reject(send)
+                    return
+                # The HTTP server reads exactly the declared length: nothing to count
+                # (and no copy of every chat message's body to make).
+                await self.app(scope, receive, send)
                 return
         # Read the whole body first (it is bounded by the limit), then replay it: an
         # error raised while the app reads would be reported as a parse error instead.

@@ -34,6 +34,7 @@ class Arrival:
     fresh: Fresh
     result: asyncio.Future[TurnResult]
     stored: asyncio.Future[int]
+    work: TurnWork | None = None  # begun on the event loop already (``Actor._direct``)
 
 
 class Actor:
@@ -74,10 +75,14 @@ class Actor:
                     raise ActorClosed(self.session_id)
                 if not self.busy and self.queue.empty() and not self.waiters:
                     # Idle: the input is stored with its turn, in one transaction.
-                    item = Arrival(Fresh(text, intent, received), fut, loop.create_future())
-                    self.queue.put_nowait(item)
                     self._arriving -= 1  # handed over: from now on it is the turn
                     counted = False
+                    fresh = Fresh(text, intent, received)
+                    work = self._direct(fresh)
+                    if isinstance(work, TurnResult):
+                        return work
+                    item = Arrival(fresh, fut, loop.create_future(), work)
+                    self.queue.put_nowait(item)
                     await item.stored
                 else:
                     input_id = await self.manager.io(
@@ -93,6 +98,27 @@ class Actor:
             if counted:
                 self._arriving -= 1
         return await fut
+
+    def _direct(self, fresh: Fresh) -> TurnResult | TurnWork | None:
+        """An idle session's turn run right here, on the event loop, when it is short: no
+        hand-over to the actor's task and back (two task switches, about a tenth of a
+        turn). Otherwise the work as far as it got (or ``None``: not begun), which the
+        actor carries on in the pool. Nothing can interleave: this does not await."""
+        if self.manager.inline_turn_ms <= 0:
+            return None
+        work = self._work(0)
+        work.arrival = fresh
+        try:
+            result = self._inline(work)
+        except BaseException as exc:
+            self.cache = work.cache  # (nothing was stored)
+            if isinstance(exc, Exception) and not isinstance(exc, SessionGone | SessionEnded):
+                log.exception("turn failed for session %s", self.session_id)
+            raise
+        if result is None:
+            return work
+        self._finish(work, result)
+        return result
 
     def remote_input(self, input_id: int) -> None:
         """Another process stored input ``input_id`` (PostgreSQL): a running turn for
@@ -144,7 +170,8 @@ class Actor:
         if self.closed:
             item.stored.set_exception(ActorClosed(self.session_id))
             return
-        work = self._work(0)
+        begun = item.work is not None
+        work = item.work or self._work(0)
         work.arrival = item.fresh
 
         def on_stored() -> None:
@@ -153,7 +180,7 @@ class Actor:
                 item.stored.set_result(work.target)
 
         try:
-            result = self._inline(work)
+            result = None if begun else self._inline(work)
             if result is None:
                 result = await self._one_turn(work, on_stored)
             else:
