@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from pathlib import Path
+from typing import Any
 
 from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
@@ -40,6 +42,15 @@ def _warm_nlu() -> None:
     wait for numpy to load (the classifier no longer needs scikit-learn, which took about
     a second: see ``dmpl_core._nlu_index``)."""
     ExampleClassifier({"warm": ["up"]}).classify("warm up")
+
+
+def _telemetry(settings: Settings) -> dict[str, Any]:
+    """FastAPI's OpenTelemetry hooks (in the versions that have them) off unless asked for:
+    checking per request whether a provider is configured cost ≈ 3% of a chat turn, and the
+    service configures none itself."""
+    if settings.telemetry or "telemetry" not in inspect.signature(FastAPI).parameters:
+        return {}
+    return {"telemetry": {"tracing": False, "metrics": False, "logs": False}}
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -79,6 +90,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         version="0.1.0",
         description="Author, validate and run DMPL dialogue policies.",
         lifespan=lifespan,
+        **_telemetry(settings),
     )
     errors.install(app)
     # The chat paths first: routes are matched in order (each a regular expression, ≈ 10%

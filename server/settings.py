@@ -39,6 +39,10 @@ class Settings(BaseSettings):
     synthesis_workers: int = Field(default=1, description="Worker processes for synthesis jobs.")
     web_dir: str | None = Field(default=None, description="Built studio served at / when set.")
     print_token: bool = True
+    telemetry: bool = Field(
+        default=False, description="FastAPI's OpenTelemetry spans, metrics and logs (when an "
+        "OpenTelemetry SDK is configured); off by default."
+    )
     access_log: bool = Field(
         default=False, description="Log every request (`dmpl serve --access-log` too)."
     )
