@@ -3,29 +3,47 @@
 Shape (its run-time behaviour is exactly ``_model.run``)::
 
     main: @do [
-      count the input (so that every input is followed by one more pass),
-      reset the burst counter, sense: set heard/known fluents from the input,
-      if burst < MAX_BURST: @fork (greedy) [ one branch per rule, grouped by topic ]
+      what the bot keeps track of (before each rule): reset the burst counter on an input,
+        the kind of the input (the user's or a backend event), heard/known fluents,
+      if burst < MAX_BURST: @fork (greedy) [ one branch per rule, grouped by situation ],
+      what the bot keeps track of (after a rule): the step it just did becomes last_act,
+        the one before prev_act, and the burst counter goes up
     ]
 
-A branch is ``{"if": conditions, "@do": [acts..., set prev_act ← last_act, last_act ← pattern, set done fluent, burst+1]}``;
-the last branch is always eligible and does nothing (wait for more input): greedy order
-never reaches it while a rule applies, but a replay may choose it where a transcript shows
-the system silent.
+A branch is ``{"note": "<situation>: <when> → <acts> (evidence)", "if": conditions, "@do":
+[acts..., step ← pattern, done fluent?]}``: what it says, and the one name the shared tail
+reads. The last branch is always eligible and does nothing (wait for more input): greedy
+order never reaches it while a rule applies, but a replay may choose it where a transcript
+shows the system silent.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-from dmpl_core.synthesis._model import ANY, MAX_BURST, NONE, PREV_START, START, UNREAD, USER, Rule
+from dmpl_core.synthesis._evidence import Evidence, evidence
+from dmpl_core.synthesis._model import (
+    ANY,
+    MAX_BURST,
+    NONE,
+    PREV_START,
+    START,
+    UNREAD,
+    USER,
+    Compiled,
+    Rule,
+)
+from dmpl_core.synthesis._wording import quote, rule_words
 from dmpl_core.synthesis.andor import AndOrGraph
 
 MAX_EXAMPLES = 20
 LAST, PREV = "last_act", "prev_act"  # the step fluents: the last pattern fired and the one before
 KIND, USER_KIND = "last_input", "user"  # the kind of the last input: "user" or the event's label
+STEP = "step"  # set by the rule that fired in this pass; the shared tail moves it into last_act
+BURST = "burst"
+KEEPS_TRACK = "What the bot keeps track of"  # the notes that mark the bookkeeping statements
 
 
 def lit(s: str) -> str:
@@ -43,7 +61,7 @@ class Names:
     def __init__(self, graph: AndOrGraph, events: set[str]) -> None:
         self.graph = graph
         self.events = events
-        self.used: set[str] = {LAST, PREV, KIND, "burst", "inputs"}
+        self.used: set[str] = {LAST, PREV, KIND, STEP, BURST}
         self.step: dict[int, str] = {}
         self.done: dict[int, str] = {}
         self.heard: dict[str, str] = {}
@@ -67,7 +85,15 @@ class Names:
         if pid not in self.done:
             act = self.graph.patterns[pid].acts[-1]
             head, _, rest = act.partition(".")
-            base = f"asked_{_slug(rest)}" if head == "question" and rest else f"said_{_slug(act)}"
+            words = re.split(r"[._\-]+", act.lower())
+            if head == "question" and rest:
+                base = f"asked_{_slug(rest)}"
+            elif "ask" in words[:-1]:
+                base = "asked_" + _slug("_".join(words[words.index("ask") + 1:]))
+            elif "inform" in words[:-1]:
+                base = "told_" + _slug("_".join(words[words.index("inform") + 1:]))
+            else:
+                base = f"said_{_slug(act)}"
             self.done[pid] = self._unique(base)
         return self.done[pid]
 
@@ -118,6 +144,17 @@ def _condition(key: str, names: Names) -> Any:
     return names.heard_fluent(key)
 
 
+def rules_at(doc: dict[str, Any]) -> int:
+    """The index in ``main``'s ``@do`` of a learned policy's rules (its one ``@fork``)."""
+    return next(i for i, x in enumerate(doc["main"]["@do"]) if "@fork" in x)
+
+
+def rules_of(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    """The branches of a learned policy's rules fork (the last one waits)."""
+    fork: list[dict[str, Any]] = doc["main"]["@do"][rules_at(doc)]["@fork"]
+    return fork
+
+
 def _conjunction(rule: Rule, names: Names) -> Any:
     parts = [_condition(k, names) for k in sorted(rule.must)]
     parts += [["!", _condition(k, names)] for k in sorted(rule.mustnot)]
@@ -126,14 +163,58 @@ def _conjunction(rule: Rule, names: Names) -> Any:
     return parts[0] if len(parts) == 1 else ["&&", *parts]
 
 
-def _act(intent: str, text: str | None) -> dict[str, Any]:
-    return {"@act": {lit("intent"): lit(intent), lit("text"): None if text is None else lit(text)}}
+def act_text(intent: str, texts: Mapping[str, str], fallback: str | None) -> str:
+    """The words an act says: the most typical utterance of its label in the transcripts,
+    else the pattern's own, else the label in brackets (STAR's ``query`` has no words: the
+    wizard pressed a button), so every learned act carries text."""
+    return texts.get(intent) or fallback or f"({intent})"
+
+
+def _act(intent: str, text: str) -> dict[str, Any]:
+    return {"@act": {lit("intent"): lit(intent), lit("text"): lit(text)}}
 
 
 def _sense(key: str, names: Names) -> dict[str, Any]:
     kind, _, label = key.partition(":")
     test = ["input", lit(label)] if kind == "heard" else _intent_contains(label)
     return {"if": test, "@set": lit(names.heard_fluent(key)), "val": True}
+
+
+def _situation(rule: Rule) -> str | None:
+    """The one step key (``at:i`` or the start) a rule's conditions require, else None."""
+    keys = [k for k in rule.must if k.startswith("at:")]
+    return keys[0] if len(keys) == 1 else None
+
+
+def grouped(rules: Sequence[Rule]) -> list[Rule]:
+    """The rules with every run of consecutive *situated* rules (each requiring one value of
+    ``last_act``) sorted by situation: the start first, then in the patterns' first-seen
+    order. Rules of different situations are never eligible together, and rules of one
+    situation keep their order, so in every state the eligible branches, and their order,
+    are what they were: greedy choice and teacher forcing do not change."""
+    def rank(r: Rule) -> int:
+        key = _situation(r)
+        assert key is not None
+        return -1 if key == START else int(key[3:])
+
+    out: list[Rule] = []
+    run: list[Rule] = []
+    for r in [*rules, None]:
+        if r is not None and _situation(r) is not None:
+            run.append(r)
+            continue
+        out.extend(sorted(run, key=rank))
+        run = []
+        if r is not None:
+            out.append(r)
+    return out
+
+
+def _evidence_words(ev: Evidence) -> str:
+    if not ev.applicable:
+        return "never applied in training: a fallback"
+    where = ", ".join(ev.sources) if ev.sources else "no transcript"
+    return f"held {ev.held} of {ev.applicable} times in training ({where})"
 
 
 def emit_document(
@@ -143,27 +224,43 @@ def emit_document(
     goals: Sequence[int],
     name: str = "synthesized policy",
     nlu_threshold: float | None = None,
+    texts: Mapping[str, str] | None = None,
+    walked: AndOrGraph | None = None,
 ) -> dict[str, Any]:
     """The policy document for ``rules`` learned on ``graph``; with ``nlu_threshold``, the
-    document sets its classifier's threshold (``"nlu": {"threshold": t}``)."""
+    document sets its classifier's threshold (``"nlu": {"threshold": t}``). ``texts`` gives
+    each action label its typical utterance; the notes' evidence is counted on ``walked``'s
+    parse graphs (the transcripts as they are labelled; default ``graph``)."""
+    texts = texts or {}
     names = Names(graph, events)
     done_used = sorted({int(k[5:]) for r in rules for k in r.must | r.mustnot if k.startswith("done:")}
                        | set(goals))
     for pid in done_used:
         names.done_fluent(pid)
+    rules = grouped(rules)
+    proofs = evidence(Compiled(graph), rules, walked or graph)
+
+    def step_act(i: int) -> tuple[str, str | None]:
+        p = graph.patterns[i]
+        return p.acts[-1], texts.get(p.acts[-1]) or p.texts[-1]
+
+    def fluent_name(key: str) -> str:
+        return names.done_fluent(int(key[5:])) if key.startswith("done:") else names.heard_fluent(key)
+
     branches = []
-    for r in rules:
+    for r, ev in zip(rules, proofs, strict=True):
         p = graph.patterns[r.pattern]
-        cond = _conjunction(r, names)
-        body: list[dict[str, Any]] = [_act(a, t) for a, t in zip(p.acts, p.texts, strict=True)]
-        body.append({"@set": lit(PREV), "val": LAST})
-        body.append({"@set": lit(LAST), "val": lit(names.step[r.pattern])})
+        said = [act_text(a, texts, t) for a, t in zip(p.acts, p.texts, strict=True)]
+        body: list[dict[str, Any]] = [_act(a, t) for a, t in zip(p.acts, said, strict=True)]
+        body.append({"@set": lit(STEP), "val": lit(names.step[r.pattern])})
         if r.pattern in names.done:
             body.append({"@set": lit(names.done[r.pattern]), "val": True})
-        body.append({"@set": lit("burst"), "val": ["+", "burst", 1]})
-        sources = ", ".join(graph.sources.get(r.pattern, []))
-        branches.append({"note": f"topic {p.topic}: {' + '.join(p.acts)} (from {sources})",
-                         "if": cond, "@do": body})
+        # an act with words is said; one without (a backend query) is named
+        acts = ", then ".join(f"say {quote(t)}" if texts.get(a) or t0 else a
+                              for a, t, t0 in zip(p.acts, said, p.texts, strict=True))
+        words = rule_words(r, step_act, fluent_name, acts, events, graph.examples)
+        branches.append({"note": f"{words} — {_evidence_words(ev)}", "if": _conjunction(r, names),
+                         "@do": body})
     branches.append({"note": "otherwise wait: the user may say more (changes nothing)",
                      "@do": []})
     heard_keys = sorted(names.heard)
@@ -174,27 +271,39 @@ def emit_document(
                   "if": ["input"], "@set": lit(KIND), "val": lit(USER_KIND)}]
         kinds += [{"if": ["input", lit(e)], "@set": lit(KIND), "val": lit(e)}
                   for e in sorted(events)]
-    fluents: dict[str, Any] = {LAST: "start", PREV: "start", "burst": 0, "inputs": 0}
+    fluents: dict[str, Any] = {n: False for n in names.done.values()}
+    fluents.update({names.heard[k]: False for k in heard_keys})
+    fluents.update({LAST: "start", PREV: "start", STEP: None, BURST: 0})
     if kinds:
         fluents[KIND] = "none"
-    fluents.update({n: False for n in names.done.values()})
-    fluents.update({names.heard[k]: False for k in heard_keys})
     utility = [{"if": names.done[g], "reward": 10} for g in goals]
     intents = {label: ex[:MAX_EXAMPLES] for label, ex in sorted(graph.examples.items()) if ex}
+    before = {"note": f"{KEEPS_TRACK}, before each rule: a new input starts a new burst of at "
+              f"most {MAX_BURST} rules; the kind of input (the user's or a backend event) and "
+              "what the user has said so far are noted for the rules' conditions",
+              "@do": [{"if": ["input"], "@set": lit(BURST), "val": 0}, *kinds, *sensing]}
+    after = {"note": f"{KEEPS_TRACK}, after a rule: the step it just did becomes last_act "
+             "(the one before, prev_act), and the burst counts one more rule",
+             "if": ["!=", STEP, None], "@do": [
+                 {"@set": lit(PREV), "val": LAST},
+                 {"@set": lit(LAST), "val": STEP},
+                 {"@set": lit(BURST), "val": ["+", BURST, 1]},
+                 {"@set": lit(STEP), "val": None}]}
     main = {"@do": [
-        {"note": "count inputs: every input is followed by one more pass",
-         "if": ["input"], "@set": lit("inputs"), "val": ["+", "inputs", 1]},
-        {"if": ["input"], "@set": lit("burst"), "val": 0},
-        *kinds,
-        *sensing,
-        {"note": f"at most {MAX_BURST} action patterns per input",
-         "if": ["<", "burst", MAX_BURST], "@fork": branches},
+        before,
+        {"note": f"the rules, grouped by situation; the first that applies is taken (at most "
+                 f"{MAX_BURST} per input)",
+         "if": ["<", BURST, MAX_BURST], "@fork": branches},
+        after,
     ]}
     doc: dict[str, Any] = {
         "dmpl": "1.0",
         "name": name,
-        "description": "Learned by Plan-MCMC from transcripts; each branch of the main fork is "
-        "an action pattern guarded by the conditions the search kept.",
+        "description": "Learned by Plan-MCMC from transcripts. Each option of the main choice "
+        "is a rule: in a situation (what the bot did last), when the user or the backend says "
+        "something, the bot says what the transcripts say; its note gives the evidence. What "
+        f"the bot keeps track of ({LAST}, {PREV}, {STEP}, {BURST}"
+        f"{', ' + KIND if kinds else ''}) is updated before and after the rules only.",
         "fluents": fluents,
         "intents": intents,
         **({} if nlu_threshold is None else {"nlu": {"threshold": nlu_threshold}}),

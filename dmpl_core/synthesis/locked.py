@@ -14,6 +14,7 @@ from typing import Any
 
 from dmpl_core._validation_locks import LOCK, Lock, find_locks
 from dmpl_core.errors import Issue, ValidationError
+from dmpl_core.synthesis.emit import rules_at
 from dmpl_core.validation import validate
 
 KEPT = f"{LOCK} kept from the base: "  # the note of the branch that carries a locked branch
@@ -77,7 +78,7 @@ def learned_steps(fork: list[dict[str, Any]]) -> list[tuple[list[str], Step]]:
     for branch in fork:
         step = done = None
         for s in branch.get("@do", []):
-            if s.get("@set") == "`last_act`":
+            if s.get("@set") == "`step`":
                 step = s["val"].strip("`")
             elif "@set" in s and s.get("val") is True:
                 done = s["@set"].strip("`")
@@ -114,11 +115,11 @@ def inner(lock: Lock) -> dict[str, Any]:
 def _yield_to(fork: list[dict[str, Any]], carrier: dict[str, Any]) -> None:
     """Learned branches of the step a locked branch counts as are not eligible where the
     locked branch is: the locked behaviour takes precedence (teacher forcing too)."""
-    step = next(s["val"] for s in carrier["@do"] if s.get("@set") == "`last_act`")
+    step = next(s["val"] for s in carrier["@do"] if s.get("@set") == "`step`")
     if "if" not in carrier or step.startswith("`locked "):
         return
     for b in fork:
-        if any(s.get("@set") == "`last_act`" and s.get("val") == step for s in b.get("@do", [])):
+        if any(s.get("@set") == "`step`" and s.get("val") == step for s in b.get("@do", [])):
             unless = ["!", carrier["if"]]
             b["if"] = unless if b.get("if", True) is True else ["&&", b["if"], unless]
 
@@ -133,11 +134,10 @@ def _branch(lock: Lock, steps: list[tuple[list[str], Step]]) -> dict[str, Any]:
         guards = [*lock.guards, *([stmt["if"]] if "if" in stmt else [])]
         note, guard = KEPT + lock.pointer, _conj(guards) if guards else None
     step, done = step_of(_intents(stmt), steps) or (f"locked {note[len(KEPT):]}", None)
-    body: list[dict[str, Any]] = [{"@set": "`prev_act`", "val": "last_act"},
-                                  {"@set": "`last_act`", "val": f"`{step}`"}]
+    # the step it counts as, for the shared tail that moves it into last_act (emit.py)
+    body: list[dict[str, Any]] = [{"@set": "`step`", "val": f"`{step}`"}]
     if done is not None:
         body.append({"@set": f"`{done}`", "val": True})
-    body.append({"@set": "`burst`", "val": ["+", "burst", 1]})
     body.append(stmt)
     out: dict[str, Any] = {"note": note}
     if guard is not None:
@@ -158,7 +158,8 @@ def keep_locked(doc: dict[str, Any], base: dict[str, Any], locks: list[Lock]
     out = copy.deepcopy(doc)
     warnings: list[str] = []
     main = out["main"]["@do"]
-    fork = main[-1]["@fork"]
+    at = rules_at(out)
+    fork = main[at]["@fork"]
     steps = learned_steps(fork)
     branches = [_branch(x, steps) for x in locks if x.branch]
     statements = [_statement(x) for x in locks if not x.branch]
@@ -200,7 +201,7 @@ def keep_locked(doc: dict[str, Any], base: dict[str, Any], locks: list[Lock]
     for carrier in branches:
         _yield_to(fork, carrier)
     fork[:0] = branches
-    main[-1:-1] = statements
+    main[at:at] = statements
     out["description"] = (f"{out.get('description', '')} It keeps {len(locks)} locked "
                           f"statement(s) of {base.get('name', 'the base policy')!r}; the "
                           "locked branches come first in the main fork.").strip()

@@ -11,9 +11,10 @@ from dmpl_core.errors import DmplError, TranscriptError, TranscriptProblem
 from dmpl_core.nlu import DEFAULT_THRESHOLD, ExampleClassifier
 from dmpl_core.synthesis._backoff import context_layers, context_steps, layered, loo_hits
 from dmpl_core.synthesis._model import Compiled, Rule, run
+from dmpl_core.synthesis._utterances import typical_texts
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
-from dmpl_core.synthesis.emit import emit_document
+from dmpl_core.synthesis.emit import emit_document, grouped
 from dmpl_core.synthesis.locked import base_locks, keep_locked
 from dmpl_core.synthesis.mcmc import Options, Progress, search
 from dmpl_core.synthesis.transcripts import Transcript, Turn
@@ -241,8 +242,10 @@ def synthesize(
     # the label layers count the labels the NLU is trained on, which the executor must know
     context = context_layers(graph, labelled)
     graph = replace(graph, nlu_labels=labelled.labels())
-    rules = layered(context, searched)
-    doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold)
+    # situations grouped for the reader: the same choices in every state (``grouped``)
+    rules = grouped(layered(context, searched))
+    doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold,
+                        texts=typical_texts(transcripts), walked=labelled)
     if base is not None:
         doc, kept_warnings = keep_locked(doc, base, locks)
         warnings.extend(kept_warnings)

@@ -9,6 +9,7 @@ import pytest
 from dmpl_core.cli import evaluate as evaluate_cmd
 from dmpl_core.cli import synth as synth_cmd
 from dmpl_core.synthesis import load_transcripts
+from dmpl_core.synthesis.emit import rules_of
 
 
 def _parse(argv: list[str]) -> argparse.Namespace:
@@ -85,7 +86,7 @@ def test_synth_from_a_base_keeps_its_locks(data_dir: Path, tmp_path: Path,
                    "--base", str(base)])
     assert args.func(args) == 0
     doc = json.loads(policy.read_text())
-    first = doc["main"]["@do"][-1]["@fork"][0]
+    first = rules_of(doc)[0]
     assert first["note"] == "[locked] kept from the base: /main/@fork/0"
     assert first["@do"][-1] == greet
     assert doc["fluents"]["greeted"] is False and "unused" not in doc["fluents"]

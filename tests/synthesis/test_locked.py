@@ -13,6 +13,7 @@ from dmpl_core import Session, load_program
 from dmpl_core.errors import ValidationError
 from dmpl_core.examples import example_path
 from dmpl_core.synthesis import Options, load_transcripts, synthesize
+from dmpl_core.synthesis.emit import rules_at, rules_of
 from dmpl_core.synthesis.transcripts import Transcript
 from dmpl_core.validation import parse_json_text, validate
 
@@ -66,8 +67,8 @@ def test_locked_statements_are_kept_verbatim_with_what_they_need(data_dir: Path)
         assert _contains(doc["main"], _at(base, ptr)), ptr
     main = doc["main"]["@do"]
     # a locked statement that is not a branch runs every pass, before the learned fork
-    assert main[-2] == _at(base, HEALTH)
-    fork = main[-1]["@fork"]
+    assert main[rules_at(doc) - 1] == _at(base, HEALTH)
+    fork = rules_of(doc)
     assert [b["note"] for b in fork[:2]] == [f"[locked] kept from the base: {BYE}",
                                              f"[locked] kept from the base: {GREET}"]
     assert fork[1]["@do"][-1] == _at(base, GREET)
@@ -89,8 +90,8 @@ def test_a_locked_branch_takes_precedence_over_the_learned_one(data_dir: Path) -
     assert intents == ["greeting.hello"]
     assert acts[0]["text"] == "Hi there! Welcome to our bakery."
     # teacher forcing cannot take the learned greeting where the locked one applies
-    learned = [b for b in doc["main"]["@do"][-1]["@fork"][1:]
-               if b.get("note", "").startswith("topic greeting")]
+    learned = [b for b in rules_of(doc)[1:] if b["@do"] and b["@do"][0].get("@act", {})
+               .get("`intent`", "").startswith("`greeting.")]
     assert learned and all(b["if"][-1] == ["!", ["!", "greeted"]] for b in learned)
     plain = synthesize(_train(data_dir), seed=0, options=FAST).document
     plain_intents = [a["intent"] for a in Session(load_program(plain), seed=0).start().acts]
@@ -103,7 +104,7 @@ def test_synthesis_from_a_base_is_deterministic_and_stable(data_dir: Path) -> No
     b = synthesize(train, seed=3, options=FAST, base=base).document
     assert json.dumps(a) == json.dumps(b)
     again = synthesize(train, seed=3, options=FAST, base=a).document
-    assert again["main"]["@do"][-1]["@fork"][:2] == a["main"]["@do"][-1]["@fork"][:2]
+    assert rules_of(again)[:2] == rules_of(a)[:2]
 
 
 def test_a_bad_lock_is_reported_with_its_pointer(data_dir: Path) -> None:

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pytest
@@ -15,6 +16,7 @@ from dmpl_core.synthesis import (
     load_transcripts,
     synthesize,
 )
+from dmpl_core.synthesis.emit import rules_of
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 FAST = Options(iterations=300, chains=2)
@@ -63,12 +65,14 @@ def test_document_is_readable(data_dir: Path) -> None:
     doc = synthesize(train, seed=0, options=FAST).document
     assert doc["dmpl"] == "1.0"
     assert all(not name.startswith("f") or not name[1:].isdigit() for name in doc["fluents"])
-    fork = doc["main"]["@do"][-1]["@fork"]
+    fork = rules_of(doc)
     first_act = fork[0]["@do"][0]["@act"] if "@do" in fork[0] else None
     acts = [s["@act"] for b in fork for s in b["@do"] if "@act" in s]
     assert {"`intent`", "`text`"} == set(acts[0])
     assert first_act is not None
-    assert all("from cake-0" in b["note"] for b in fork[:-1])
+    # each rule's note ends with its evidence: how often it held, and in which transcripts
+    assert all(re.search(r" — (held \d+ of \d+ times in training \(cake-0|never applied)",
+                         b["note"]) for b in fork[:-1])
     assert fork[-1]["@do"] == [] and "if" not in fork[-1]  # the branch that waits
     assert doc["intents"]["answer.yes"]
     assert doc["utility"]

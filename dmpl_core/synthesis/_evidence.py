@@ -1,0 +1,53 @@
+"""How often each learned rule held in its training transcripts (the notes' evidence).
+
+Each parse graph is walked as the executor walks it (``_model.run_segment``): an input makes
+its label visible to the first pass after it and sets the heard fluents; each observed act
+step fires its pattern. Before every observed act step, a rule whose conditions hold was
+*applicable*; it *held* when the observed pattern is its own. Steps where the system stayed
+silent are not counted: the notes say what the bot did when it did something.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from dmpl_core.synthesis._model import NONE, Compiled, Rule
+from dmpl_core.synthesis.andor import AndOrGraph
+
+
+@dataclass
+class Evidence:
+    """Of ``applicable`` observed steps where a rule's conditions held, ``held`` were its
+    pattern; ``sources`` are the transcripts of those."""
+
+    applicable: int = 0
+    held: int = 0
+    sources: list[str] = field(default_factory=list)
+
+
+def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> list[Evidence]:
+    """One ``Evidence`` per rule, counted on ``walked``'s parse graphs (its patterns must be
+    ``compiled``'s: graphs built from the same transcripts share them)."""
+    masks = [(compiled.mask(r.must), compiled.mask(r.mustnot)) for r in rules]
+    out = [Evidence() for _ in rules]
+    none_bit = compiled.bit[NONE]
+    for g in walked.graphs:
+        state, vis = compiled.initial, 0
+        for kind, value in g.steps:
+            if kind == "input":
+                vis, heard = compiled.input_masks(str(value))
+                state |= heard
+                continue
+            pid = int(value)
+            s = state | (vis if vis else none_bit)
+            vis = 0
+            for (must, mustnot), rule, ev in zip(masks, rules, out, strict=True):
+                if s & must == must and not s & mustnot:
+                    ev.applicable += 1
+                    if rule.pattern == pid:
+                        ev.held += 1
+                        if g.transcript not in ev.sources:
+                            ev.sources.append(g.transcript)
+            state = compiled.fire(state, pid)
+    return out
