@@ -20,6 +20,7 @@ from server.api import (
     health,
     policies,
     policy_tests,
+    rescore,
     sessions,
     synthesis,
     textsyntax,
@@ -82,7 +83,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     errors.install(app)
     # Sessions first: routes are matched in order, and chat turns are most requests.
     for router in (sessions.router, health.router, policies.router, textsyntax.router,
-                   transcripts.router, synthesis.router, channel.router, policy_tests.router):
+                   transcripts.router, synthesis.router, rescore.router, channel.router,
+                   policy_tests.router):
         app.include_router(router)
     if settings.cors_origins:
         app.add_middleware(

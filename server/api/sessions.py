@@ -45,15 +45,28 @@ class SessionCreate(BaseModel):
 
 
 class InputBody(BaseModel):
+    """What the user said (``text``, ``intent``), or what the backend reports (``event``)."""
+
     model_config = ConfigDict(extra="forbid")
     text: str | None = Field(default=None, max_length=10_000)
     intent: str | None = Field(default=None, max_length=200)
+    event: str | None = Field(
+        default=None, min_length=1, max_length=200,
+        description="A backend result such as STAR's query_success: sent to the policy as an "
+        "input with this intent and no text (so the NLU never reads it), as `dmpl evaluate` "
+        "sends a transcript's event turn.")
 
     @model_validator(mode="after")
     def _one_of(self) -> InputBody:
-        if self.text is None and self.intent is None:
-            raise ValueError("an input needs 'text' or 'intent' (or both)")
+        if self.event is not None and (self.text is not None or self.intent is not None):
+            raise ValueError("an event is sent alone: give 'event', or 'text'/'intent'")
+        if self.text is None and self.intent is None and self.event is None:
+            raise ValueError("an input needs 'text' or 'intent' (or both), or an 'event'")
         return self
+
+    def as_input(self) -> tuple[str | None, str | None]:
+        """(text, intent) as the interpreter takes them: an event is an intent without text."""
+        return (None, self.event) if self.event is not None else (self.text, self.intent)
 
 
 class AckBody(BaseModel):
@@ -116,7 +129,7 @@ async def list_sessions(
 
 @router.post("/{session_id}/input")
 async def post_input(session_id: str, body: InputBody, svc: Svc) -> dict[str, Any]:
-    return turn_response(await submit_input(svc, session_id, body.text, body.intent))
+    return turn_response(await submit_input(svc, session_id, *body.as_input()))
 
 
 @router.get("/{session_id}")
