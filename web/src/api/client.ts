@@ -5,6 +5,7 @@ import type {
   JsonObject,
   PolicyDetail,
   PolicySummary,
+  Rescore,
   PolicyTest,
   PolicyTestBody,
   SessionDetail,
@@ -190,7 +191,7 @@ export class ApiClient {
     if (options.ack) body.ack = true;
     return this.request("POST", "/api/sessions", body);
   }
-  sendInput(sessionId: string, input: { text?: string; intent?: string }): Promise<TurnResult> {
+  sendInput(sessionId: string, input: { text?: string; intent?: string; event?: string }): Promise<TurnResult> {
     return this.request("POST", `/api/sessions/${sessionId}/input`, input);
   }
   getSession(sessionId: string): Promise<SessionDetail> {
@@ -218,6 +219,10 @@ export class ApiClient {
   }
   getSynthesis(id: SynthesisJob["id"], signal?: AbortSignal): Promise<SynthesisJob> {
     return this.request("GET", `/api/synthesis/${id}`, undefined, signal);
+  }
+  /** Score an edit of a job's learned policy beside the policy as learned. */
+  rescore(id: SynthesisJob["id"], document: Json): Promise<Rescore> {
+    return this.request("POST", `/api/synthesis/${id}/rescore`, { document });
   }
   cancelSynthesis(id: SynthesisJob["id"]): Promise<unknown> {
     return this.request("DELETE", `/api/synthesis/${id}`);

@@ -47,7 +47,7 @@ export interface PolicyTestBody {
   name: string;
   seed: number;
   start: Json[];
-  steps: { input: { text?: string; intent?: string }; acts: Json[] }[];
+  steps: { input: { text?: string; intent?: string; event?: string }; acts: Json[] }[];
 }
 
 /** A saved test conversation as the server keeps it (`/api/policies/{id}/tests`). */
@@ -161,6 +161,29 @@ export interface SynthesisScore {
   name: string;
   synthesized: number;
   baseline: number;
+}
+
+/** `POST /api/synthesis/{id}/rescore`: the learned policy and an edit of it, scored alike. */
+export interface RescoreMetric {
+  name: string;
+  before: number;
+  after: number;
+  change: number;
+}
+export interface RescoreTranscript {
+  id: string;
+  scored: number;
+  correct_before: number;
+  correct_after: number;
+  alignment_before: number | null;
+  alignment_after: number | null;
+}
+export interface Rescore {
+  on: "test set" | "training set";
+  transcript_set_id: number;
+  n_transcripts: number;
+  metrics: RescoreMetric[];
+  changed: RescoreTranscript[];
 }
 
 export interface SynthesisJob {

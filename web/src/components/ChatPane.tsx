@@ -14,6 +14,8 @@ import {
 import { plansOf, type PlanView } from "../state/plans";
 import { deleteTest, listSavedTests, loadTests, runTests, saveTest, type SavedTest } from "../state/tests";
 import type { TestOutcome } from "../state/chat";
+import { EventBar } from "./EventBar";
+import { eventsOf } from "../dmpl/events";
 import { TabList } from "./TabList";
 import { TestsPanel } from "./TestsPanel";
 import { WhyPanel } from "./WhyPanel";
@@ -154,7 +156,14 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
     if (intent) input.intent = intent;
     if (!input.text && !input.intent) return;
     setText("");
-    setItems((its) => [...its, { kind: "user", text: input.text ?? "", intent: input.intent ?? null }]);
+    await deliver(input);
+  };
+
+  /** One input (the user's words or intent, or a backend event) and the bot's answer. */
+  const deliver = async (input: { text?: string; intent?: string; event?: string }) => {
+    if (!sessionId) return;
+    if (input.event !== undefined) setItems((its) => [...its, { kind: "sys", tone: "event", text: `The backend reports ${input.event}`, pointer: null }]);
+    else setItems((its) => [...its, { kind: "user", text: input.text ?? "", intent: input.intent ?? null }]);
     const n = ++turn.current;
     try {
       const r = await serial(() => api.sendInput(sessionId, input));
@@ -162,7 +171,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
       setItems((its) => applyEvents(revealAll(applyEvents(its, r.events.filter((x) => x.type === "cancelled"))), r.events.filter((x) => x.type !== "cancelled")));
       setStatus(r.status);
       if (ran !== null) {
-        const found = plansOf(ran, r.events, n, input.text ?? input.intent ?? null);
+        const found = plansOf(ran, r.events, n, input.text ?? input.intent ?? input.event ?? null);
         if (found.length) setPlans((p) => [...p, ...found]);
       }
       record.current?.steps.push({ input, acts: actsOf(r.events) });
@@ -218,6 +227,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
   };
 
   const queued = items.some((it) => it.kind === "bot" && it.state === "queued");
+  const events = eventsOf(document);
   return (
     <div className="chat" aria-label="Try the policy">
       <div>
@@ -275,6 +285,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
         </select>
         <button type="submit" className="primary" disabled={!sessionId || status === "ended"}>Send</button>
       </form>
+      {events.length > 0 && <EventBar events={events} disabled={!sessionId || status === "ended"} onSend={(ev) => void deliver({ event: ev })} />}
       <div style={{ marginTop: "0.6rem", minHeight: 0 }}>
         <div className="row small" style={{ marginBottom: "0.4rem" }}>
           <span className="muted">Status: {status || "—"}</span>

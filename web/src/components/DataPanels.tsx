@@ -2,6 +2,7 @@ import { useState, type FormEvent } from "react";
 import type { Json, JsonObject } from "../api/types";
 import { isObject } from "../dmpl/statements";
 import type { LocatedIssue } from "../state/issues";
+import { EventsList } from "./EventsList";
 import { ExprField, NumberField } from "./fields";
 
 interface Props {
@@ -132,6 +133,7 @@ export function DataPanels({ doc, issues, onChange }: Props) {
         </div>
       </section>
 
+      <EventsList doc={doc} />
       <section aria-labelledby="components-title">
         <h2 id="components-title">Components</h2>
         <p className="muted small">Reusable parts, run with “Run a component”. Edit them in the outline.</p>

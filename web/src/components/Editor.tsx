@@ -14,6 +14,7 @@ import { DataPanels } from "./DataPanels";
 import { HistoryView } from "./HistoryView";
 import { Inspector } from "./Inspector";
 import { LearnedScores } from "./LearnedScores";
+import { eventsOf, keepsTrackPointers, setKnownEvents } from "../dmpl/events";
 import { TabList } from "./TabList";
 import { Outline } from "./Outline";
 
@@ -52,6 +53,8 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
       const p = await api.getPolicy(policyId);
       setPolicy(p);
       dispatch({ type: "load", doc: p.document });
+      // A learned policy's bookkeeping opens folded: "what the bot keeps track of".
+      setCollapsed(new Set(keepsTrackPointers(p.document)));
       setSelected(isPolicyDocument(p.document) ? "/main" : "");
     } catch (e) {
       if (e instanceof ApiError && e.status === 401) return onAuthError();
@@ -63,6 +66,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   }, [load]);
 
   const doc = draft.history.present;
+  useMemo(() => setKnownEvents(eventsOf(doc)), [doc]);  // for the outline's words
   // Typing in a form field keeps the outline's shape: reuse the rows rather than re-walk 1 MB.
   const outlineCache = useRef<{ doc: Json; rows: OutlineRow[] } | null>(null);
   const allRows = useMemo(() => {
@@ -182,7 +186,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
             validation.report ? (errorCount ? `${errorCount} problem${errorCount > 1 ? "s" : ""}` : "No problems") : ""}
         </span>
         <span className="grow" />
-        <LearnedScores policyId={policy.id} />
+        <LearnedScores policyId={policy.id} document={doc} />
         {notice && <span className={`banner ${notice.kind}`} role="status" style={{ margin: 0, padding: "0.2rem 0.6rem" }}>{notice.text}</span>}
         <button onClick={() => dispatch({ type: "undo" })} disabled={draft.history.past.length === 0 && !draft.syntaxError} title="Undo (Ctrl+Z)">Undo</button>
         <button onClick={() => dispatch({ type: "redo" })} disabled={draft.history.future.length === 0} title="Redo (Ctrl+Shift+Z)">Redo</button>

@@ -6,6 +6,7 @@ import { EFFECT_LABELS, EFFECTS, effectOf, isObject, newStatement, type Effect }
 import { isLiteral, literalText, statementWords, toLiteral } from "../dmpl/words";
 import type { LocatedIssue } from "../state/issues";
 import { ExprField, NumberField, TextField } from "./fields";
+import { ReplyFields, isReply } from "./ReplyFields";
 import { Words } from "./Words";
 
 const FLAGS = ["if", "await", "once", "id", "note"];
@@ -136,7 +137,8 @@ export function Inspector(p: Props) {
           {EFFECTS.map((e) => <option key={e} value={e}>{EFFECT_LABELS[e]}</option>)}
         </select>
       </div>
-      {effect === "@act" && <ExprField label="Say" text value={stmt["@act"]} onChange={(v) => set("@act", v)} hint="The words the bot says, or any JSON payload for the client." />}
+      {effect === "@act" && isReply(stmt["@act"]) && <ReplyFields payload={stmt["@act"]} onChange={(v) => set("@act", v)} />}
+      {effect === "@act" && !isReply(stmt["@act"]) && <ExprField label="Say" text value={stmt["@act"]} onChange={(v) => set("@act", v)} hint="The words the bot says, or any JSON payload for the client." />}
       {effect === "@set" && (
         <>
           <ExprField label="Remember as (variable name)" text value={stmt["@set"]} onChange={(v) => set("@set", v)} />

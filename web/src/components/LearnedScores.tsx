@@ -1,13 +1,14 @@
 import { useEffect, useRef, useState } from "react";
 import { useApi } from "../api/context";
-import type { SynthesisJob } from "../api/types";
+import type { Json, SynthesisJob } from "../api/types";
 import { ScoreChart } from "./charts";
+import { RescorePanel } from "./RescorePanel";
 
 /**
  * For a policy that synthesis made: a button in the editor's header opening its scores against
  * the 4-gram baseline. Renders nothing for other policies (or a server without synthesis).
  */
-export function LearnedScores({ policyId }: { policyId: number | string }) {
+export function LearnedScores({ policyId, document }: { policyId: number | string; document: Json }) {
   const api = useApi();
   const [job, setJob] = useState<SynthesisJob | null>(null);
   const dialog = useRef<HTMLDialogElement>(null);
@@ -29,10 +30,11 @@ export function LearnedScores({ policyId }: { policyId: number | string }) {
   return (
     <>
       <button onClick={() => dialog.current?.showModal()} title="This policy was learned from transcripts">Learned: scores…</button>
-      <dialog ref={dialog} aria-labelledby="learned-title" style={{ width: 640 }}>
+      <dialog ref={dialog} aria-labelledby="learned-title" style={{ width: 700 }}>
         <h2 id="learned-title">Learned from transcripts</h2>
         <p className="small muted" style={{ margin: "0.3rem 0" }}>Synthesis job {String(job.id)}; compared with a 4-gram model of the same training conversations.</p>
         <ScoreChart scores={scores} />
+        <RescorePanel job={job} document={document} />
         <div className="row" style={{ justifyContent: "flex-end", marginTop: "0.8rem" }}>
           <button onClick={() => dialog.current?.close()} autoFocus>Close</button>
         </div>

@@ -1,5 +1,6 @@
 /** Plain-words renderings of DMPL statements and expressions, for writers who never read JSON. */
 import type { Json } from "../api/types";
+import { isKnownEvent } from "./events";
 import { effectOf, isObject } from "./statements";
 
 /** A piece of a sentence: plain words, a quotation (q), a variable name (n) or raw code (c). */
@@ -74,6 +75,9 @@ export function exprWords(e: Json | undefined, depth = 0): Words {
   const [op, ...args] = e;
   const sub = (x: Json): Words => exprWords(x, depth + 1);
   if (typeof op === "string") {
+    if (op === "input" && args.length === 1 && isLiteral(args[0]) && isKnownEvent(literalText(args[0]))) {
+      return [{ t: "the backend reports " }, { t: literalText(args[0]), k: "n" }];
+    }
     if (op === "input") return args.length === 0 ? [{ t: "the user said something" }] : [{ t: "the user says " }, ...sub(args[0])];
     if (op === "!" && args.length === 1) return [{ t: "not " }, ...sub(args[0])];
     if ((op === "!=" || op === "==") && args.length === 2 && args[1] === null) {

@@ -6,7 +6,7 @@ export type BotState = "queued" | "shown" | "cut";
 export type ChatItem =
   | { kind: "bot"; seq: number; payload: Json; pointer: string | null; state: BotState }
   | { kind: "user"; text: string; intent: string | null }
-  | { kind: "sys"; text: string; tone: "info" | "error"; pointer: string | null };
+  | { kind: "sys"; text: string; tone: "info" | "error" | "event"; pointer: string | null };
 
 /** Append a turn's events: acts queue up, a cancellation cuts the acts it names. */
 export function applyEvents(items: ChatItem[], events: SessionEvent[]): ChatItem[] {
@@ -59,7 +59,7 @@ export interface TestTranscript {
   name: string;
   seed: number;
   start: Json[];
-  steps: { input: { text?: string; intent?: string }; acts: Json[] }[];
+  steps: { input: { text?: string; intent?: string; event?: string }; acts: Json[] }[];
 }
 
 export interface TestOutcome {
