@@ -4,6 +4,10 @@ time for 5..100 transcripts and the fitted growth exponent.
 
     python bench/synthesis.py CAKE_DIR STAR_DIR [--quick] [--seeds K]
 
+It first prints the readability figures (``bench/readability.py``): rules, statements per
+rule and the largest rule of the learned weather and cake-vendor policies, beside the
+hand-written cake vendor.
+
 Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` (default 3) makes
 every figure of ours the mean over seeds 0..K-1, and the star-dev mean line the headline:
 the search is seeded, and a single seed can be a lucky draw.
@@ -17,6 +21,8 @@ import time
 import tracemalloc
 from pathlib import Path
 from typing import Any
+
+import readability  # (bench/ is the script's folder)
 
 from dmpl_core import load_program
 from dmpl_core.synthesis import (
@@ -73,6 +79,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="skip the scaling runs")
     ap.add_argument("--seeds", type=int, default=3, help="average ours over seeds 0..K-1")
     args = ap.parse_args()
+    readability.report(args.cake, args.star)
     task("cake-vendor", load_transcripts([args.cake / "train"]), load_transcripts([args.cake / "test"]),
          args.seeds)
     rows, pool = [], []
