@@ -9,6 +9,7 @@ from collections.abc import Callable, Mapping
 from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, UNREAD, USER, Rule
 
 MAX_QUOTE = 48
+_WH = {"what", "which", "who", "whom", "whose", "where", "when", "why", "how", "whether", "if"}
 
 
 def quote(text: str) -> str:
@@ -27,6 +28,8 @@ def act_phrase(label: str, text: str | None) -> str:
     words = _tokens(label)
     low = [w.lower() for w in words]
     if low and low[0] == "question" and len(words) > 1:
+        if low[1] in _WH:  # question.what-user-wants: "asking what the user wants"
+            return "asking " + " ".join(words[1:])
         return "asking about the " + " ".join(words[1:])
     for verb, phrase in (("ask", "asking for the "), ("inform", "telling the "),
                          ("request", "asking for the "), ("confirm", "confirming the ")):

@@ -168,3 +168,16 @@ def test_the_text_syntax_refuses_a_learned_policy_clearly(data_dir: Path) -> Non
         format_document(doc)
     issue = err.value.issues[0]
     assert issue.code == "not_text_syntax" and issue.pointer.startswith("/main")
+
+
+def test_a_step_in_words() -> None:
+    from dmpl_core.synthesis._wording import act_phrase
+
+    assert act_phrase("weather_ask_location", None) == "asking for the location"
+    assert act_phrase("weather_inform_forecast", "It will be sunny.") == "telling the forecast"
+    assert act_phrase("question.cake.type", "Which kind?") == "asking about the cake type"
+    assert act_phrase("question.what-user-wants", None) == "asking what user wants"
+    assert act_phrase("hello", "Hello, how can I help?") == "saying “Hello, how can I help?”"
+    assert act_phrase("query", None) == "“query”"
+    long = act_phrase("x", "It will be Cloudy all day on Friday in Los Angeles, with rain.")
+    assert long.endswith("…”") and len(long) < 70
