@@ -17,6 +17,7 @@ HELP = """Type to talk. Commands:
   /vars             the policy's variables now
   /trace            why the bot did what it did in the last turn (plans, warnings)
   /intent NAME      send an intent instead of text
+  /event NAME       what the backend reports (query_success): an intent without words
   /restart [SEED]   start over (optionally with another random seed)
   /help             this text
   /quit             leave"""
@@ -105,7 +106,7 @@ def converse(program: Program, seed: int, inp: TextIO, out: TextIO, interactive:
                 first = session.start()
                 show_turn(first, out)
                 last = first
-            elif cmd == "/intent" and arg.strip():
+            elif cmd in ("/intent", "/event") and arg.strip():
                 last = _send(session, out, None, arg.strip())
             else:
                 print(f"  unknown command {cmd}; /help lists them", file=out)

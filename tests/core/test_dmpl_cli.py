@@ -54,3 +54,13 @@ def test_chat_and_validate_accept_text_syntax_and_bundled_names() -> None:
     assert dmpl("validate", "planet_trivia").returncode == 0
     missing = dmpl("validate", "no_such_policy")
     assert missing.returncode == 1 and "cake_vendor" in missing.stderr
+
+
+def test_chat_sends_a_backend_event(tmp_path: Path) -> None:
+    policy = tmp_path / "p.json"
+    policy.write_text(json.dumps({"dmpl": "1.0", "intents": {"yes": ["yes"]}, "main": {"@fork": [
+        {"if": ["input", "`query_success`"], "@act": "`found it`"},
+        {"if": ["input"], "@act": ["+", "`text: `", ["to_str", ["get", "`text`", "_input"]]]}]}}))
+    out = dmpl("chat", str(policy), stdin="/event query_success\n/quit\n")
+    assert out.returncode == 0, out.stderr
+    assert "found it" in out.stdout and "text:" not in out.stdout
