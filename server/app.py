@@ -22,6 +22,7 @@ from server.api import (
     health,
     policies,
     policy_tests,
+    rescore,
     sessions,
     synthesis,
     textsyntax,
@@ -97,7 +98,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     # of a channel message's time when its route came seventh), and chat turns are most
     # requests. The prefixes are disjoint, so the order changes no answer.
     for router in (channel.router, sessions.router, health.router, policies.router,
-                   textsyntax.router, transcripts.router, synthesis.router,
+                   textsyntax.router, transcripts.router, synthesis.router, rescore.router,
                    policy_tests.router):
         app.include_router(router)
     if settings.cors_origins:

@@ -11,6 +11,7 @@ import { suggestionLabel } from "../dmpl/suggest";
 import { AskForm } from "./AskForm";
 import { ExprField, NumberField, TextField } from "./fields";
 import { ConditionField, TemplateField, ValueField } from "./plainFields";
+import { ReplyFields, isReply } from "./ReplyFields";
 import { Words } from "./Words";
 
 function withKey(stmt: JsonObject, key: string, value: Json | undefined): JsonObject {
@@ -135,7 +136,8 @@ export function Inspector(p: Props) {
         );
       })()}
       {ask && <AskForm doc={p.doc} pointer={p.pointer} ask={ask} known={p.known} onEdit={(d, ptr) => p.onEditDoc(d, ptr, "ask")} onProblem={p.onProblem} />}
-      {effect === "@act" && <TemplateField label="Say" value={stmt["@act"]} onChange={(v) => set("@act", v)} known={p.known} />}
+      {effect === "@act" && isReply(stmt["@act"]) && <ReplyFields payload={stmt["@act"]} onChange={(v) => set("@act", v)} />}
+      {effect === "@act" && !isReply(stmt["@act"]) && <TemplateField label="Say" value={stmt["@act"]} onChange={(v) => set("@act", v)} known={p.known} />}
       {effect === "@set" && (
         <>
           {isLiteral(stmt["@set"]) || stmt["@set"] === undefined ? (
