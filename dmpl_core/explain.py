@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .program import Program
+from .program import Program, Stmt
 
 
 def _describe_branch(b: dict[str, Any], program: Program) -> str:
@@ -75,3 +75,20 @@ def explain(entry: dict[str, Any], program: Program) -> str:
     else:
         why = "it comes first in the document (tie-break)"
     return f"Chose {_describe_branch(win, program)} because {why}: {considered}."
+
+
+def _branch_name(fork: Stmt, index: int, program: Program) -> str:
+    if 0 <= index < len(fork.children):
+        return _describe_branch({"index": index, "pointer": fork.children[index].pointer}, program)
+    return f"branch {index + 1}"
+
+
+def explain_switch(entry: dict[str, Any], fork: Stmt, program: Program) -> str:
+    """The reason for a re-plan that switched branches without weighing them (the ``switch``
+    of a ``replan`` entry): both branches named, by note where they have one."""
+    new = _branch_name(fork, entry["chosen"], program)
+    old = _branch_name(fork, entry["recorded"], program)
+    if entry.get("switch") == "first_eligible":
+        return (f"Switched to {new}: it applies now, and this fork takes the first option that "
+                f"applies, which comes before {old} (under way until then).")
+    return f"Switched to {new} because it handles the user's input; {old} was under way."

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any, Protocol, runtime_checkable
 
@@ -43,6 +44,44 @@ class Nlu(Protocol):
     def classify(self, text: str) -> tuple[str | None, float]:
         """The intent of ``text`` (``None`` when not confident) and a confidence in 0..1."""
         ...
+
+
+@dataclass(frozen=True)
+class Reading:
+    """What the NLU made of one utterance, for the trace a writer debugs with.
+
+    ``intent`` is the intent taken (``None`` when not confident enough) with its
+    ``confidence``; ``best`` the nearest intent even when below the threshold; the
+    ``runner_up`` is the next best intent and its score (``None`` without a second intent).
+    """
+
+    intent: str | None
+    confidence: float
+    best: str | None = None
+    runner_up: str | None = None
+    runner_up_confidence: float = 0.0
+    exact: bool = False
+    threshold: float | None = None
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "intent": self.intent, "confidence": self.confidence, "best": self.best,
+            "runner_up": None if self.runner_up is None else {
+                "intent": self.runner_up, "confidence": self.runner_up_confidence},
+            "exact": self.exact, "threshold": self.threshold,
+        }
+
+
+def read_with(nlu: object, text: str) -> Reading:
+    """``nlu``'s :class:`Reading` of ``text``: its ``understand`` when it has one, else its
+    ``classify`` (a replacement NLU, §7.1, need only classify: it then has no runner-up)."""
+    understand = getattr(nlu, "understand", None)
+    if callable(understand):
+        reading = understand(text)
+        if isinstance(reading, Reading):
+            return reading
+    intent, confidence = nlu.classify(text)  # type: ignore[attr-defined]
+    return Reading(intent, float(confidence), intent)
 
 
 def _escape(token: str) -> str:
@@ -177,15 +216,39 @@ class ExampleClassifier:
             return exact, 1.0
         if self._index is None or not norm:
             return None, 0.0
-        return self._nearest(norm)
+        intent, score, _best, _second = self._nearest(norm)
+        return intent, score
 
-    def _nearest_uncached(self, norm: str) -> tuple[str | None, float]:
+    def understand(self, text: str) -> Reading:
+        """:meth:`classify` with what a trace shows besides: the nearest intent even below
+        the threshold, and the runner-up with its score (from the same, cached, scoring)."""
+        norm = self._normalized(text)
+        if self._index is None or not norm:
+            return Reading(None, 0.0, threshold=self.threshold)
+        intent, score, best, second = self._nearest(norm)
+        exact = self._exact.get(norm)
+        if exact is not None:
+            # The runner-up of an exact example: the best-scoring other intent.
+            other = second if best[0] == exact else best
+            return Reading(exact, 1.0, exact, other[0], other[1], True, self.threshold)
+        return Reading(intent, score, best[0], second[0], second[1], False, self.threshold)
+
+    def _nearest_uncached(self, norm: str) -> tuple[str | None, float, tuple[str, float],
+                                                     tuple[str | None, float]]:
+        """(intent or None, its score, the best (label, score), the second (label, score))."""
         values = self._index.label_scores(norm).round(_TIE_DECIMALS)
         best = int(values.argmax())  # first maximum: the label that sorts first
         score = min(1.0, max(0.0, float(values[best])))
+        second: tuple[str | None, float] = (None, 0.0)
+        if len(values) > 1:
+            rest = values.copy()
+            rest[best] = -1.0
+            j = int(rest.argmax())
+            second = (self.labels[j], min(1.0, max(0.0, float(rest[j]))))
+        top = (self.labels[best], score)
         if score >= self.threshold and score > 0.0:
-            return self.labels[best], score
-        return None, score
+            return self.labels[best], score, top, second
+        return None, score, top, second
 
     @staticmethod
     def _normalized(text: object) -> str:

@@ -330,6 +330,24 @@ def switch(m: Machine, k: int, j: int, index: int) -> None:
 
 def replan(m: Machine, previous: str) -> bool:
     """Walk the recorded path from the outermost root; switch at the first fork that preempts."""
+    start = len(m.trace)
+    try:
+        return _replan_path(m, previous)
+    finally:
+        if previous == RUNNING:
+            _mark_barge_in(m.trace[start:])
+
+
+def _mark_barge_in(entries: list[dict[str, Any]]) -> None:
+    """Input while acts were still being delivered (§5.5): say so in each re-plan's reason."""
+    for e in entries:
+        if e.get("type") == "replan":
+            e["barge_in"] = True
+            e["reason"] = ("The user spoke while the bot was still talking (barge-in), so the "
+                           "path under way was reconsidered. " + str(e.get("reason", "")))
+
+
+def _replan_path(m: Machine, previous: str) -> bool:
     frames = m.frames
     for k in range(len(frames)):
         env_k = frames[k + 1].saved if k + 1 < len(frames) else m.vars
@@ -375,8 +393,7 @@ def _reconsider(
         if s.scheme == GREEDY:
             new = m._first_eligible(s, before=recorded)
             if new is not None:
-                m.trace.append(_switch_trace(s, recorded, new, "an earlier branch of a greedy fork "
-                                             "became eligible"))
+                m.trace.append(_switch_trace(m, s, recorded, new, "first_eligible"))
             return new
         alts = [c for c in candidates(m, s) if c[0] != recorded]
     finally:
@@ -384,7 +401,7 @@ def _reconsider(
     handlers = [c for c in alts if c[2]]
     if s.scheme == RANDOM:
         if handlers:
-            m.trace.append(_switch_trace(s, recorded, handlers[0][0], "an input handler"))
+            m.trace.append(_switch_trace(m, s, recorded, handlers[0][0], "handler"))
             return handlers[0][0]
         return None
     if not alts:
@@ -392,8 +409,7 @@ def _reconsider(
     budget = SimBudget(m.limits.max_sim_steps)
     if handlers:
         if len(handlers) == 1:
-            m.trace.append(_switch_trace(s, recorded, handlers[0][0], "an input handler preempts "
-                                         "the recorded branch"))
+            m.trace.append(_switch_trace(m, s, recorded, handlers[0][0], "handler"))
             return handlers[0][0]
         outcomes = [_simulate_switch(m, k, j, s, c, budget) for c in handlers]
         best = min(outcomes, key=Outcome.rank)
@@ -432,14 +448,20 @@ def _simulate_continue(
 # -- the plan trace ---------------------------------------------------------------------------
 
 
-def _switch_trace(s: Stmt, recorded: int, new: int, why: str) -> dict[str, Any]:
-    return {
+def _switch_trace(m: Machine, s: Stmt, recorded: int, new: int, why: str) -> dict[str, Any]:
+    """A re-plan that switched branches without weighing them; ``why`` is ``first_eligible``
+    (a greedy fork's earlier branch applies now) or ``handler`` (the branch handles the input)."""
+    from .explain import explain_switch
+
+    entry: dict[str, Any] = {
         "type": "replan",
         "pointer": s.pointer,
         "recorded": recorded,
         "chosen": new,
-        "reason": why,
+        "switch": why,
     }
+    entry["reason"] = explain_switch(entry, s, m.program)
+    return entry
 
 
 def _plan_trace(

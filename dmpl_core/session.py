@@ -24,7 +24,7 @@ from .machine import (
     Machine,
     SimBudgetSpent,
 )
-from .nlu import normalize_text
+from .nlu import Reading, normalize_text, read_with
 from .operators import BUILTINS
 from .program import Program
 from .values import decode, encode, public_json
@@ -117,7 +117,10 @@ class Session(Machine):
         if seqs:
             self.events.append({"type": "cancelled", "seqs": seqs})
         if intent is None and text is not None:
-            intent = self.classify(text)
+            reading = self.understand(text)
+            intent = reading.intent
+            # The trace says what was understood (intent, confidence, runner-up).
+            self.trace.append({"type": "nlu", "text": text, **reading.to_json()})
         self.inp = {"text": text, "intent": intent, "entities": dict(entities or {})}
         self.input_norm = normalize_text(text) if text is not None else None
         self.input_consumed = False
@@ -134,9 +137,11 @@ class Session(Machine):
         return self._run_turn()
 
     def classify(self, text: str) -> str | None:
-        nlu = self._nlu if self._nlu is not None else self.program.classifier
-        intent, _confidence = nlu.classify(text)
-        return intent
+        return self.understand(text).intent
+
+    def understand(self, text: str) -> Reading:
+        """The NLU's reading of ``text``: the intent, its confidence and the runner-up."""
+        return read_with(self._nlu if self._nlu is not None else self.program.classifier, text)
 
     # -- the turn ---------------------------------------------------------------------------
 

@@ -50,7 +50,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         db = Database(settings.database_url)
         await run_in_threadpool(upgrade, db.engine)
         tokens = await run_in_threadpool(setup_tokens, db, settings.api_token,
-                                         settings.print_token)
+                                         settings.print_token, settings.api_tokens)
         if settings.load:
             await run_in_threadpool(load_files, db, settings.load)
         programs = ProgramCache()

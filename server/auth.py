@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import hmac
+import re
 import secrets
 import sys
 
@@ -19,10 +20,11 @@ def hash_token(token: str) -> str:
 
 
 class TokenCheck:
-    """Knows the hashes of the accepted tokens."""
+    """Knows the hashes of the accepted tokens, and the display names some of them carry."""
 
-    def __init__(self, hashes: list[str]) -> None:
+    def __init__(self, hashes: list[str], names: dict[str, str] | None = None) -> None:
         self.hashes = hashes
+        self.names = dict(names or {})  # token hash → display name
 
     def accepts(self, authorization: str | None) -> bool:
         """Whether an ``Authorization`` header value carries an accepted bearer token."""
@@ -37,18 +39,48 @@ class TokenCheck:
         digest = hash_token(token)
         return any(hmac.compare_digest(digest, h) for h in self.hashes)
 
+    def name_of(self, token: str) -> str | None:
+        """The display name an accepted ``token`` carries, or ``None``."""
+        return self.names.get(hash_token(token)) if token else None
 
-def setup_tokens(db: Database, env_token: str | None, announce: bool = True) -> TokenCheck:
-    """The accepted token: ``env_token`` if given, else the stored one, else a new one.
+
+def named_tokens(spec: str | None) -> dict[str, str]:
+    """``'Ana:t1, Bo:t2'`` (commas or new lines) → ``{"t1": "Ana", "t2": "Bo"}``.
+
+    The token is what follows the last colon, so a name may hold colons; raises
+    :class:`ValueError` naming the entry that has no name or no token.
+    """
+    out: dict[str, str] = {}
+    for n, entry in enumerate(re.split(r"[,\n]", spec or ""), start=1):
+        entry = entry.strip()
+        if not entry:
+            continue
+        name, colon, token = entry.rpartition(":")
+        if not colon or not name.strip() or not token.strip():
+            raise ValueError(f"DMPL_API_TOKENS entry {n} must be 'name:token', "
+                             f"not {entry[:20]!r}{'…' if len(entry) > 20 else ''}")
+        out[token.strip()] = name.strip()[:200]
+    return out
+
+
+def setup_tokens(db: Database, env_token: str | None, announce: bool = True,
+                 named: str | None = None) -> TokenCheck:
+    """The accepted tokens: ``env_token`` if given, else the stored one, else a new one;
+    and the ``named`` ones (``DMPL_API_TOKENS``), whose saves carry their names.
 
     A new token is printed once (stderr) and only its hash is stored.
     """
+    names = {hash_token(t): n for t, n in named_tokens(named).items()}
+    return TokenCheck([*_base_tokens(db, env_token, announce), *names], names)
+
+
+def _base_tokens(db: Database, env_token: str | None, announce: bool) -> list[str]:
     if env_token:
-        return TokenCheck([hash_token(env_token)])
+        return [hash_token(env_token)]
     with db.write() as s, s.begin():
         hashes = list(s.scalars(select(ApiToken.token_hash)))
         if hashes:
-            return TokenCheck(hashes)
+            return hashes
         token = secrets.token_urlsafe(32)
         s.add(ApiToken(token_hash=hash_token(token)))
     if announce:
@@ -58,4 +90,4 @@ def setup_tokens(db: Database, env_token: str | None, announce: bool = True) -> 
             file=sys.stderr,
             flush=True,
         )
-    return TokenCheck([hash_token(token)])
+    return [hash_token(token)]

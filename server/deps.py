@@ -63,3 +63,14 @@ async def require_token(
     services: Services = request.app.state.services
     if credentials is None or not services.tokens.accepts_token(credentials.credentials):
         raise unauthorized()
+    # Saves record who made them (``author_of``).
+    request.state.token_name = services.tokens.name_of(credentials.credentials)
+
+
+def author_of(request: Request, claimed: str | None) -> str:
+    """Who a save is by: the display name the request's token carries, else the name the
+    client sent (the studio asks a writer once), else ``"api"``."""
+    name = getattr(request.state, "token_name", None)
+    if isinstance(name, str) and name:
+        return name
+    return claimed.strip() if claimed and claimed.strip() else "api"

@@ -19,6 +19,11 @@ class Settings(BaseSettings):
     api_token: str | None = Field(
         default=None, description="Bearer token; generated and stored hashed when unset."
     )
+    api_tokens: str | None = Field(
+        default=None,
+        description="More accepted tokens, each with the display name history shows for its "
+        "saves: 'name:token' pairs separated by commas or new lines (e.g. 'Ana:t1,Bo:t2').",
+    )
     cors_origins: list[str] = Field(default_factory=list)
     default_policy: str | None = Field(
         default=None, description="Policy (id or name) of the chat channel when ?policy= is absent."

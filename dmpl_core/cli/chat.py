@@ -61,10 +61,26 @@ def show_trace(turn: Turn | None, out: TextIO) -> None:
         print("  (nothing to explain for the last turn)", file=out)
         return
     for t in turn.trace:
-        if t["type"] in ("plan", "replan"):
+        if t["type"] == "nlu":
+            print(f"  [understood] {_reading(t)}", file=out)
+        elif t["type"] in ("plan", "replan"):
             print(f"  [{t['type']} at {t['pointer'] or '/'}] {t.get('reason', '')}", file=out)
         else:
             print(f"  [{t['type']}] {t.get('message', '')}", file=out)
+
+
+def _reading(t: dict[str, Any]) -> str:
+    """An NLU trace entry in words: 'size.large (83%); runner-up size.small (41%)'."""
+    def pct(v: Any) -> str:
+        return f"{round(float(v) * 100)}%"
+    if t.get("intent") is not None:
+        text = f"{t['intent']} ({'exact example' if t.get('exact') else pct(t['confidence'])})"
+    elif t.get("best") is not None:
+        text = f"no intent (nearest {t['best']} at {pct(t['confidence'])}, below the threshold)"
+    else:
+        text = "no intent (the policy has no examples)"
+    second = t.get("runner_up")
+    return text + (f"; runner-up {second['intent']} ({pct(second['confidence'])})" if second else "")
 
 
 def load(path: str) -> Program:

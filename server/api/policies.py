@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter, Depends
+from fastapi import APIRouter, Depends, Request
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select
 
 from server._core import canonical_json, validate
 from server.db import policies as repo
 from server.db.models import Policy
-from server.deps import Services, Svc, require_token
+from server.deps import Services, Svc, author_of, require_token
 from server.errors import ApiError, not_found
 
 router = APIRouter(prefix="/api", tags=["policies"], dependencies=[Depends(require_token)])
@@ -23,7 +23,9 @@ class PolicyCreate(BaseModel):
     document: Any
     public: bool = False
     message: str | None = None
-    author: str = Field(default="api", max_length=200)
+    author: str | None = Field(
+        default=None, max_length=200,
+        description="Who saves: used when the token carries no display name; else 'api'.")
 
 
 class PolicyUpdate(BaseModel):
@@ -31,7 +33,9 @@ class PolicyUpdate(BaseModel):
     document: Any
     message: str | None = None
     public: bool | None = None
-    author: str = Field(default="api", max_length=200)
+    author: str | None = Field(
+        default=None, max_length=200,
+        description="Who saves: used when the token carries no display name; else 'api'.")
 
 
 class PolicyPatch(BaseModel):
@@ -73,25 +77,27 @@ def _get(svc: Svc, s: Any, policy_id: int) -> Policy:
 
 
 @router.post("/policies", status_code=201)
-def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
+def create_policy(body: PolicyCreate, svc: Svc, request: Request) -> dict[str, Any]:
     check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
         if repo.by_name(s, body.name) is not None:
             raise ApiError(409, f"a policy named {body.name!r} exists", code="conflict",
                            pointer="/name")
         policy = repo.create(s, body.name, body.document, public=body.public,
-                             author=body.author, message=body.message)
+                             author=author_of(request, body.author), message=body.message)
         s.flush()
         return repo.summary(policy)
 
 
 @router.put("/policies/{policy_id}")
-def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc) -> dict[str, Any]:
+def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc,
+                  request: Request) -> dict[str, Any]:
     check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
         policy = _get(svc, s, policy_id)
         version, created = repo.add_version(
-            s, policy, body.document, author=body.author, message=body.message
+            s, policy, body.document, author=author_of(request, body.author),
+            message=body.message
         )
         if body.public is not None:
             policy.public = body.public
@@ -148,3 +154,15 @@ def get_version(policy_id: int, number: int, svc: Svc) -> dict[str, Any]:
 def validate_document(body: ValidateBody, svc: Svc) -> dict[str, Any]:
     check_size(svc, body.document)
     return validate(body.document)
+
+
+class WhoAmI(BaseModel):
+    """The caller, as saves will record them."""
+
+    name: str | None = Field(description="The display name the token carries, or null.")
+
+
+@router.get("/whoami", response_model=WhoAmI)
+async def whoami(request: Request) -> WhoAmI:
+    name = getattr(request.state, "token_name", None)
+    return WhoAmI(name=name if isinstance(name, str) else None)

@@ -79,7 +79,7 @@ def turn_response(result: TurnResult) -> dict[str, Any]:
         raise ApiError(409, "the session ended before this input was processed",
                        code="session_ended")
     return {"status": result.status, "outcome": result.outcome, "input_id": result.input_id,
-            "events": result.events}
+            "events": result.events, "understood": result.understood}
 
 
 async def submit_input(svc: Services, session_id: str, text: str | None,

@@ -56,6 +56,16 @@ def turn_entries(turn: Any) -> list[Entry]:
     return out
 
 
+def attach_reading(entries: list[Entry], turn: Any) -> None:
+    """Put what the NLU understood of the input (the machine's ``nlu`` trace entry: intent,
+    confidence, runner-up) on the turn's ``input`` entry, as ``understood``: the log and its
+    streams carry it with the input it belongs to, and a turn's events stay its effects."""
+    reading = next((t for t in turn.trace if t.get("type") == "nlu"), None)
+    target = next((e for e in reversed(entries) if e["type"] == "input"), None)
+    if reading is not None and target is not None:
+        target["understood"] = {k: v for k, v in reading.items() if k not in ("type", "text")}
+
+
 @dataclass
 class Loaded:
     """An interpreter session in memory and the row version it reflects."""
@@ -92,6 +102,12 @@ class TurnResult:
     @property
     def events(self) -> list[Entry]:
         return [e for e in self.entries if e["type"] in RESPONSE_TYPES]
+
+    @property
+    def understood(self) -> Entry | None:
+        """What the NLU made of the input (``None`` when it named its intent)."""
+        found = next((e.get("understood") for e in self.entries if e["type"] == "input"), None)
+        return found if isinstance(found, dict) else None
 
 
 def core_error(exc: DmplError) -> Entry:
@@ -314,6 +330,7 @@ class TurnWork:
             else:
                 self._started = True
                 turn = self._first_call(session, should_stop)
+                attach_reading(self._entries, turn)
             self._entries.extend(turn_entries(turn))
             self._turn_status = str(turn.status)
         except DmplError as exc:

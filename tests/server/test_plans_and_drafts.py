@@ -39,7 +39,9 @@ async def test_plans_and_warnings_are_turn_events_and_logged(client: httpx.Async
     turns.append(r)
     assert acts(r["events"]) == ["help!", "hi"]
     replan = next(e for e in r["events"] if e["type"] == "replan")
-    assert replan["reason"] == "an input handler preempts the recorded branch"
+    assert replan["switch"] == "handler" and (replan["recorded"], replan["chosen"]) == (0, 1)
+    assert replan["reason"] == ("Switched to branch 2 (help) because it handles the user's "
+                                "input; branch 1 (ask) was under way.")
     log = (await client.get(f"/api/sessions/{s['id']}/events")).json()["events"]
     check_log(log)
     # The log holds exactly what each response said, in the same order.
