@@ -15,6 +15,7 @@ import type {
   ValidationReport,
   VersionDetail,
   VersionSummary,
+  WhoAmI,
 } from "./types";
 import { readSse } from "./sse";
 
@@ -41,6 +42,8 @@ type Fetch = (input: string, init?: RequestInit) => Promise<Response>;
 export interface ClientOptions {
   baseUrl?: string;
   token?: string | null;
+  /** Who saves (history names them) when the token carries no display name. */
+  author?: string | null;
   fetch?: Fetch;
 }
 
@@ -80,11 +83,14 @@ function testBody(t: PolicyTestBody): PolicyTestBody {
 export class ApiClient {
   readonly baseUrl: string;
   token: string | null;
+  /** Sent with every save as `author`; the server prefers the token's own display name. */
+  author: string | null;
   private readonly fetchFn: Fetch;
 
   constructor(options: ClientOptions = {}) {
     this.baseUrl = (options.baseUrl ?? "").replace(/\/$/, "");
     this.token = options.token ?? null;
+    this.author = options.author ?? null;
     this.fetchFn = options.fetch ?? ((input, init) => fetch(input, init));
   }
 
@@ -123,12 +129,19 @@ export class ApiClient {
     return this.request("GET", `/api/policies/${id}`);
   }
   createPolicy(name: string, document: Json): Promise<PolicySummary> {
-    return this.request("POST", "/api/policies", { name, document });
+    const body: Record<string, Json> = { name, document };
+    if (this.author) body.author = this.author;
+    return this.request("POST", "/api/policies", body);
   }
   savePolicy(id: PolicySummary["id"], document: Json, message?: string): Promise<PolicySummary> {
     const body: Record<string, Json> = { document };
     if (message) body.message = message;
+    if (this.author) body.author = this.author;
     return this.request("PUT", `/api/policies/${id}`, body);
+  }
+  /** The display name the token carries (null: the studio asks the writer once). */
+  whoami(): Promise<WhoAmI> {
+    return this.request("GET", "/api/whoami");
   }
   listVersions(id: PolicySummary["id"]): Promise<VersionSummary[]> {
     return this.request<VersionSummary[] | { versions: VersionSummary[] }>(

@@ -38,6 +38,25 @@ export interface VersionSummary {
   content_hash?: string | null;
 }
 
+/** `GET /api/whoami`: the display name the caller's token carries, if any. */
+export interface WhoAmI {
+  name: string | null;
+}
+
+/** A `nlu` trace entry: what the NLU understood of a text input (the trace shows it per turn). */
+export interface NluEntry {
+  type: "nlu";
+  text: string;
+  /** The intent taken, or null when the best was below the threshold. */
+  intent: string | null;
+  confidence: number;
+  /** The nearest intent even below the threshold. */
+  best: string | null;
+  runner_up: { intent: string; confidence: number } | null;
+  exact: boolean;
+  threshold: number | null;
+}
+
 export interface VersionDetail extends VersionSummary {
   document: Json;
 }
@@ -111,6 +130,8 @@ export interface TurnResult {
   id?: string;
   status: SessionStatus;
   events: SessionEvent[];
+  /** What the NLU understood of a text input (null when the input named its intent). */
+  understood?: Omit<NluEntry, "type" | "text"> | null;
 }
 
 export interface SessionDetail {
@@ -142,6 +163,11 @@ export interface PlanEntry {
   type: "plan" | "replan";
   pointer: string;
   reason?: string;
+  /** A re-plan that switched without weighing: the earlier branch applies, or it handles the input. */
+  switch?: "first_eligible" | "handler";
+  recorded?: number;
+  /** Set on a re-plan caused by input while acts were still being delivered. */
+  barge_in?: boolean;
   chosen?: number | null;
   branches?: PlanBranch[];
   horizon?: number;

@@ -13,6 +13,8 @@ import {
 } from "../state/chat";
 import { plansOf, type PlanView } from "../state/plans";
 import { deleteTest, listSavedTests, loadTests, runTests, saveTest, type SavedTest } from "../state/tests";
+import { acceptedTest } from "../state/testDiff";
+import { notUnderstood, stepName, understoodWords } from "../state/trace";
 import type { TestOutcome } from "../state/chat";
 import { TabList } from "./TabList";
 import { TestsPanel } from "./TestsPanel";
@@ -67,7 +69,12 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
   const turn = useRef(0);
   const chain = useRef<Promise<unknown>>(Promise.resolve());
   const logBox = useRef<HTMLDivElement>(null);
-  const ids = { seed: useId(), pace: useId(), text: useId(), intent: useId() };
+  const messageBox = useRef<HTMLInputElement>(null);
+  /** After Start: the message box takes the focus once it is enabled (so typing and Enter go to the bot). */
+  const focusMessage = useRef(false);
+  /** The inline "name this test" form (null: closed). */
+  const [naming, setNaming] = useState<string | null>(null);
+  const ids = { seed: useId(), pace: useId(), text: useId(), intent: useId(), testName: useId() };
 
   /** API calls of one session run in order (acks before the next input). */
   const serial = useCallback(<T,>(fn: () => Promise<T>): Promise<T> => {
@@ -110,6 +117,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
       setItems(applyEvents([], r.events));
       setPlans(plansOf(doc, r.events, 0, null));
       record.current = { name: "", seed, start: actsOf(r.events), steps: [] };
+      focusMessage.current = true;
       await refresh(r.id);
     } catch (e) {
       setError({ text: e instanceof ApiError ? `The draft cannot run: ${e.message}` : String(e), issues: e instanceof ApiError ? e.issues : [] });
@@ -130,6 +138,13 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
   useEffect(() => {
     logBox.current?.scrollTo({ top: logBox.current.scrollHeight });
   }, [items]);
+
+  useEffect(() => {
+    if (sessionId && focusMessage.current && messageBox.current && !messageBox.current.disabled) {
+      focusMessage.current = false;
+      messageBox.current.focus();
+    }
+  }, [sessionId, status]);
 
   useEffect(() => {
     let live = true;
@@ -154,10 +169,13 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
     if (intent) input.intent = intent;
     if (!input.text && !input.intent) return;
     setText("");
-    setItems((its) => [...its, { kind: "user", text: input.text ?? "", intent: input.intent ?? null }]);
+    const mine: ChatItem = { kind: "user", text: input.text ?? "", intent: input.intent ?? null };
+    setItems((its) => [...its, mine]);
     const n = ++turn.current;
     try {
       const r = await serial(() => api.sendInput(sessionId, input));
+      // What the NLU understood goes on the user's own line of the trace.
+      setItems((its) => its.map((it) => (it === mine ? { ...mine, understood: r.understood ?? null } : it)));
       // Acts the server did not cancel were delivered: show them before the new turn's.
       setItems((its) => applyEvents(revealAll(applyEvents(its, r.events.filter((x) => x.type === "cancelled"))), r.events.filter((x) => x.type !== "cancelled")));
       setStatus(r.status);
@@ -172,11 +190,11 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
     }
   };
 
-  const saveAsTest = async () => {
+  const saveAsTest = async (typed: string) => {
     const rec = record.current;
-    if (!rec) return;
-    const name = window.prompt("Name this test conversation", `Conversation ${tests.length + 1}`);
-    if (!name) return;
+    const name = typed.trim();
+    if (!rec || !name) return;
+    setNaming(null);
     try {
       const stored = await saveTest(api, policyId, tests, { ...rec, name, steps: rec.steps.slice() });
       setTests((ts) => (ts.some((t) => t.id === stored.id) ? ts.map((t) => (t.id === stored.id ? stored : t)) : [...ts.filter((t) => t.name !== name), stored]));
@@ -202,6 +220,21 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
       setOutcomes(await runTests(api, { document }, current));
     } finally {
       setRunning(false);
+    }
+  };
+
+  /** "Accept the new output": the failing test's expectation becomes what the bot says now. */
+  const acceptOutput = async (name: string) => {
+    const t = tests.find((x) => x.name === name);
+    const o = outcomes?.find((x) => x.name === name);
+    if (!t || !o?.run) return;
+    try {
+      const stored = await saveTest(api, policyId, tests, acceptedTest(t, o.run));
+      setTests((ts) => ts.map((x) => (x.id === t.id || x.name === name ? stored : x)));
+      setOutcomes((os) => (os ?? []).map((x) => (x.name === name ? { name, passed: true, at: null, expected: [], actual: [] } : x)));
+      setTestsError(null);
+    } catch (e) {
+      setTestsError(`The new output of “${shortName(name)}” was not saved: ${e instanceof Error ? e.message : String(e)}`);
     }
   };
 
@@ -267,7 +300,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
       </div>
       <form className="chat-input" onSubmit={send} aria-label="Say something to the bot">
         <label htmlFor={ids.text} className="sr-only">Your message</label>
-        <input id={ids.text} placeholder={status === "ended" ? "The conversation has ended" : "Type a message…"} value={text} onChange={(e) => setText(e.target.value)} disabled={!sessionId || status === "ended"} />
+        <input id={ids.text} ref={messageBox} placeholder={status === "ended" ? "The conversation has ended" : "Type a message…"} value={text} onChange={(e) => setText(e.target.value)} disabled={!sessionId || status === "ended"} />
         <label htmlFor={ids.intent} className="sr-only">Intent</label>
         <select id={ids.intent} value={intent} onChange={(e) => setIntent(e.target.value)} style={{ width: 130 }} disabled={!sessionId}>
           <option value="">(any intent)</option>
@@ -279,9 +312,30 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
         <div className="row small" style={{ marginBottom: "0.4rem" }}>
           <span className="muted">Status: {status || "—"}</span>
           <span className="grow" />
-          <button onClick={() => void saveAsTest()} disabled={!sessionId}>Save as test</button>
+          <button onClick={() => setNaming(`Conversation ${tests.length + 1}`)} disabled={!sessionId} aria-expanded={naming !== null}>Save as test</button>
           <button onClick={() => void run()} disabled={tests.length === 0 || running}>{running ? "Running…" : `Run tests (${tests.length})`}</button>
         </div>
+        {naming !== null && (
+          <form
+            className="row small test-name"
+            aria-label="Name the test"
+            onSubmit={(e) => {
+              e.preventDefault();
+              void saveAsTest(naming);
+            }}
+            onKeyDown={(e) => {
+              if (e.key === "Escape") {
+                e.preventDefault();
+                setNaming(null);
+              }
+            }}
+          >
+            <label htmlFor={ids.testName}>Name of the test</label>
+            <input id={ids.testName} className="grow" value={naming} onChange={(e) => setNaming(e.target.value)} autoFocus maxLength={200} />
+            <button type="submit" className="primary" disabled={!naming.trim()}>Save test</button>
+            <button type="button" onClick={() => setNaming(null)}>Cancel</button>
+          </form>
+        )}
         {testsError && <div className="banner error small" role="alert">{testsError}</div>}
         <TabList label="Session details" tabs={TABS} value={tab} onChange={setTab} idPrefix="chat-tab" controls="chat-panel" style={{ padding: 0, background: "none" }} />
         <div className="chat-details" role="tabpanel" id="chat-panel" aria-labelledby={`chat-tab-${tab}`} tabIndex={0}>
@@ -300,10 +354,22 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
             <ol className="small" aria-label="Execution trace" style={{ paddingLeft: "1.9rem", margin: 0 }}>
               {items.filter((it) => it.kind !== "sys").map((it, i) => (
                 <li key={i}>
-                  {it.kind === "user" ? <span className="muted">user: {it.text || it.intent}</span> : (
+                  {it.kind === "user" ? (
+                    <>
+                      <span className="muted">user: {it.text || it.intent}</span>
+                      {(it.understood || (it.intent && !it.text)) && (
+                        <div className={`understood ${notUnderstood(it.understood) ? "bad" : ""}`} data-testid="understood">
+                          {understoodWords(it.understood, it.text ? null : it.intent)}
+                        </div>
+                      )}
+                    </>
+                  ) : (
                     <>
                       {it.state === "cut" ? <s>{payloadText(it.payload)}</s> : payloadText(it.payload)}{" "}
-                      {it.pointer !== null && <button className="link" onClick={() => onJump(it.pointer!)}>from {it.pointer}</button>}
+                      {it.pointer !== null && (() => {
+                        const step = stepName(ran ?? document, it.pointer);
+                        return <button className="link step-link" onClick={() => onJump(it.pointer!)} title={`${step.pointer} (show this step)`}>{step.label}</button>;
+                      })()}
                     </>
                   )}
                 </li>
@@ -311,7 +377,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
             </ol>
           )}
           {tab === "why" && <WhyPanel plans={plans} onJump={onJump} />}
-          {tab === "tests" && <TestsPanel tests={tests} outcomes={outcomes} onRemove={(name) => void removeTest(name)} />}
+          {tab === "tests" && <TestsPanel tests={tests} outcomes={outcomes} document={document} onJump={onJump} onAccept={(name) => void acceptOutput(name)} onRemove={(name) => void removeTest(name)} />}
         </div>
       </div>
     </div>

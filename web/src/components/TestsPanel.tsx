@@ -1,13 +1,21 @@
 import { useId, useState } from "react";
+import type { Json } from "../api/types";
 import { useApi } from "../api/context";
 import { downloadText } from "../dmpl/starter";
 import { payloadText, type TestOutcome, type TestTranscript } from "../state/chat";
 import { useRoute } from "../state/route";
+import { outputDiff } from "../state/testDiff";
 import { testTranscriptsFile } from "../state/testTranscripts";
+import { stepName } from "../state/trace";
 
 interface Props {
   tests: TestTranscript[];
   outcomes: TestOutcome[] | null;
+  /** The draft the tests ran on (steps are named from it). */
+  document?: Json;
+  onJump?: (pointer: string) => void;
+  /** Keep the bot's new output as the test's expectation. */
+  onAccept?: (name: string) => void;
   onRemove: (name: string) => void;
 }
 
@@ -54,7 +62,9 @@ function DownloadTranscripts({ disabled }: { disabled: boolean }) {
 }
 
 /** Saved test conversations and, after "Run tests", where each one diverges, side by side. */
-export function TestsPanel({ tests, outcomes, onRemove }: Props) {
+export function TestsPanel({ tests, outcomes, document, onJump, onAccept, onRemove }: Props) {
+  /** The test whose whole new output is shown, before accepting it. */
+  const [reviewing, setReviewing] = useState<string | null>(null);
   return (
     <div className="small">
       <DownloadTranscripts disabled={tests.length === 0} />
@@ -73,7 +83,37 @@ export function TestsPanel({ tests, outcomes, onRemove }: Props) {
             {o && !o.passed && (
               <>
                 <div>{o.error ?? `Diverges ${o.at === -1 ? "at the start" : `after input ${(o.at ?? 0) + 1} (${JSON.stringify(step?.input.text ?? step?.input.intent)})`}:`}</div>
-                {!o.error && (
+                {!o.error && o.pointer && document !== undefined && (
+                  <div className="changed-step">
+                    The first different act comes from{" "}
+                    <button className="link" title={`${o.pointer} (show this step)`} onClick={() => onJump?.(o.pointer!)}>{stepName(document, o.pointer).label}</button>
+                  </div>
+                )}
+                {!o.error && o.run && onAccept && reviewing !== t.name && (
+                  <button className="small" onClick={() => setReviewing(t.name)}>Accept the new output…</button>
+                )}
+                {!o.error && o.run && onAccept && reviewing === t.name && (
+                  <div className="accept" role="group" aria-label={`New output of ${t.name}`}>
+                    <p style={{ margin: "0.3rem 0" }}>Every turn, as the test expects it and as the bot says it now. Keep the new output as what this test expects?</p>
+                    <table className="diff" aria-label={`New output of ${t.name}, turn by turn`}>
+                      <thead><tr><th>turn</th><th>expected</th><th>the bot now says</th></tr></thead>
+                      <tbody>
+                        {outputDiff(t, o.run).map((row, k) => (
+                          <tr key={k} className={row.changed ? "changed" : ""}>
+                            <td>{row.where}</td>
+                            <td>{row.expected.join(" · ") || "—"}</td>
+                            <td>{row.actual.join(" · ") || "—"}</td>
+                          </tr>
+                        ))}
+                      </tbody>
+                    </table>
+                    <div className="row">
+                      <button className="primary" onClick={() => { setReviewing(null); onAccept(t.name); }}>Keep the new output</button>
+                      <button onClick={() => setReviewing(null)}>Cancel</button>
+                    </div>
+                  </div>
+                )}
+                {!o.error && reviewing !== t.name && (
                   <table className="diff" aria-label={`Divergence in ${t.name}`}>
                     <thead><tr><th>expected</th><th>the bot now says</th></tr></thead>
                     <tbody>

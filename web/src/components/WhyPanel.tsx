@@ -21,11 +21,21 @@ export function WhyPanel({ plans, onJump }: Props) {
       {ordered.map(({ p, i }) => (
         <section key={i} className="explain" data-testid="plan" aria-label={`${p.kind === "replan" ? "Re-planned" : "Planned"} ${turnTitle(p).toLowerCase()}`}>
           <div className="row small muted">
-            <span className="grow">{turnTitle(p)} · {p.kind === "replan" ? "re-planned" : "planned"}{p.horizon !== null ? `, ${p.horizon} step${p.horizon === 1 ? "" : "s"} ahead` : ""}</span>
+            <span className="grow">{turnTitle(p)} · {p.how}{p.horizon !== null && !p.how.includes("first option") && !p.how.includes("handles") ? `, ${p.horizon} step${p.horizon === 1 ? "" : "s"} ahead` : ""}</span>
           </div>
           <div>
             <button className="link" onClick={() => onJump(p.pointer)} title={`Show the fork ${p.pointer} in the outline`}>{p.forkLabel}</button>
           </div>
+          {p.chosenBranch ? (
+            <div className="small" data-testid="chosen-branch">
+              Took <button className="link" onClick={() => onJump(p.chosenBranch!.pointer)} title={`${p.chosenBranch.pointer} (show this step)`}>{p.chosenBranch.label}</button>
+              {p.previous && p.previous.pointer !== p.chosenBranch.pointer && (
+                <> instead of <button className="link" onClick={() => onJump(p.previous!.pointer)} title={`${p.previous.pointer} (show this step)`}>{p.previous.label}</button></>
+              )}
+            </div>
+          ) : p.previous ? (
+            <div className="small">Kept <button className="link" onClick={() => onJump(p.previous!.pointer)} title={p.previous.pointer}>{p.previous.label}</button></div>
+          ) : null}
           {p.reason && <p className="reason">{p.reason}</p>}
           {p.branches.length > 0 && (
             <table className="plan-table" aria-label={`Branches weighed at ${p.forkLabel}`}>

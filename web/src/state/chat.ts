@@ -5,7 +5,7 @@ export type BotState = "queued" | "shown" | "cut";
 
 export type ChatItem =
   | { kind: "bot"; seq: number; payload: Json; pointer: string | null; state: BotState }
-  | { kind: "user"; text: string; intent: string | null }
+  | { kind: "user"; text: string; intent: string | null; understood?: import("./trace").Understood | null }
   | { kind: "sys"; text: string; tone: "info" | "error"; pointer: string | null };
 
 /** Append a turn's events: acts queue up, a cancellation cuts the acts it names. */
@@ -70,6 +70,10 @@ export interface TestOutcome {
   expected: Json[];
   actual: Json[];
   error?: string;
+  /** The statement that produced the first act that differs (null when the bot said less). */
+  pointer?: string | null;
+  /** Everything the bot says now for the test's inputs: what "accept the new output" keeps. */
+  run?: import("./testDiff").NewRun;
 }
 
 export function sameActs(a: Json[], b: Json[]): boolean {

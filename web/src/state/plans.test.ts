@@ -63,6 +63,23 @@ describe("plan explanations", () => {
       ["if greeted: say “Do you have any cavities?”", true, true, "+5", "ends the conversation"],
     ]);
   });
+  it("names the chosen branch and the reason for every kind of choice", () => {
+    const utility = planView(doc, entry as never, 2, "no");
+    expect(utility.how).toBe("planned · by value (utility)");
+    expect(utility.chosenBranch).toEqual({ label: "if greeted: say “Do you have any cavities?”", pointer: `${fork}/@fork/1` });
+    const first = planView(doc, { type: "replan", pointer: fork, recorded: 1, chosen: 0, switch: "first_eligible", reason: "server words" }, 1, "hi");
+    expect(first.how).toBe("re-planned · first option that applies");
+    expect(first.chosenBranch?.label).toBe("greet");
+    expect(first.previous?.label).toBe("if greeted: say “Do you have any cavities?”");
+    expect(first.reason).toBe("Switched to “greet”: it applies now, and this fork takes the first option that applies; it comes before “if greeted: say “Do you have any cavities?””, which was under way.");
+    const handler = planView(doc, { type: "replan", pointer: fork, recorded: 0, chosen: 1, switch: "handler", barge_in: true, reason: "x" }, 3, "help");
+    expect(handler.how).toBe("barge-in: re-planned · the option that handles the input");
+    expect(handler.bargeIn).toBe(true);
+    expect(handler.reason).toMatch(/^The user spoke while the bot was still talking \(barge-in\), so the path under way was reconsidered\. Switched to “if greeted: say “Do you have any cavities\?”” because it handles what the user just said; “greet” was under way\.$/);
+    const replanned = planView(doc, { type: "replan", pointer: fork, chosen: 0, recorded: 1, reason: "Chose branch 1 (greet) because it does strictly better than carrying on: …", branches: [] }, 1, null);
+    expect(replanned.how).toBe("re-planned · by value (utility)");
+    expect([replanned.chosenBranch?.label, replanned.previous?.label, replanned.reason]).toEqual(["greet", "if greeted: say “Do you have any cavities?”", "Chose branch 1 (greet) because it does strictly better than carrying on: …"]);
+  });
   it("picks the plan entries out of a turn's events", () => {
     const events = [{ type: "act", seq: 0, payload: "`Hi`" }, entry, { type: "diagnostic", code: "x" }] as unknown as SessionEvent[];
     const got = plansOf(doc, events, 0, null);

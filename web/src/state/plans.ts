@@ -25,8 +25,21 @@ export interface BranchView {
   error: string | null;
 }
 
+/** A branch named for a writer, with its statement. */
+export interface NamedBranch {
+  label: string;
+  pointer: string;
+}
+
 export interface PlanView {
   kind: "plan" | "replan";
+  /** What kind of choice it was, in words ("chose by value", "first option that applies", …). */
+  how: string;
+  /** The branch taken (every kind of choice names it; null when the fork kept or found nothing). */
+  chosenBranch: NamedBranch | null;
+  /** A re-plan's branch that was under way before it. */
+  previous: NamedBranch | null;
+  bargeIn: boolean;
   pointer: string;
   forkLabel: string;
   reason: string;
@@ -110,6 +123,32 @@ export function isPlanEntry(e: SessionEvent | PlanEntry | Json): e is PlanEntry 
   return isObject(e as Json) && ((e as PlanEntry).type === "plan" || (e as PlanEntry).type === "replan") && typeof (e as PlanEntry).pointer === "string";
 }
 
+const branchPointer = (fork: string, index: number) => `${fork}/@fork/${index}`;
+const named = (doc: Json, fork: string, index: number | null | undefined): NamedBranch | null =>
+  typeof index === "number" ? { label: statementLabel(doc, branchPointer(fork, index)), pointer: branchPointer(fork, index) } : null;
+
+/**
+ * The reason in the writer's names: a switch that weighed nothing (the server's `switch`) is said
+ * with both branches named from the document (notes, else words), and a barge-in says so first.
+ */
+function reasonOf(entry: PlanEntry, chosen: NamedBranch | null, previous: NamedBranch | null): string {
+  let reason = entry.reason ?? "";
+  if (entry.switch && chosen && previous) {
+    const body = entry.switch === "first_eligible"
+      ? `Switched to “${chosen.label}”: it applies now, and this fork takes the first option that applies; it comes before “${previous.label}”, which was under way.`
+      : `Switched to “${chosen.label}” because it handles what the user just said; “${previous.label}” was under way.`;
+    reason = entry.barge_in ? `The user spoke while the bot was still talking (barge-in), so the path under way was reconsidered. ${body}` : body;
+  }
+  return reason;
+}
+
+function howOf(entry: PlanEntry): string {
+  const barge = entry.barge_in ? "barge-in: " : "";
+  if (entry.switch === "first_eligible") return `${barge}re-planned · first option that applies`;
+  if (entry.switch === "handler") return `${barge}re-planned · the option that handles the input`;
+  return entry.type === "replan" ? `${barge}re-planned · by value (utility)` : "planned · by value (utility)";
+}
+
 /** One plan/replan entry, read against the document the session runs. */
 export function planView(doc: Json, entry: PlanEntry, turn: number, input: string | null): PlanView {
   const chosen = entry.chosen ?? null;
@@ -117,11 +156,17 @@ export function planView(doc: Json, entry: PlanEntry, turn: number, input: strin
   if (entry.continuing && !branches.some((b) => b.index === entry.continuing!.index)) {
     branches.push(branchView(doc, entry.continuing, chosen === null, true));
   }
+  const chosenBranch = named(doc, entry.pointer, chosen);
+  const previous = named(doc, entry.pointer, typeof entry.recorded === "number" ? entry.recorded : entry.continuing?.index);
   return {
     kind: entry.type,
+    how: howOf(entry),
+    chosenBranch,
+    previous,
+    bargeIn: entry.barge_in === true,
     pointer: entry.pointer,
     forkLabel: statementLabel(doc, entry.pointer, true),
-    reason: entry.reason ?? "",
+    reason: reasonOf(entry, chosenBranch, previous),
     horizon: typeof entry.horizon === "number" ? entry.horizon : null,
     branches,
     turn,

@@ -1,6 +1,6 @@
 import { ApiClient } from "../api/client";
 import type { PolicyTest, PolicyTestBody } from "../api/types";
-import { importLegacyTests, legacyKey, loadTests, saveTest } from "./tests";
+import { importLegacyTests, legacyKey, loadTests, replay, saveTest } from "./tests";
 import type { TestTranscript } from "./chat";
 
 /** The test endpoints of one policy, in memory, with the server's rules: names unique (409), at most 200 characters (422). */
@@ -182,5 +182,49 @@ describe("saving a test", () => {
     srv.failures.set("POST Says yes", 500);
     await expect(saveTest(srv.api, 7, [], yes)).rejects.toThrow("failed with 500");
     expect(srv.rows).toEqual([]);
+  });
+});
+
+describe("replaying a test", () => {
+  /** A session server whose bot answers each input from `script` (acts with their statements). */
+  function bot(script: Record<string, { payload: string; pointer: string }[]>, endAfter?: string) {
+    let ended = false;
+    const fetch = async (url: string, init?: RequestInit): Promise<Response> => {
+      const method = init?.method ?? "GET";
+      if (method === "DELETE") return new Response(null, { status: 204 });
+      if (url.startsWith("/api/sessions?") || url === "/api/sessions") {
+        return new Response(JSON.stringify({ id: "s1", status: "suspended", events: [{ type: "act", seq: 0, payload: "Which size?", pointer: "/main/@do/0" }] }), { status: 201 });
+      }
+      const text = (JSON.parse(init!.body as string) as { text: string }).text;
+      if (ended) return new Response(JSON.stringify({ errors: [{ pointer: "", message: "the session has ended", code: "session_ended" }] }), { status: 409 });
+      if (text === endAfter) ended = true;
+      return new Response(JSON.stringify({ status: "suspended", events: (script[text] ?? []).map((a, i) => ({ type: "act", seq: i + 1, ...a })) }));
+    };
+    return new ApiClient({ fetch });
+  }
+  const t: TestTranscript = {
+    name: "large", seed: 0, start: ["Which size?"],
+    steps: [{ input: { text: "large" }, acts: ["Milk?"] }, { input: { text: "no" }, acts: ["One large, no milk.", "Bye."] }, { input: { text: "thanks" }, acts: ["You're welcome."] }],
+  };
+  it("names the statement behind the first differing act and records the whole new output", async () => {
+    const api = bot({
+      large: [{ payload: "Milk?", pointer: "/main/@do/1" }],
+      no: [{ payload: "One large, no milk.", pointer: "/main/@do/2" }, { payload: "Goodbye!", pointer: "/main/@do/3" }],
+      thanks: [{ payload: "You're welcome.", pointer: "/main/@do/4" }],
+    });
+    const o = await replay(api, { document: {} }, t);
+    expect(o).toMatchObject({ passed: false, at: 1, pointer: "/main/@do/3", actual: ["One large, no milk.", "Goodbye!"] });
+    expect(o.run).toEqual({
+      start: ["Which size?"],
+      steps: [{ input: { text: "large" }, acts: ["Milk?"] }, { input: { text: "no" }, acts: ["One large, no milk.", "Goodbye!"] }, { input: { text: "thanks" }, acts: ["You're welcome."] }],
+      stoppedEarly: null,
+    });
+  });
+  it("keeps the new output up to where the new conversation ended", async () => {
+    const api = bot({ large: [{ payload: "Bye.", pointer: "/main/@do/9" }] }, "large");
+    const o = await replay(api, { document: {} }, t);
+    expect(o).toMatchObject({ passed: false, at: 0, pointer: "/main/@do/9" });
+    expect(o.run?.steps).toHaveLength(1);
+    expect(o.run?.stoppedEarly).toBe("the session has ended");
   });
 });

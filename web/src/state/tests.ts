@@ -2,6 +2,7 @@
 import { ApiError, type ApiClient, type SessionTarget } from "../api/client";
 import type { Json, PolicySummary, PolicyTest } from "../api/types";
 import { sameActs, type TestOutcome, type TestTranscript } from "./chat";
+import { firstDifference, type NewRun } from "./testDiff";
 
 /** A test as the studio holds it: the transcript and the server's id for it. */
 export type SavedTest = TestTranscript & { id: PolicyTest["id"] };
@@ -158,23 +159,45 @@ export async function deleteTest(api: ApiClient, policyId: PolicyId, t: SavedTes
   }
 }
 
-const actsOf = (events: { type: string; payload?: Json }[]): Json[] =>
-  events.filter((e) => e.type === "act").map((e) => e.payload ?? null);
+type ActLike = { type: string; payload?: Json; pointer?: Json };
+const actsOf = (events: ActLike[]): Json[] => events.filter((e) => e.type === "act").map((e) => e.payload ?? null);
+const pointersOf = (events: ActLike[]): (string | null)[] =>
+  events.filter((e) => e.type === "act").map((e) => (typeof e.pointer === "string" ? e.pointer : null));
 
-/** Replay one test: same seed, same inputs, no barge-in; stop at the first step whose acts differ. */
+/**
+ * Replay one test: same seed, same inputs, no barge-in. The outcome names the first step whose
+ * acts differ and the statement behind the first differing act; the replay goes on to the last
+ * input, so that the whole new output can be accepted as the test's expectation.
+ */
 export async function replay(api: ApiClient, target: SessionTarget, t: TestTranscript): Promise<TestOutcome> {
   let sessionId: string | null = null;
+  let failed: TestOutcome | null = null;
+  const run: NewRun = { start: [], steps: [], stoppedEarly: null };
+  const check = (at: number, expected: Json[], events: ActLike[]) => {
+    const actual = actsOf(events);
+    if (failed || sameActs(actual, expected)) return;
+    const k = firstDifference(expected, actual);
+    failed = { name: t.name, passed: false, at, expected, actual, pointer: pointersOf(events)[k] ?? null, run };
+  };
   try {
     const started = await api.startSession(target, { seed: t.seed });
     sessionId = started.id;
-    const first = actsOf(started.events as { type: string; payload?: Json }[]);
-    if (!sameActs(first, t.start)) return { name: t.name, passed: false, at: -1, expected: t.start, actual: first };
+    run.start = actsOf(started.events as ActLike[]);
+    check(-1, t.start, started.events as ActLike[]);
     for (let i = 0; i < t.steps.length; i++) {
-      const r = await api.sendInput(sessionId, t.steps[i].input);
-      const acts = actsOf(r.events as { type: string; payload?: Json }[]);
-      if (!sameActs(acts, t.steps[i].acts)) return { name: t.name, passed: false, at: i, expected: t.steps[i].acts, actual: acts };
+      let r;
+      try {
+        r = await api.sendInput(sessionId, t.steps[i].input);
+      } catch (e) {
+        if (!failed) throw e;
+        // Past the divergence the new conversation may have ended: the new output stops here.
+        run.stoppedEarly = e instanceof Error ? e.message : String(e);
+        break;
+      }
+      run.steps.push({ input: t.steps[i].input, acts: actsOf(r.events as ActLike[]) });
+      check(i, t.steps[i].acts, r.events as ActLike[]);
     }
-    return { name: t.name, passed: true, at: null, expected: [], actual: [] };
+    return failed ?? { name: t.name, passed: true, at: null, expected: [], actual: [] };
   } catch (e) {
     return { name: t.name, passed: false, at: null, expected: [], actual: [], error: e instanceof Error ? e.message : String(e) };
   } finally {
