@@ -3,6 +3,7 @@ import { ApiClient } from "./api/client";
 import { ApiContext } from "./api/context";
 import { PolicyList } from "./components/PolicyList";
 import { Editor } from "./components/Editor";
+import { storedAuthor } from "./state/author";
 import { storeToken, takeToken, useRoute } from "./state/route";
 
 const Learn = lazy(() => import("./components/Learn"));
@@ -33,7 +34,7 @@ export function App() {
   const route = useRoute();
   const [token, setToken] = useState<string | null>(() => takeToken());
   const [rejected, setRejected] = useState(false);
-  const api = useMemo(() => new ApiClient({ token }), [token]);
+  const api = useMemo(() => new ApiClient({ token, author: storedAuthor() }), [token]);
   const onAuthError = () => {
     storeToken(null);
     setToken(null);

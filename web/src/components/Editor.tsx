@@ -14,10 +14,22 @@ import { DataPanels } from "./DataPanels";
 import { HistoryView } from "./HistoryView";
 import { Inspector } from "./Inspector";
 import { LearnedScores } from "./LearnedScores";
+import { SaveAuthor } from "./SaveAuthor";
 import { TabList } from "./TabList";
 import { Outline } from "./Outline";
 
 const GraphView = lazy(() => import("./GraphView"));
+
+/** Focus the selected step's first text field, the caret at the end of its text; false if it is not shown yet. */
+function focusStepText(): boolean {
+  const form = document.querySelector<HTMLElement>(".side-body .inspector");
+  const field = form?.querySelector<HTMLInputElement | HTMLTextAreaElement>(
+    ".field textarea, .field input:not([type=checkbox]):not([type=number]):not([type=radio])",
+  ) ?? form?.querySelector<HTMLElement>("select, input") ?? null;
+  field?.focus();
+  if (field instanceof HTMLInputElement || field instanceof HTMLTextAreaElement) field.setSelectionRange(field.value.length, field.value.length);
+  return field !== null && document.activeElement === field;
+}
 // CodeMirror is most of the bundle: load it when the code view is first opened.
 const CodeView = lazy(() => import("./CodeView").then((m) => ({ default: m.CodeView })));
 
@@ -216,7 +228,9 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
                   onDuplicate={(p) => guarded(() => duplicate(doc, p))}
                   onOpen={() => {
                     setSide("step");
-                    document.querySelector<HTMLElement>(".side-body select, .side-body input")?.focus();
+                    // Enter on a row edits its text: the step's first text field (what it says, the
+                    // variable, …; the note for a step that has none), once the form is shown.
+                    if (!focusStepText()) setTimeout(focusStepText, 0);
                   }}
                 />
               )
@@ -290,6 +304,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
             <label htmlFor="save-message">What changed? (optional)</label>
             <input id="save-message" value={message} onChange={(e) => setMessage(e.target.value)} autoFocus />
           </div>
+          <SaveAuthor key={policy.version} />
           <div className="row" style={{ justifyContent: "flex-end" }}>
             <button type="button" onClick={() => saveDialog.current?.close()}>Cancel</button>
             <button className="primary" type="submit" disabled={saving}>{saving ? "Saving…" : "Save version"}</button>

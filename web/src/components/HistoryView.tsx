@@ -75,7 +75,7 @@ export function HistoryView({ policyId, current, onRestored }: { policyId: numbe
             <div className="row">
               <strong>v{v.number}</strong>
               <span className="grow">{v.message || <span className="muted">no message</span>}</span>
-              <span className="muted small">{v.author ?? ""} · {v.created_at ? new Date(v.created_at).toLocaleString() : ""}</span>
+              <span className="muted small"><span data-testid="author">{v.author ? `by ${v.author}` : ""}</span> · {v.created_at ? new Date(v.created_at).toLocaleString() : ""}</span>
               {v.number !== current && <button className="small" onClick={() => void restore(v.number)}>Restore</button>}
             </div>
           </li>
