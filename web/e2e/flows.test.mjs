@@ -83,7 +83,8 @@ describe("writing a policy", () => {
     await page.getByRole("button", { name: "Send" }).click();
     await page.locator(".bubble.bot", { hasText: "Great, let's begin." }).waitFor();
     await page.getByRole("tab", { name: "Trace" }).click();
-    await page.getByRole("button", { name: "from /main/@do/1/@fork/0" }).waitFor();
+    // The act names its step in words; the pointer is on hover.
+    await page.locator('.step-link[title^="/main/@do/1/@fork/0 "]', { hasText: "if the user says “yes”" }).waitFor();
     await shot(page, "06-chat");
 
     // Slow the bot down and answer before it has finished speaking.
@@ -123,8 +124,9 @@ describe("writing a policy", () => {
     await page.getByLabel("Your message").fill("yes");
     await page.getByRole("button", { name: "Send" }).click();
     await page.locator(".bubble.bot", { hasText: "Great, let's begin." }).waitFor();
-    page.once("dialog", (d) => d.accept("Says yes"));
     await page.getByRole("button", { name: "Save as test" }).click();
+    await page.getByLabel("Name of the test").fill("Says yes");
+    await page.getByRole("button", { name: "Save test" }).click();
     await page.getByRole("button", { name: "Run tests (1)" }).click();
     await page.getByTestId("test-result").getByText("passes", { exact: true }).waitFor();
     // The tests download as one transcript file (by keyboard: focus the button, Enter).
@@ -143,8 +145,9 @@ describe("writing a policy", () => {
     assert.equal(await downloadButton.evaluate((b) => b === document.activeElement), true);
     await shot(page, "08b-tests-download");
     // A save the server refuses (names have at most 200 characters) says so and keeps nothing.
-    page.once("dialog", (d) => d.accept("x".repeat(201)));
     await page.getByRole("button", { name: "Save as test" }).click();
+    await page.getByLabel("Name of the test").fill("x".repeat(201));
+    await page.keyboard.press("Enter");
     await page.getByRole("alert").filter({ hasText: "was not saved: String should have at most 200 characters" }).waitFor();
     await page.getByRole("button", { name: "Run tests (1)" }).waitFor();
 

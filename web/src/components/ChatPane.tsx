@@ -331,7 +331,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
             }}
           >
             <label htmlFor={ids.testName}>Name of the test</label>
-            <input id={ids.testName} className="grow" value={naming} onChange={(e) => setNaming(e.target.value)} autoFocus maxLength={200} />
+            <input id={ids.testName} className="grow" value={naming} onChange={(e) => setNaming(e.target.value)} autoFocus />
             <button type="submit" className="primary" disabled={!naming.trim()}>Save test</button>
             <button type="button" onClick={() => setNaming(null)}>Cancel</button>
           </form>
