@@ -138,6 +138,14 @@ describe("debugging a conversation", () => {
     assert.match(await step.getAttribute("title"), /^\/main\/@do\/1\/@fork\/0 /);
     assert.equal(await page.getByText("from /main").count(), 0, "no raw pointers in the trace");
     await shot(page, "22-trace-understood");
+    // The picture highlights where the chat is: waiting at the size question.
+    await page.getByRole("tab", { name: "Picture" }).click();
+    await page.locator(".gnode.on-path").first().waitFor();
+    const lit = await page.locator(".gnode.on-path").evaluateAll((els) => els.map((e) => e.getAttribute("data-pointer")));
+    assert.deepEqual(lit, ["/main", "/main/@do/1"]);
+    assert.ok((await page.locator(".gedge.on-path").count()) >= 1, "the edge into the path is highlighted");
+    await shot(page, "24-picture-path");
+    await page.getByRole("tab", { name: "Outline" }).click();
   });
 
   test("a test is named inline, and a changed output is accepted as its new expectation", async () => {

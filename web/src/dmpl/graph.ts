@@ -262,8 +262,9 @@ export function fitCollapse(doc: Json, view: Viewport, minScale = MIN_READABLE_S
   candidates.sort((a, b) => b.row.depth - a.row.depth || b.size - a.size || (a.row.pointer < b.row.pointer ? -1 : 1));
   const collapsed = new Set<string>();
   const best = () => {
-    let top = { columns: 4, scale: 0 };
-    for (const columns of [2, 3, 4, 5, 6]) {
+    // On a tie (a small picture fits at 100 % either way) the wider rows win: options side by side.
+    let top = { columns: 6, scale: 0 };
+    for (const columns of [6, 5, 4, 3, 2]) {
       const s = fitScale(layoutTrees(roots, omitted, { collapsed, columns }), view);
       if (s > top.scale + 1e-9) top = { columns, scale: s };
     }
