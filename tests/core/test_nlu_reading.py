@@ -82,3 +82,19 @@ def test_each_text_input_puts_a_reading_in_the_trace() -> None:
     # An input that names its intent is not read by the NLU: nothing to report.
     given = s.input("whatever", intent="size.small")
     assert [t for t in given.trace if t["type"] == "nlu"] == []
+
+
+def test_the_cli_trace_says_what_was_understood() -> None:
+    import io
+
+    from dmpl_core.cli.chat import show_trace
+
+    s = Session(load_program(DOC), seed=0)
+    s.start()
+    out = io.StringIO()
+    show_trace(s.input("a large one please"), out)
+    line = out.getvalue().splitlines()[0]
+    assert line.startswith("  [understood] size.large (") and "; runner-up size.small (" in line
+    out = io.StringIO()
+    show_trace(s.input("purple"), out)
+    assert "no intent (nearest size." in out.getvalue() and "below the threshold" in out.getvalue()
