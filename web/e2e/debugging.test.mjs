@@ -138,6 +138,14 @@ describe("debugging a conversation", () => {
     assert.match(await step.getAttribute("title"), /^\/main\/@do\/1\/@fork\/0 /);
     assert.equal(await page.getByText("from /main").count(), 0, "no raw pointers in the trace");
     await shot(page, "22-trace-understood");
+    // Why: the first-that-applies fork names the option it took and why the earlier ones did not apply.
+    await page.getByRole("tab", { name: "Why" }).click();
+    const choice = page.getByTestId("choice").filter({ hasText: "After input 2" }).first();
+    await choice.waitFor();
+    assert.match(await choice.innerText(), /first option that applies/);
+    assert.equal(await choice.getByTestId("chosen-branch").innerText(), "Took not understood");
+    assert.match(await choice.innerText(), /before it, “large” \(only if the user says “size\.large”\), “small” \(only if the user says “size\.small”\) did not apply/);
+    await shot(page, "25-why-first-that-applies");
     // The picture highlights where the chat is: waiting at the size question.
     await page.getByRole("tab", { name: "Picture" }).click();
     await page.locator(".gnode.on-path").first().waitFor();

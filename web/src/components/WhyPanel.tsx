@@ -9,17 +9,17 @@ function turnTitle(p: PlanView): string {
   return p.turn === 0 ? "At the start" : `After input ${p.turn}${p.input ? ` (“${p.input}”)` : ""}`;
 }
 
-/** For every planning fork of the conversation: why the winning branch won, with the branches weighed. */
+/** For every fork of the conversation: which option it took and why (a planning fork with the branches weighed). */
 export function WhyPanel({ plans, onJump }: Props) {
   if (plans.length === 0) {
-    return <p className="muted small">No planning decisions yet. Forks that look ahead explain their choice here.</p>;
+    return <p className="muted small">No choices yet. Each fork the conversation goes through explains here which option it took and why.</p>;
   }
   // The latest turn first (what the bot just did is what a writer asks about); in order within a turn.
   const ordered = plans.map((p, i) => ({ p, i })).sort((a, b) => b.p.turn - a.p.turn || a.i - b.i);
   return (
     <div aria-label="Planning decisions">
       {ordered.map(({ p, i }) => (
-        <section key={i} className="explain" data-testid="plan" aria-label={`${p.kind === "replan" ? "Re-planned" : "Planned"} ${turnTitle(p).toLowerCase()}`}>
+        <section key={i} className="explain" data-testid={p.kind === "choice" ? "choice" : "plan"} aria-label={`${p.kind === "replan" ? "Re-planned" : p.kind === "choice" ? "Chose" : "Planned"} ${turnTitle(p).toLowerCase()}`}>
           <div className="row small muted">
             <span className="grow">{turnTitle(p)} · {p.how}{p.horizon !== null && !p.how.includes("first option") && !p.how.includes("handles") ? `, ${p.horizon} step${p.horizon === 1 ? "" : "s"} ahead` : ""}</span>
           </div>

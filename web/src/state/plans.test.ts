@@ -80,6 +80,33 @@ describe("plan explanations", () => {
     expect(replanned.how).toBe("re-planned · by value (utility)");
     expect([replanned.chosenBranch?.label, replanned.previous?.label, replanned.reason]).toEqual(["greet", "if greeted: say “Do you have any cavities?”", "Chose branch 1 (greet) because it does strictly better than carrying on: …"]);
   });
+  it("explains the ordinary forks a turn's acts came through: first that applies, or at random", () => {
+    const greedy: Json = {
+      dmpl: "1.0",
+      main: { "@do": [
+        { "@act": "`Small or large?`" },
+        { note: "hear the size", await: ["input"], "@fork": [
+          { note: "large", if: ["input", "`size.large`"], "@act": "`One large.`" },
+          { once: true, "@act": "`Welcome!`" },
+          { note: "not understood", "@do": [{ "@act": "`Sorry?`" }, { scheme: { random: true }, "@fork": [{ "@act": "`a`" }, { "@act": "`b`" }] }] },
+        ] },
+      ] },
+    };
+    const events = [
+      { type: "act", seq: 1, payload: "Sorry?", pointer: "/main/@do/1/@fork/2/@do/0" },
+      { type: "act", seq: 2, payload: "b", pointer: "/main/@do/1/@fork/2/@do/1/@fork/1" },
+      { type: "act", seq: 3, payload: "Small or large?", pointer: "/main/@do/0" },
+    ] as unknown as SessionEvent[];
+    const got = plansOf(greedy, events, 2, "purple");
+    expect(got.map((p) => [p.kind, p.how, p.forkLabel, p.chosenBranch?.label, p.turn])).toEqual([
+      ["choice", "first option that applies", "hear the size", "not understood", 2],
+      ["choice", "chose at random", "pick one of these at random", "say “b”", 2],
+    ]);
+    expect(got[0].reason).toBe("It is the first option here that applies; before it, “large” (only if the user says “size.large”), “say “Welcome!” (only once)” did not apply.");
+    expect(got[1].reason).toBe("Picked at random among the options that applied.");
+    // A planning fork is explained by the server's plan entry only.
+    expect(plansOf(doc, [{ type: "act", seq: 0, payload: "Hi", pointer: `${fork}/@fork/0/@do/0` }] as unknown as SessionEvent[], 0, null)).toEqual([]);
+  });
   it("picks the plan entries out of a turn's events", () => {
     const events = [{ type: "act", seq: 0, payload: "`Hi`" }, entry, { type: "diagnostic", code: "x" }] as unknown as SessionEvent[];
     const got = plansOf(doc, events, 0, null);

@@ -32,7 +32,8 @@ export interface NamedBranch {
 }
 
 export interface PlanView {
-  kind: "plan" | "replan";
+  /** A planning fork's plan or re-plan (from the server), or a first-that-applies / random choice (read from the acts). */
+  kind: "plan" | "replan" | "choice";
   /** What kind of choice it was, in words ("chose by value", "first option that applies", …). */
   how: string;
   /** The branch taken (every kind of choice names it; null when the fork kept or found nothing). */
@@ -174,7 +175,73 @@ export function planView(doc: Json, entry: PlanEntry, turn: number, input: strin
   };
 }
 
-/** The plan explanations among a turn's events. */
+/** The statements enclosing `pointer`, innermost first (the pointer itself included). */
+export function enclosingStatements(pointer: string): string[] {
+  const out: string[] = [];
+  let p = pointer;
+  for (;;) {
+    out.push(p);
+    const m = /\/(?:@do|@fork)\/\d+$|\/val$/.exec(p);
+    if (!m) break;
+    p = p.slice(0, m.index);
+  }
+  return out;
+}
+
+const isPlanning = (scheme: Json | undefined): boolean => isObject(scheme) && (typeof scheme.depth === "number" || isObject(scheme.mcts));
+
+/** Why an option did not apply, in words: its condition, or its "only once" spent. */
+function notApplying(b: Json | undefined): string {
+  if (!isObject(b)) return "";
+  const parts: string[] = [];
+  if ("if" in b) parts.push(`only if ${wordsToString(exprWords(b.if))}`);
+  if (b.once === true) parts.push("only once");
+  return parts.join(", ");
+}
+
+/**
+ * The choices of ordinary forks that a turn's acts came through: an act at `…/@fork/2/…` means
+ * that fork took option 3. A first-that-applies fork took it because the options before it did
+ * not apply (their conditions are said); a random fork picked it among those that applied.
+ * Planning forks explain themselves in the server's plan entries. One entry per fork and option.
+ */
+export function choicesOf(doc: Json, events: SessionEvent[], turn: number, input: string | null): PlanView[] {
+  const seen = new Set<string>();
+  const out: PlanView[] = [];
+  for (const e of events) {
+    if (e.type !== "act" || typeof e.pointer !== "string") continue;
+    for (const p of enclosingStatements(e.pointer).reverse()) {
+      const m = /\/@fork\/(\d+)$/.exec(p);
+      if (!m || seen.has(p)) continue;
+      seen.add(p);
+      const fork = p.slice(0, m.index);
+      const stmt = getAt(doc, fork);
+      if (!isObject(stmt) || isPlanning(stmt.scheme) || !Array.isArray(stmt["@fork"])) continue;
+      const index = Number(m[1]);
+      const chosenBranch = named(doc, fork, index);
+      if (!chosenBranch) continue;
+      const random = isObject(stmt.scheme) && stmt.scheme.random === true;
+      const before = stmt["@fork"].slice(0, index).map((b, i) => {
+        const label = statementLabel(doc, branchPointer(fork, i));
+        // A label in words already says its condition and "(only once)".
+        const why = label.startsWith("if ") || label.endsWith("(only once)") ? "" : notApplying(b);
+        return `“${label}”${why ? ` (${why})` : ""}`;
+      });
+      const reason = random
+        ? "Picked at random among the options that applied."
+        : before.length === 0
+          ? "It is the first option, and it applies."
+          : `It is the first option here that applies; before it, ${before.join(", ")} did not apply.`;
+      out.push({
+        kind: "choice", how: random ? "chose at random" : "first option that applies", chosenBranch, previous: null, bargeIn: false,
+        pointer: fork, forkLabel: statementLabel(doc, fork, true), reason, horizon: null, branches: [], turn, input,
+      });
+    }
+  }
+  return out;
+}
+
+/** The plan explanations among a turn's events, then the ordinary forks its acts came through. */
 export function plansOf(doc: Json, events: SessionEvent[], turn: number, input: string | null): PlanView[] {
-  return events.filter(isPlanEntry).map((e) => planView(doc, e as PlanEntry, turn, input));
+  return [...events.filter(isPlanEntry).map((e) => planView(doc, e as PlanEntry, turn, input)), ...choicesOf(doc, events, turn, input)];
 }

@@ -2,7 +2,7 @@
 import type { Json, NluEntry } from "../api/types";
 import { getAt } from "../dmpl/pointer";
 import { isObject } from "../dmpl/statements";
-import { statementLabel } from "./plans";
+import { enclosingStatements as enclosing, statementLabel } from "./plans";
 
 /** What the server says it understood (`understood` of a turn response): a `nlu` entry without its type/text. */
 export type Understood = Omit<NluEntry, "type" | "text">;
@@ -28,19 +28,6 @@ export function understoodWords(u: Understood | null | undefined, given: string 
 
 /** True when the reading is below the threshold (the trace marks it). */
 export const notUnderstood = (u: Understood | null | undefined): boolean => !!u && u.intent === null;
-
-/** The statements enclosing `pointer`, innermost first (the pointer itself included). */
-function enclosing(pointer: string): string[] {
-  const out: string[] = [];
-  let p = pointer;
-  for (;;) {
-    out.push(p);
-    const m = /\/(?:@do|@fork)\/\d+$|\/val$/.exec(p);
-    if (!m) break;
-    p = p.slice(0, m.index);
-  }
-  return out;
-}
 
 const NAME = 60;
 
