@@ -143,7 +143,7 @@ export default function GraphView({ doc, selected, path, onJump }: Props) {
         <span className="muted" aria-live="polite" data-testid="zoom">{Math.round(view.scale * 100)}%</span>
         <button onClick={() => zoomAt(1.2)} aria-label="Zoom in" title="Zoom in (+)">+</button>
         <button onClick={fit} title="Fit the whole picture on screen (0)">Fit</button>
-        <button onClick={() => setView((v) => ({ scale: 1, x: v.x, y: v.y }))} title="Actual size">100%</button>
+        <button onClick={() => setView({ scale: 1, x: 0, y: 0 })} title="Actual size, from the top (the root)">100%</button>
         <span className="muted grow">
           <span className="legend or">choose one</span> <span className="legend and">in order</span> <span className="legend path">this chat’s path</span>
           {hiddenCount > 0 && ` · ${hiddenCount} collapsed (▸ opens)`}
