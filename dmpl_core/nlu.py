@@ -221,16 +221,17 @@ class ExampleClassifier:
 
     def understand(self, text: str) -> Reading:
         """:meth:`classify` with what a trace shows besides: the nearest intent even below
-        the threshold, and the runner-up with its score (from the same, cached, scoring)."""
+        the threshold, and the runner-up with its score (from the same, cached, scoring; an
+        exact example is not scored, so it has none)."""
         norm = self._normalized(text)
+        exact = self._exact.get(norm)
+        if exact is not None:
+            # An example word for word is certain; it is not scored (the fast path classify
+            # takes), so it has no runner-up.
+            return Reading(exact, 1.0, exact, exact=True, threshold=self.threshold)
         if self._index is None or not norm:
             return Reading(None, 0.0, threshold=self.threshold)
         intent, score, best, second = self._nearest(norm)
-        exact = self._exact.get(norm)
-        if exact is not None:
-            # The runner-up of an exact example: the best-scoring other intent.
-            other = second if best[0] == exact else best
-            return Reading(exact, 1.0, exact, other[0], other[1], True, self.threshold)
         return Reading(intent, score, best[0], second[0], second[1], False, self.threshold)
 
     def _nearest_uncached(self, norm: str) -> tuple[str | None, float, tuple[str, float],

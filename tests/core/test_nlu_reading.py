@@ -42,14 +42,14 @@ def test_below_the_threshold_there_is_no_intent_but_a_nearest_one(sizes: Example
     assert strict.intent is None and strict.best == "size.large" and strict.confidence > 0.3
 
 
-def test_an_exact_example_is_certain_and_still_has_a_runner_up(sizes: ExampleClassifier) -> None:
+def test_an_exact_example_is_certain_and_not_scored(sizes: ExampleClassifier) -> None:
     r = sizes.understand("  Small ")
-    assert (r.intent, r.confidence, r.exact) == ("size.small", 1.0, True)
-    assert r.runner_up is not None and r.runner_up != "size.small"
+    assert (r.intent, r.confidence, r.exact, r.runner_up) == ("size.small", 1.0, True, None)
     assert r.to_json() == {"intent": "size.small", "confidence": 1.0, "best": "size.small",
-                           "runner_up": {"intent": r.runner_up,
-                                         "confidence": r.runner_up_confidence},
-                           "exact": True, "threshold": sizes.threshold}
+                           "runner_up": None, "exact": True, "threshold": sizes.threshold}
+    sizes._nearest.cache_clear()
+    sizes.understand("large")
+    assert sizes._nearest.cache_info().misses == 0  # the fast path classify takes
 
 
 def test_no_examples_and_a_classify_only_nlu() -> None:

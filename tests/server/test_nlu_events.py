@@ -33,7 +33,8 @@ async def test_each_text_turn_reports_intent_confidence_and_runner_up(
     assert [e["type"] for e in r["events"]] == ["act", "act"]  # the events stay the effects
     exact = (await client.post(f"/api/sessions/{s['id']}/input", json={"text": "Small"})).json()
     assert (exact["understood"]["intent"], exact["understood"]["confidence"],
-            exact["understood"]["exact"]) == ("size.small", 1.0, True)
+            exact["understood"]["exact"], exact["understood"]["runner_up"]) == (
+                "size.small", 1.0, True, None)
     given = (await client.post(f"/api/sessions/{s['id']}/input",
                                json={"intent": "size.large"})).json()
     assert given["understood"] is None  # the client named the intent: nothing was read
