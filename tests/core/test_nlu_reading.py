@@ -98,3 +98,4 @@ def test_the_cli_trace_says_what_was_understood() -> None:
     out = io.StringIO()
     show_trace(s.input("purple"), out)
     assert "no intent (nearest size." in out.getvalue() and "below the threshold" in out.getvalue()
+
