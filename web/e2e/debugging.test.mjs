@@ -157,10 +157,17 @@ describe("debugging a conversation", () => {
   });
 
   test("a test is named inline, and a changed output is accepted as its new expectation", async () => {
+    // Escape closes the name field, the focus back on the button; the second time it saves.
     await page.getByRole("button", { name: "Save as test" }).click();
+    await page.getByLabel("Name of the test").waitFor();
+    await page.keyboard.press("Escape");
+    await page.getByLabel("Name of the test").waitFor({ state: "detached" });
+    await page.waitForFunction(() => document.activeElement?.textContent === "Save as test");
+    await page.keyboard.press("Enter");
     const name = page.getByLabel("Name of the test");
     await name.waitFor();
     assert.equal((await focused()).label, "Name of the test");
+    assert.equal((await focused()).value, "Conversation 1");
     await name.fill("large coffee");
     await page.keyboard.press("Enter");
     await page.getByTestId("test-result").filter({ hasText: "large coffee" }).waitFor();

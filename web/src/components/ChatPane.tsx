@@ -74,6 +74,12 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
   const focusMessage = useRef(false);
   /** The inline "name this test" form (null: closed). */
   const [naming, setNaming] = useState<string | null>(null);
+  const saveButton = useRef<HTMLButtonElement>(null);
+  /** Close the name form; the focus goes back to "Save as test" (the form it was in is gone). */
+  const closeNaming = () => {
+    setNaming(null);
+    setTimeout(() => saveButton.current?.focus(), 0);
+  };
   const ids = { seed: useId(), pace: useId(), text: useId(), intent: useId(), testName: useId() };
 
   /** API calls of one session run in order (acks before the next input). */
@@ -194,7 +200,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
     const rec = record.current;
     const name = typed.trim();
     if (!rec || !name) return;
-    setNaming(null);
+    closeNaming();
     try {
       const stored = await saveTest(api, policyId, tests, { ...rec, name, steps: rec.steps.slice() });
       setTests((ts) => (ts.some((t) => t.id === stored.id) ? ts.map((t) => (t.id === stored.id ? stored : t)) : [...ts.filter((t) => t.name !== name), stored]));
@@ -312,7 +318,7 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
         <div className="row small" style={{ marginBottom: "0.4rem" }}>
           <span className="muted">Status: {status || "—"}</span>
           <span className="grow" />
-          <button onClick={() => setNaming(`Conversation ${tests.length + 1}`)} disabled={!sessionId} aria-expanded={naming !== null}>Save as test</button>
+          <button ref={saveButton} onClick={() => setNaming(`Conversation ${tests.length + 1}`)} disabled={!sessionId} aria-expanded={naming !== null}>Save as test</button>
           <button onClick={() => void run()} disabled={tests.length === 0 || running}>{running ? "Running…" : `Run tests (${tests.length})`}</button>
         </div>
         {naming !== null && (
@@ -326,14 +332,14 @@ export function ChatPane({ policyId, document, runnable, intents, onJump, onPath
             onKeyDown={(e) => {
               if (e.key === "Escape") {
                 e.preventDefault();
-                setNaming(null);
+                closeNaming();
               }
             }}
           >
             <label htmlFor={ids.testName}>Name of the test</label>
             <input id={ids.testName} className="grow" value={naming} onChange={(e) => setNaming(e.target.value)} autoFocus />
             <button type="submit" className="primary" disabled={!naming.trim()}>Save test</button>
-            <button type="button" onClick={() => setNaming(null)}>Cancel</button>
+            <button type="button" onClick={closeNaming}>Cancel</button>
           </form>
         )}
         {testsError && <div className="banner error small" role="alert">{testsError}</div>}
