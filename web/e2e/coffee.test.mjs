@@ -36,13 +36,11 @@ async function addAfter(kind) {
 
 /** Keep the conversation as a test, named as the studio asks (a prompt, or a name field). */
 async function saveTest(name) {
-  const prompted = page.waitForEvent("dialog", { timeout: 2000 }).then((d) => d.accept(name)).then(() => true, () => false);
   await page.getByRole("button", { name: "Save as test" }).click();
-  if (!(await prompted)) {
-    const box = page.getByRole("textbox", { name: /name/i }).last();
-    await box.fill(name);
-    await box.press("Enter");
-  }
+  const box = page.getByRole("textbox", { name: "Name of the test" });
+  await box.fill(name);
+  await box.press("Enter");
+  await page.getByRole("button", { name: "Save as test" }).and(page.locator(":focus")).waitFor();
 }
 
 async function say(text, reply) {
