@@ -102,7 +102,7 @@ describe("plan explanations", () => {
       ["choice", "first option that applies", "hear the size", "not understood", 2],
       ["choice", "chose at random", "pick one of these at random", "say “b”", 2],
     ]);
-    expect(got[0].reason).toBe("It is the first option here that applies; before it, “large” (only if the user says “size.large”), “say “Welcome!” (only once)” did not apply.");
+    expect(got[0].reason).toBe("It is the first option here that applies; before it, “large” (only if the user says “size.large”), “say “Welcome!” (only once per conversation)” did not apply.");
     expect(got[1].reason).toBe("Picked at random among the options that applied.");
     // A planning fork is explained by the server's plan entry only.
     expect(plansOf(doc, [{ type: "act", seq: 0, payload: "Hi", pointer: `${fork}/@fork/0/@do/0` }] as unknown as SessionEvent[], 0, null)).toEqual([]);

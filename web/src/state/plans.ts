@@ -223,8 +223,8 @@ export function choicesOf(doc: Json, events: SessionEvent[], turn: number, input
       const random = isObject(stmt.scheme) && stmt.scheme.random === true;
       const before = stmt["@fork"].slice(0, index).map((b, i) => {
         const label = statementLabel(doc, branchPointer(fork, i));
-        // A label in words already says its condition and "(only once)".
-        const why = label.startsWith("if ") || label.endsWith("(only once)") ? "" : notApplying(b);
+        // A label in words already says its condition and "(only once per conversation)".
+        const why = label.startsWith("if ") || label.endsWith("(only once per conversation)") ? "" : notApplying(b);
         return `“${label}”${why ? ` (${why})` : ""}`;
       });
       const reason = random
