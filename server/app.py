@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from pathlib import Path
 
 from fastapi import FastAPI
 from fastapi.middleware.cors import CORSMiddleware
@@ -15,6 +14,7 @@ from dmpl_core.nlu import ExampleClassifier
 from server import _gc, errors
 from server._core import ProgramCache
 from server._loader import load_files
+from server._studio import studio_dir
 from server.api import (
     channel,
     health,
@@ -92,6 +92,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             allow_headers=["*"],
         )
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
-    if settings.web_dir and Path(settings.web_dir).is_dir():
-        app.mount("/", StaticFiles(directory=settings.web_dir, html=True), name="studio")
+    studio = studio_dir(settings.web_dir)
+    if studio is not None:
+        app.mount("/", StaticFiles(directory=studio, html=True), name="studio")
     return app

@@ -37,7 +37,10 @@ class Settings(BaseSettings):
     turn_workers: int = 2
     io_workers: int = 4
     synthesis_workers: int = Field(default=1, description="Worker processes for synthesis jobs.")
-    web_dir: str | None = Field(default=None, description="Built studio served at / when set.")
+    web_dir: str | None = Field(
+        default=None, description="Built studio served at /; unset: the one inside the package "
+        "(or a checkout's web/dist)."
+    )
     print_token: bool = True
     load: list[str] = Field(
         default_factory=list, description="Policy files loaded (created or updated) on start."

@@ -16,12 +16,17 @@ _ADVISORY_LOCK = 4_242_017
 
 
 def migrations_dir() -> Path:
-    """Alembic's scripts: ``DMPL_MIGRATIONS_DIR``, else ``server/migrations`` (they ship
-    inside the package, so an installed server finds them)."""
+    """Alembic's scripts: ``DMPL_MIGRATIONS_DIR``, else ``server/migrations`` of an installed
+    package (the wheel ships the repository's top-level ``migrations/`` there), else the
+    checkout's ``migrations/``."""
     env = os.environ.get("DMPL_MIGRATIONS_DIR")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[1] / "migrations"
+    server = Path(__file__).resolve().parents[1]
+    packaged = server / "migrations"
+    if (packaged / "env.py").is_file():
+        return packaged
+    return server.parent / "migrations"
 
 
 def alembic_config() -> Config:

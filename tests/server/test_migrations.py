@@ -1,15 +1,13 @@
-"""The schema's migrations: they keep existing data, and they ship inside the package."""
+"""The schema's migrations: they keep existing data, and a checkout finds them."""
 
 from __future__ import annotations
 
-import tomllib
 from datetime import UTC, datetime
 from pathlib import Path
 
 import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
-from setuptools import find_packages
 from sqlalchemy import inspect, text
 from sqlalchemy.exc import IntegrityError
 
@@ -61,12 +59,12 @@ def test_upgrade_from_0001_keeps_sessions_and_their_log(db_url: str) -> None:
         engine.dispose()
 
 
-def test_migrations_ship_inside_the_package() -> None:
-    assert migrations_dir() == ROOT / "server" / "migrations"
-    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
-    include = config["tool"]["setuptools"]["packages"]["find"]["include"]
-    packages = find_packages(str(ROOT), include=include)
-    assert {"server.migrations", "server.migrations.versions"} <= set(packages)
+def test_a_checkout_migrates_from_the_top_level_folder() -> None:
+    # The repository keeps the history at the top level; the wheel ships it as
+    # server/migrations (web/e2e/wheel.test.mjs migrates a fresh database from an installed
+    # wheel, and checks the wheel's listing).
+    assert migrations_dir() == ROOT / "migrations"
+    assert not (ROOT / "server" / "migrations").exists()
     versions = sorted(p.name for p in (migrations_dir() / "versions").glob("0*.py"))
     assert versions[:3] == ["0001_initial_schema.py", "0002_drafts_and_jobs.py",
                             "0003_policy_tests.py"]
