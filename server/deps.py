@@ -56,10 +56,14 @@ def unauthorized() -> ApiError:
 _bearer = HTTPBearer(auto_error=False, description="the API token: `Authorization: Bearer <token>`")
 
 
-async def require_token(
-    request: Request,
-    credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)],
-) -> None:
+Bearer = Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
+
+
+def has_token(services: Services, credentials: HTTPAuthorizationCredentials | None) -> bool:
+    return credentials is not None and services.tokens.accepts_token(credentials.credentials)
+
+
+async def require_token(request: Request, credentials: Bearer) -> None:
     services: Services = request.app.state.services
-    if credentials is None or not services.tokens.accepts_token(credentials.credentials):
+    if not has_token(services, credentials):
         raise unauthorized()

@@ -12,16 +12,33 @@ from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from server.api.policies import check_document
+from server.db import policies as policy_repo
 from server.db import sessions as reads
-from server.deps import Services, Svc, require_token
+from server.deps import Bearer, Services, Svc, has_token, require_token, unauthorized
 from server.errors import ApiError, not_found
 from server.runtime._start import PolicyMissing
 from server.runtime._store import SessionEnded, SessionGone
 from server.runtime._turn import TurnResult
 from server.runtime.actor import ActorClosed
 
-router = APIRouter(prefix="/api/sessions", tags=["sessions"],
-                   dependencies=[Depends(require_token)])
+# Every route needs the token, except that a session of a ``public`` policy is open to
+# whoever holds its id (the chat widget on a web page): see ``token_or_public_session``.
+router = APIRouter(prefix="/api/sessions", tags=["sessions"])
+
+
+async def token_or_public_session(session_id: str, request: Request, credentials: Bearer) -> None:
+    """The token, or a session of a ``public`` policy: a web page's chat widget talks to such
+    a policy with no token, and the session id it was given (144 random bits) is its key.
+    An unknown session is refused in the same words, so nothing is learned by guessing."""
+    services: Services = request.app.state.services
+    if has_token(services, credentials):
+        return
+    if not await services.runtime.io(reads.of_public_policy, services.db, session_id):
+        raise unauthorized()
+
+
+_TOKEN = [Depends(require_token)]
+_VISITOR = [Depends(token_or_public_session)]
 
 
 class SessionCreate(BaseModel):
@@ -29,6 +46,8 @@ class SessionCreate(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     policy_id: int | None = None
+    policy: str | None = Field(default=None, min_length=1, max_length=200,
+                               description="The policy by id or name (instead of policy_id).")
     version: int | None = Field(default=None, ge=1)
     document: Any = Field(default=None, description="A draft: validated, stored by hash.")
     seed: int | None = Field(default=None, ge=0, lt=2**31)
@@ -37,7 +56,9 @@ class SessionCreate(BaseModel):
     @model_validator(mode="after")
     def _one_source(self) -> SessionCreate:
         draft = "document" in self.model_fields_set
-        if draft == (self.policy_id is not None):
+        if self.policy_id is not None and self.policy is not None:
+            raise ValueError("give 'policy_id' or 'policy' (an id or a name), not both")
+        if draft == (self.policy_id is not None or self.policy is not None):
             raise ValueError("give either 'policy_id' (and 'version'?) or a draft 'document'")
         if draft and self.version is not None:
             raise ValueError("'version' belongs to 'policy_id'; a draft has none")
@@ -93,13 +114,36 @@ async def submit_input(svc: Services, session_id: str, text: str | None,
     return result
 
 
+def _resolve(svc: Services, ref: str) -> tuple[int, bool]:
+    with svc.db.read() as s:
+        policy = policy_repo.find(s, ref)
+        if policy is None:
+            raise ApiError(404, f"no policy {ref!r}", code="not_found", pointer="/policy")
+        return policy.id, policy.public
+
+
 @router.post("", status_code=201)
-async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
+async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer) -> dict[str, Any]:
+    """Start a session. Without the token only on a ``public`` policy (the chat widget)."""
+    token = has_token(svc, credentials)
     draft = "document" in body.model_fields_set
+    if draft and not token:
+        raise unauthorized()
+    policy_id = body.policy_id
+    if body.policy is not None or not token:
+        ref = body.policy if body.policy is not None else str(body.policy_id)
+        try:
+            policy_id, public = await svc.runtime.io(_resolve, svc, ref)
+        except ApiError:
+            if not token:
+                raise unauthorized() from None
+            raise
+        if not public and not token:
+            raise unauthorized()
     if draft:
         await svc.runtime.io(check_document, svc, body.document)
     try:
-        started = await svc.runtime.start(body.policy_id, body.version, body.seed,
+        started = await svc.runtime.start(policy_id, body.version, body.seed,
                                           ack_mode=body.ack,
                                           draft=body.document if draft else None)
     except PolicyMissing as exc:
@@ -107,19 +151,19 @@ async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
     return {**started.row, "events": started.events}
 
 
-@router.get("")
+@router.get("", dependencies=_TOKEN)
 async def list_sessions(
     svc: Svc, policy_id: int | None = None, limit: Annotated[int, Query(ge=1, le=1000)] = 100
 ) -> list[dict[str, Any]]:
     return await svc.runtime.io(reads.list_sessions, svc.db, policy_id, limit)
 
 
-@router.post("/{session_id}/input")
+@router.post("/{session_id}/input", dependencies=_VISITOR)
 async def post_input(session_id: str, body: InputBody, svc: Svc) -> dict[str, Any]:
     return turn_response(await submit_input(svc, session_id, body.text, body.intent))
 
 
-@router.get("/{session_id}")
+@router.get("/{session_id}", dependencies=_TOKEN)
 async def get_session(session_id: str, svc: Svc) -> dict[str, Any]:
     out: dict[str, Any] = await _guard(
         svc, svc.runtime.io(reads.details, svc.db, svc.programs, session_id), session_id
@@ -128,7 +172,7 @@ async def get_session(session_id: str, svc: Svc) -> dict[str, Any]:
     return out
 
 
-@router.get("/{session_id}/events")
+@router.get("/{session_id}/events", dependencies=_VISITOR)
 async def get_events(
     session_id: str, svc: Svc, after: Annotated[int, Query(ge=0)] = 0,
     limit: Annotated[int, Query(ge=1, le=10_000)] = 1000,
@@ -139,7 +183,7 @@ async def get_events(
     return out
 
 
-@router.post("/{session_id}/ack")
+@router.post("/{session_id}/ack", dependencies=_VISITOR)
 async def ack(session_id: str, body: AckBody, svc: Svc) -> dict[str, Any]:
     try:
         acked = await _guard(svc, svc.runtime.ack(session_id, body.seq), session_id)
@@ -148,7 +192,7 @@ async def ack(session_id: str, body: AckBody, svc: Svc) -> dict[str, Any]:
     return {"acked_seq": acked}
 
 
-@router.delete("/{session_id}", status_code=204)
+@router.delete("/{session_id}", status_code=204, dependencies=_VISITOR)
 async def delete_session(session_id: str, svc: Svc) -> Response:
     if not await svc.runtime.delete(session_id):
         raise not_found("session", session_id)
@@ -159,7 +203,7 @@ def _sse(entry: dict[str, Any]) -> str:
     return f"id: {entry['id']}\ndata: {json.dumps(entry, separators=(',', ':'))}\n\n"
 
 
-@router.get("/{session_id}/stream")
+@router.get("/{session_id}/stream", dependencies=_VISITOR)
 async def stream(
     session_id: str, request: Request, svc: Svc,
     after: Annotated[int | None, Query(ge=0)] = None,

@@ -9,7 +9,7 @@ from sqlalchemy import select
 import dmpl_core
 from server._core import ProgramCache
 from server.db.engine import Database
-from server.db.models import EventRow, SessionRow, iso
+from server.db.models import EventRow, Policy, SessionRow, iso
 from server.runtime._store import SessionGone, entry_json, pending_seqs
 from server.runtime._turn import load_program
 
@@ -42,6 +42,16 @@ def details(db: Database, programs: ProgramCache, session_id: str) -> dict[str, 
             "created_at": iso(row.created_at),
             "updated_at": iso(row.updated_at),
         }
+
+
+def of_public_policy(db: Database, session_id: str) -> bool:
+    """Whether the session runs a version of a ``public`` policy (a draft's never does)."""
+    with db.read() as s:
+        public = s.scalar(
+            select(Policy.public).join(SessionRow, SessionRow.policy_id == Policy.id)
+            .where(SessionRow.id == session_id)
+        )
+        return bool(public)
 
 
 def events_after(db: Database, session_id: str, after: int, limit: int) -> dict[str, Any]:
