@@ -56,7 +56,8 @@ def ensure_installed() -> None:
 
 
 def _newest_source() -> float:
-    sources = [WEB / "index.html", WEB / "vite.config.ts", WEB / "package-lock.json"]
+    sources = [WEB / "index.html", WEB / "vite.config.ts", WEB / "vite.widget.config.ts",
+               WEB / "package-lock.json"]
     sources += [p for p in (WEB / "src").rglob("*") if p.is_file()]
     return max(p.stat().st_mtime for p in sources)
 

@@ -14,7 +14,7 @@ export const repoDir = path.resolve(webDir, "..");
 export const artifacts = path.resolve(repoDir, "test-artifacts", "studio");
 export const TOKEN = "studio-e2e-token";
 
-const CHROMIUM_ARGS = [
+export const CHROMIUM_ARGS = [
   "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
   "--disable-background-networking", "--disable-component-update", "--disable-sync",
 ];
@@ -62,30 +62,47 @@ async function waitHealthy(url, proc, logs, timeoutMs = 30000) {
   throw new Error(`the server did not become healthy in ${timeoutMs} ms:\n${logs.join("")}`);
 }
 
-/** Start `python -m server serve` on a free port with a fresh SQLite database serving web/dist. */
-export async function startServer({ load = [] } = {}) {
+/**
+ * Start `python -m server serve` on a free port with a fresh SQLite database serving web/dist.
+ * `env` adds variables; `restart()` stops the process and starts it again on the same port and
+ * database (a dropped connection for clients, then the same service back).
+ */
+export async function startServer({ load = [], env = {} } = {}) {
   const dir = mkdtempSync(path.join(tmpdir(), "studio-e2e-"));
   const port = await freePort();
   const db = `sqlite:///${path.join(dir, "studio.sqlite3")}`;
   const args = ["-m", "server", "serve", "--port", String(port), "--db", db, "--log-level", "warning"];
   if (load.length) args.push("--load", ...load);
   const logs = [];
-  const proc = spawn(python(), args, {
-    cwd: repoDir,
-    env: { ...process.env, DMPL_API_TOKEN: TOKEN, DMPL_WEB_DIR: path.join(webDir, "dist"), DMPL_PRINT_TOKEN: "false" },
-    stdio: ["ignore", "pipe", "pipe"],
-  });
-  proc.stdout.on("data", (d) => logs.push(String(d)));
-  proc.stderr.on("data", (d) => logs.push(String(d)));
   const url = `http://127.0.0.1:${port}`;
-  await waitHealthy(url, proc, logs);
+  let proc;
+  const spawnServer = async () => {
+    proc = spawn(python(), args, {
+      cwd: repoDir,
+      env: { ...process.env, DMPL_API_TOKEN: TOKEN, DMPL_WEB_DIR: path.join(webDir, "dist"), DMPL_PRINT_TOKEN: "false", ...env },
+      stdio: ["ignore", "pipe", "pipe"],
+    });
+    proc.stdout.on("data", (d) => logs.push(String(d)));
+    proc.stderr.on("data", (d) => logs.push(String(d)));
+    await waitHealthy(url, proc, logs);
+  };
+  const halt = async (signal = "SIGTERM") => {
+    proc.kill(signal);
+    await new Promise((r) => (proc.exitCode !== null ? r() : proc.once("exit", r)));
+  };
+  await spawnServer();
   return {
     url,
     logs,
     async stop() {
-      proc.kill("SIGTERM");
-      await new Promise((r) => (proc.exitCode !== null ? r() : proc.once("exit", r)));
+      await halt();
       rmSync(dir, { recursive: true, force: true });
+    },
+    /** `signal`: SIGKILL for a crash; `down` runs while the service is away. */
+    async restart({ signal = "SIGTERM", down = async () => {} } = {}) {
+      await halt(signal);
+      await down();
+      await spawnServer();
     },
     /** Call the API directly (for arranging a test, never for checking what the page shows). */
     async api(method, route, body) {
