@@ -44,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
         except OSError as exc:
             print(f"{args.output}: cannot write: {exc}", file=sys.stderr)
             return 1
+        # Like `dmpl synth`: say what was written, on stderr (stdout stays the output's).
+        what = f"{out.count(chr(10))} lines of text syntax" if args.to_text else _summary(out)
+        print(f"wrote {args.output}: {what} from {path}", file=sys.stderr)
     else:
         sys.stdout.write(out)
     return 0
@@ -52,6 +55,17 @@ def run(args: argparse.Namespace) -> int:
 def _compile(text: str, source: str) -> str:
     doc = compile_text(text, source)
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
+
+
+def _summary(out: str) -> str:
+    doc = json.loads(out)
+    name = doc.get("name")
+    parts = [f"policy {name!r}" if isinstance(name, str) else "a policy document"]
+    for key, what in (("fluents", "fluent"), ("intents", "intent"), ("utility", "utility rule")):
+        n = len(doc.get(key) or ())
+        if n:
+            parts.append(f"{n} {what}{'s' if n != 1 else ''}")
+    return ", ".join(parts)
 
 
 def _format(text: str, source: str) -> str:

@@ -515,14 +515,24 @@ def _cli(*argv: str) -> int:
     return int(args.func(args))
 
 
-def test_cli_compiles_to_json_and_back(tmp_path: Path) -> None:
+def test_cli_compiles_to_json_and_back(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                       ) -> None:
     out = tmp_path / "gcd.json"
     assert _cli("compile", str(EXAMPLES / "gcd.dmpl"), "-o", str(out)) == 0
     doc = json.loads(out.read_text(encoding="utf-8"))
     assert doc["main"]["scheme"] == {"depth": 3}
+    # It says what it wrote, as `dmpl synth` does (stderr; stdout is empty with -o).
+    said = capsys.readouterr()
+    assert said.out == ""
+    assert said.err == (f"wrote {out}: a policy document, {len(doc['fluents'])} fluents, "
+                        f"{len(doc['utility'])} utility rule{'s' if len(doc['utility']) > 1 else ''}"
+                        f" from {EXAMPLES / 'gcd.dmpl'}\n")
     text_out = tmp_path / "gcd.dmpl"
     assert _cli("compile", "--to-text", str(out), "-o", str(text_out)) == 0
-    assert same_json(compile_text(text_out.read_text(encoding="utf-8")), doc)
+    written = text_out.read_text(encoding="utf-8")
+    assert capsys.readouterr().err == (f"wrote {text_out}: {written.count(chr(10))} lines of "
+                                       f"text syntax from {out}\n")
+    assert same_json(compile_text(written), doc)
 
 
 def test_cli_reports_file_line_column(tmp_path: Path, capsys: pytest.CaptureFixture[str]
