@@ -12,14 +12,22 @@ from server.settings import Settings
 
 
 def bundled_examples() -> list[str]:
-    """The example policies shipped with dmpl_core (``dmpl_core/examples``)."""
+    """The example policies shipped with dmpl_core (``dmpl_core/examples``), one file each:
+    where an example comes as JSON and as ``.dmpl`` text (gcd, lcm, cake_vendor), the JSON
+    document, which carries its readable name and description (the text is the same idea in
+    appendix A form, for ``dmpl chat`` and ``dmpl compile``)."""
     try:
         folder = resources.files("dmpl_core") / "examples"
     except ModuleNotFoundError:
         return []
     if not folder.is_dir():
         return []
-    return sorted(str(p) for p in folder.iterdir() if p.name.endswith((".json", ".dmpl")))
+    chosen: dict[str, str] = {}
+    for p in sorted(folder.iterdir(), key=lambda p: p.name):
+        stem, _, suffix = p.name.rpartition(".")
+        if suffix == "json" or (suffix == "dmpl" and stem not in chosen):
+            chosen[stem] = str(p)
+    return sorted(chosen.values())
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from fastapi import APIRouter, Depends
+from fastapi import APIRouter, Depends, Response
 from pydantic import BaseModel, ConfigDict, Field
-from sqlalchemy import select
 
 from server._core import canonical_json, validate
 from server.db import policies as repo
@@ -116,8 +115,30 @@ def patch_policy(policy_id: int, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
 
 @router.get("/policies")
 def list_policies(svc: Svc) -> list[dict[str, Any]]:
+    """Every policy, with the ``description`` of its latest version's document (or null)."""
     with svc.db.read() as s:
-        return [repo.summary(p) for p in s.scalars(select(Policy).order_by(Policy.id))]
+        return [{**repo.summary(p), "description": d} for p, d in repo.with_descriptions(s)]
+
+
+@router.delete("/policies/{policy_id}", status_code=204)
+async def delete_policy(policy_id: int, svc: Svc) -> Response:
+    """Delete a policy with its versions, saved tests and sessions (live ones are closed
+    first, as ``DELETE /api/sessions/{id}`` does)."""
+    for session_id in await svc.runtime.io(_session_ids, svc, policy_id):
+        await svc.runtime.delete(session_id)
+    await svc.runtime.io(_delete, svc, policy_id)
+    return Response(status_code=204)
+
+
+def _session_ids(svc: Services, policy_id: int) -> list[str]:
+    with svc.db.read() as s:
+        _get(svc, s, policy_id)
+        return repo.session_ids(s, policy_id)
+
+
+def _delete(svc: Services, policy_id: int) -> None:
+    with svc.db.write() as s, s.begin():
+        s.delete(_get(svc, s, policy_id))
 
 
 @router.get("/policies/{policy_id}")

@@ -8,7 +8,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from server._core import content_hash
-from server.db.models import Policy, PolicyVersion, iso, utcnow
+from server.db.models import Policy, PolicyVersion, SessionRow, iso, utcnow
 
 
 def summary(p: Policy) -> dict[str, Any]:
@@ -111,3 +111,20 @@ def versions(s: Session, policy_id: int) -> list[PolicyVersion]:
             .order_by(PolicyVersion.number)
         )
     )
+
+
+def with_descriptions(s: Session) -> list[tuple[Policy, str | None]]:
+    """Every policy (by id) with its latest document's ``description``, read in the query
+    (JSON extraction on SQLite and PostgreSQL alike), so no document is loaded for a list."""
+    description = PolicyVersion.document["description"].as_string()
+    rows = s.execute(
+        select(Policy, description)
+        .join(PolicyVersion, (PolicyVersion.policy_id == Policy.id)
+              & (PolicyVersion.number == Policy.latest_version))
+        .order_by(Policy.id)
+    )
+    return [(p, d if isinstance(d, str) else None) for p, d in rows]
+
+
+def session_ids(s: Session, policy_id: int) -> list[str]:
+    return list(s.scalars(select(SessionRow.id).where(SessionRow.policy_id == policy_id)))

@@ -128,3 +128,37 @@ async def test_cors_origins(running: object) -> None:
         r = await c.options("/api/policies", headers={
             "Origin": "http://evil.example", "Access-Control-Request-Method": "GET"})
         assert "access-control-allow-origin" not in r.headers
+
+
+async def test_list_shows_the_latest_description(client: httpx.AsyncClient) -> None:
+    pid = await make_policy(client, {**ECHO, "description": "Says back what it hears."}, name="e")
+    await make_policy(client, ENDER, name="plain")
+    listed = {p["name"]: p for p in (await client.get("/api/policies")).json()}
+    assert listed["e"]["description"] == "Says back what it hears."
+    assert listed["plain"]["description"] is None
+    await client.put(f"/api/policies/{pid}", json={"document": {**ECHO, "description": "v2"}})
+    listed = {p["name"]: p for p in (await client.get("/api/policies")).json()}
+    assert (listed["e"]["description"], listed["e"]["version"]) == ("v2", 2)
+
+
+async def test_delete_a_policy_with_its_sessions_tests_and_versions(
+        client: httpx.AsyncClient) -> None:
+    pid = await make_policy(client, ECHO, name="gone")
+    keep = await make_policy(client, ECHO, name="kept")
+    await client.put(f"/api/policies/{pid}", json={"document": {**ECHO, "description": "2"}})
+    live = (await client.post("/api/sessions", json={"policy_id": pid})).json()["id"]
+    other = (await client.post("/api/sessions", json={"policy_id": keep})).json()["id"]
+    test = {"name": "t", "seed": 0, "start": [], "steps": []}
+    assert (await client.post(f"/api/policies/{pid}/tests", json=test)).status_code == 201
+    assert (await client.delete(f"/api/policies/{pid}")).status_code == 204
+    assert (await client.get(f"/api/policies/{pid}")).status_code == 404
+    assert (await client.get(f"/api/policies/{pid}/versions")).status_code == 404
+    assert (await client.get(f"/api/sessions/{live}")).status_code == 404
+    gone = await client.post(f"/api/sessions/{live}/input", json={"text": "hi"})
+    assert gone.status_code in (404, 409), gone.text
+    assert [p["name"] for p in (await client.get("/api/policies")).json()] == ["kept"]
+    assert (await client.get(f"/api/sessions/{other}")).status_code == 200
+    # The name is free again; a second delete is a 404.
+    await make_policy(client, ECHO, name="gone")
+    missing = await client.delete(f"/api/policies/{pid}")
+    assert missing.status_code == 404 and missing.json()["errors"][0]["code"] == "not_found"

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import httpx
 import pytest
+from conftest import Running
 from srv_pg import free_port
 
 from server.cli import bundled_examples, register, settings_from
@@ -34,6 +35,22 @@ def test_register_adds_serve_with_its_options() -> None:
 def test_bundled_examples_exist() -> None:
     names = {Path(p).stem for p in bundled_examples()}
     assert {"planet_trivia", "cake_vendor"} <= names
+
+
+@pytest.mark.anyio
+async def test_examples_load_once_each_by_readable_name_with_a_description(
+        running: Running) -> None:
+    files = bundled_examples()
+    stems = [Path(f).stem for f in files]
+    assert len(stems) == len(set(stems)), "one file per example"
+    async with running(load=files) as (_app, client):
+        listed = (await client.get("/api/policies")).json()
+    assert len(listed) == len(files)
+    names = [p["name"] for p in listed]
+    assert len(set(names)) == len(names)
+    assert not set(names) & set(stems), f"named by file stem: {set(names) & set(stems)}"
+    assert "Cake vendor (dissertation, Algorithm 5 and appendix C)" in names
+    assert all(isinstance(p["description"], str) and p["description"] for p in listed), listed
 
 
 def test_missing_load_file_is_a_clear_error(tmp_path: Path) -> None:

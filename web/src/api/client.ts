@@ -119,6 +119,10 @@ export class ApiClient {
       (r) => (Array.isArray(r) ? r : r.policies),
     );
   }
+  /** Delete a policy with its versions, saved tests and conversations. */
+  deletePolicy(id: PolicySummary["id"]): Promise<unknown> {
+    return this.request("DELETE", `/api/policies/${id}`);
+  }
   getPolicy(id: PolicySummary["id"]): Promise<PolicyDetail> {
     return this.request("GET", `/api/policies/${id}`);
   }

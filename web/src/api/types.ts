@@ -22,6 +22,8 @@ export interface PolicySummary {
   id: number | string;
   name: string;
   version: number;
+  /** The latest document's `description` (in the list; null when it has none). */
+  description?: string | null;
   updated_at?: string;
   created_at?: string;
 }

@@ -93,6 +93,17 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
     }
   };
 
+  const remove = async (p: PolicySummary) => {
+    if (!window.confirm(`Delete “${p.name}” with all its versions, saved tests and conversations? This cannot be undone.`)) return;
+    setError(null);
+    try {
+      await api.deletePolicy(p.id);
+      setPolicies((ps) => (ps ?? []).filter((q) => q.id !== p.id));
+    } catch (e) {
+      fail(e);
+    }
+  };
+
   const exportJson = async (p: PolicySummary) => {
     try {
       const full = await api.getPolicy(p.id);
@@ -170,7 +181,15 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
             <tbody>
               {policies.map((p) => (
                 <tr key={p.id}>
-                  <td><a href={`#/policies/${p.id}`}>{p.name}</a></td>
+                  <td>
+                    <a href={`#/policies/${p.id}`}>{p.name}</a>
+                    {p.description && (
+                      <p className="muted small" title={p.description}
+                        style={{ margin: "0.2rem 0 0", maxWidth: "46rem", display: "-webkit-box", WebkitLineClamp: 2, WebkitBoxOrient: "vertical", overflow: "hidden" }}>
+                        {p.description}
+                      </p>
+                    )}
+                  </td>
                   <td>v{p.version}</td>
                   <td className="muted small">{when(p.updated_at ?? p.created_at)}</td>
                   <td style={{ textAlign: "right" }}>
@@ -178,6 +197,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
                       <button onClick={() => void duplicate(p)} aria-label={`Duplicate ${p.name}`}>Duplicate</button>
                       <button onClick={() => void exportJson(p)} aria-label={`Export ${p.name} as JSON`}>Export JSON</button>
                       <button onClick={() => void exportText(p)} aria-label={`Export ${p.name} as text`}>Export text</button>
+                      <button onClick={() => void remove(p)} aria-label={`Delete ${p.name}`}>Delete</button>
                     </div>
                   </td>
                 </tr>
