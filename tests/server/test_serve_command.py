@@ -61,28 +61,34 @@ def test_missing_load_file_is_a_clear_error(tmp_path: Path) -> None:
 
 
 def test_docker_entry_command_outside_docker(tmp_path: Path) -> None:
-    """Run the Dockerfile's CMD with its ENV (the volume is a temp folder, host loopback)."""
+    """Run the Dockerfile's CMD with its ENV (the volume is a temp folder, host loopback), and
+    its HEALTHCHECK against it; the image itself is built by tests/server/test_docker.py."""
     dockerfile = (ROOT / "Dockerfile").read_text()
     cmd = json.loads(re.search(r"^CMD (\[.*\])$", dockerfile, re.M).group(1))  # type: ignore[union-attr]
+    bindir = Path(sys.executable).parent
     port = free_port()
-    cmd = [sys.executable if c == "python" else c for c in cmd]
+    assert cmd[0] == "dmpl", "the image runs the installed package's own command"
+    cmd = [str(bindir / "dmpl"), *cmd[1:]]
     cmd[cmd.index("--host") + 1] = "127.0.0.1"
     cmd[cmd.index("--port") + 1] = str(port)
     assert "DATABASE_URL=sqlite:////data/dmpl-studio.db" in dockerfile
-    # The image serves the studio that its first stage built into DMPL_WEB_DIR.
-    web_dir = re.search(r"DMPL_WEB_DIR=(\S+)", dockerfile).group(1)  # type: ignore[union-attr]
-    assert re.search(rf"^COPY --from=studio /web/dist {re.escape('./web')}$", dockerfile, re.M)
-    assert web_dir == "/app/web" and re.search(r"^WORKDIR /app$", dockerfile, re.M)
-    studio = tmp_path / "web"
-    studio.mkdir()
-    (studio / "index.html").write_text("<title>DMPL Studio</title>")
-    env = {k: v for k, v in os.environ.items() if k not in ("DMPL_API_TOKEN", "DATABASE_URL")}
-    env.pop("DMPL_MIGRATIONS_DIR", None)
-    env.update(DATABASE_URL=f"sqlite:///{tmp_path / 'data' / 'dmpl-studio.db'}",
-               DMPL_WEB_DIR=str(studio))
+    assert re.search(r"^USER dmpl$", dockerfile, re.M) and re.search(r'^VOLUME \["/data"\]$',
+                                                                     dockerfile, re.M)
+    # The studio is inside the wheel: the image sets no DMPL_WEB_DIR.
+    assert "DMPL_WEB_DIR" not in dockerfile
+    health = re.search(r"^HEALTHCHECK .*\\\n\s+CMD (\[.*\])$", dockerfile, re.M)
+    assert health, "a HEALTHCHECK on /healthz"
+    check = [sys.executable if c == "python" else c for c in json.loads(health.group(1))]
+    check = [c.replace("127.0.0.1:8000", f"127.0.0.1:{port}") for c in check]
+    data = tmp_path / "data"
+    data.mkdir()
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("DMPL_API_TOKEN", "DATABASE_URL", "DMPL_MIGRATIONS_DIR", "DMPL_WEB_DIR")}
+    env.update(DATABASE_URL=f"sqlite:///{data / 'dmpl-studio.db'}")
     log = tmp_path / "log"
+    assert subprocess.run(check, capture_output=True, timeout=30).returncode != 0, "down: unhealthy"
     with open(log, "wb") as out:
-        proc = subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=out, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen(cmd, cwd=data, env=env, stdout=out, stderr=subprocess.STDOUT)
     try:
         url = f"http://127.0.0.1:{port}"
         for _ in range(300):
@@ -93,15 +99,15 @@ def test_docker_entry_command_outside_docker(tmp_path: Path) -> None:
                 time.sleep(0.1)
         else:
             pytest.fail("server did not start:\n" + log.read_text())
+        assert subprocess.run(check, capture_output=True, timeout=30).returncode == 0
         token = re.search(r"generated API token.*\n\s+(\S+)", log.read_text())
         assert token, log.read_text()
         headers = {"Authorization": f"Bearer {token.group(1)}"}
         names = [p["name"] for p in httpx.get(url + "/api/policies", headers=headers).json()]
         assert any(n.lower().startswith("cake") for n in names)
         assert httpx.get(url + "/api/policies").status_code == 401
-        assert (tmp_path / "data" / "dmpl-studio.db").exists()
+        assert (data / "dmpl-studio.db").exists()
         assert httpx.get(url + "/docs").status_code == 200
-        assert "DMPL Studio" in httpx.get(url + "/").text
     finally:
         proc.terminate()
         proc.wait(15)
