@@ -40,6 +40,20 @@ describe("the policy list", () => {
     await shot(page, "examples-01-policy-list");
   });
 
+  test("makes a policy public for the chat widget, and private again", async () => {
+    const box = page.getByRole("checkbox", { name: "Planet trivia (W3C report) is public (the chat widget may use it)" });
+    assert.equal(await box.isChecked(), false);
+    await box.check();
+    const isPublic = async () => (await server.api("GET", "/api/policies")).find((p) => p.name === "Planet trivia (W3C report)").public;
+    for (let i = 0; i < 50 && !(await isPublic()); i++) await new Promise((r) => setTimeout(r, 100));
+    assert.equal(await isPublic(), true);
+    await page.reload();
+    assert.equal(await box.isChecked(), true);
+    await box.uncheck();
+    for (let i = 0; i < 50 && (await isPublic()); i++) await new Promise((r) => setTimeout(r, 100));
+    assert.equal(await isPublic(), false);
+  });
+
   test("deletes a policy after asking", async () => {
     const before = await rows().count();
     const gcd = "Delete Greatest common divisor (dissertation, Algorithm 2)";

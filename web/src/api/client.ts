@@ -119,6 +119,10 @@ export class ApiClient {
       (r) => (Array.isArray(r) ? r : r.policies),
     );
   }
+  /** Make a policy public (the chat widget may use it without the token) or private again. */
+  setPublic(id: PolicySummary["id"], open: boolean): Promise<PolicySummary> {
+    return this.request("PATCH", `/api/policies/${id}`, { public: open });
+  }
   /** Delete a policy with its versions, saved tests and conversations. */
   deletePolicy(id: PolicySummary["id"]): Promise<unknown> {
     return this.request("DELETE", `/api/policies/${id}`);

@@ -24,6 +24,8 @@ export interface PolicySummary {
   version: number;
   /** The latest document's `description` (in the list; null when it has none). */
   description?: string | null;
+  /** Open to visitors without the token (the chat widget, the chat channel). */
+  public?: boolean;
   updated_at?: string;
   created_at?: string;
 }

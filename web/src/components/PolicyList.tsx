@@ -104,6 +104,16 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
     }
   };
 
+  const togglePublic = async (p: PolicySummary, open: boolean) => {
+    setError(null);
+    try {
+      const updated = await api.setPublic(p.id, open);
+      setPolicies((ps) => (ps ?? []).map((q) => (q.id === p.id ? { ...q, public: updated.public } : q)));
+    } catch (e) {
+      fail(e);
+    }
+  };
+
   const exportJson = async (p: PolicySummary) => {
     try {
       const full = await api.getPolicy(p.id);
@@ -176,7 +186,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
         ) : (
           <table className="policy-table">
             <thead>
-              <tr><th>Name</th><th>Version</th><th>Last changed</th><th><span className="sr-only">Actions</span></th></tr>
+              <tr><th>Name</th><th>Version</th><th>Last changed</th><th title="Public policies can be embedded in web sites with the chat widget (docs/widget.md)">Public</th><th><span className="sr-only">Actions</span></th></tr>
             </thead>
             <tbody>
               {policies.map((p) => (
@@ -192,6 +202,10 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
                   </td>
                   <td>v{p.version}</td>
                   <td className="muted small">{when(p.updated_at ?? p.created_at)}</td>
+                  <td>
+                    <input type="checkbox" checked={p.public === true} aria-label={`${p.name} is public (the chat widget may use it)`}
+                      onChange={(e) => void togglePublic(p, e.target.checked)} />
+                  </td>
                   <td style={{ textAlign: "right" }}>
                     <div className="row" style={{ justifyContent: "flex-end" }}>
                       <button onClick={() => void duplicate(p)} aria-label={`Duplicate ${p.name}`}>Duplicate</button>
