@@ -28,16 +28,31 @@ def build_parser() -> argparse.ArgumentParser:
     for ep in sorted(entry_points(group="dmpl.commands"), key=lambda e: e.name):
         try:
             register = ep.load()
-        except ImportError as e:  # an optional extra that is not installed
-            print(f"dmpl: the '{ep.name}' command is unavailable: {e}", file=sys.stderr)
+        except ImportError as e:  # installed without its dependencies (the library alone)
+            _unavailable(sub, ep.name, e)
             continue
         register(sub)
     return parser
 
 
+def _unavailable(sub: argparse._SubParsersAction, name: str, error: ImportError) -> None:
+    """A command whose package cannot be imported: said when it is asked for, not on every
+    other command."""
+    why = f"dmpl: the '{name}' command is unavailable: {error}"
+    p = sub.add_parser(name, help=f"(unavailable here: {error})", add_help=False)
+
+    def run(_args: argparse.Namespace) -> int:
+        print(why, file=sys.stderr)
+        return 2
+
+    p.set_defaults(func=run, takes_any=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra and not getattr(args, "takes_any", False):
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         code = args.func(args)
     except DmplError as e:

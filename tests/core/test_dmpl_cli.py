@@ -7,6 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
 
 def dmpl(*args: str, stdin: str = "") -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "dmpl_core.cli", *args], input=stdin,
@@ -54,3 +58,24 @@ def test_chat_and_validate_accept_text_syntax_and_bundled_names() -> None:
     assert dmpl("validate", "planet_trivia").returncode == 0
     missing = dmpl("validate", "no_such_policy")
     assert missing.returncode == 1 and "cake_vendor" in missing.stderr
+
+
+def test_a_command_whose_dependencies_are_missing_says_so_only_when_asked(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """The library alone (installed without the service's dependencies): other commands run
+    quietly, and ``dmpl serve`` says why it cannot."""
+    import dmpl_core.cli as cli
+
+    class Broken:
+        name = "serve"
+
+        def load(self) -> object:
+            raise ModuleNotFoundError("No module named 'pydantic'")
+
+    monkeypatch.setattr(cli, "entry_points", lambda group: [Broken()])
+    assert cli.main(["validate", str(ROOT / "examples" / "gcd.json")]) == 0
+    said = capsys.readouterr()
+    assert "unavailable" not in said.err and "0 error(s)" in said.out
+    assert cli.main(["serve", "--port", "1"]) == 2
+    assert capsys.readouterr().err == (
+        "dmpl: the 'serve' command is unavailable: No module named 'pydantic'\n")
