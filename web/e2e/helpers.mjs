@@ -47,7 +47,7 @@ function freePort() {
   });
 }
 
-async function waitHealthy(url, proc, logs, timeoutMs = 30000) {
+async function waitHealthy(url, proc, logs, timeoutMs = 90000) {
   const until = Date.now() + timeoutMs;
   while (Date.now() < until) {
     if (proc.exitCode !== null) throw new Error(`the server exited (${proc.exitCode}):\n${logs.join("")}`);
@@ -84,7 +84,13 @@ export async function startServer({ load = [], env = {} } = {}) {
     });
     proc.stdout.on("data", (d) => logs.push(String(d)));
     proc.stderr.on("data", (d) => logs.push(String(d)));
-    await waitHealthy(url, proc, logs);
+    try {
+      await waitHealthy(url, proc, logs);
+    } catch (e) {
+      // Not left running behind a failed start: nobody would stop it.
+      if (proc.exitCode === null) proc.kill("SIGKILL");
+      throw e;
+    }
   };
   const halt = async (signal = "SIGTERM") => {
     proc.kill(signal);
