@@ -106,10 +106,13 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
 
   const togglePublic = async (p: PolicySummary, open: boolean) => {
     setError(null);
+    const mark = (value: boolean | undefined) =>
+      setPolicies((ps) => (ps ?? []).map((q) => (q.id === p.id ? { ...q, public: value } : q)));
+    mark(open); // at once; put back if the server refuses
     try {
-      const updated = await api.setPublic(p.id, open);
-      setPolicies((ps) => (ps ?? []).map((q) => (q.id === p.id ? { ...q, public: updated.public } : q)));
+      mark((await api.setPublic(p.id, open)).public);
     } catch (e) {
+      mark(p.public);
       fail(e);
     }
   };
