@@ -22,6 +22,10 @@ export interface PolicySummary {
   id: number | string;
   name: string;
   version: number;
+  /** The latest document's `description` (in the list; null when it has none). */
+  description?: string | null;
+  /** Open to visitors without the token (the chat widget, the chat channel). */
+  public?: boolean;
   updated_at?: string;
   created_at?: string;
 }

@@ -93,6 +93,30 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
     }
   };
 
+  const remove = async (p: PolicySummary) => {
+    if (!window.confirm(`Delete “${p.name}” with all its versions, saved tests and conversations? This cannot be undone.`)) return;
+    setError(null);
+    try {
+      await api.deletePolicy(p.id);
+      setPolicies((ps) => (ps ?? []).filter((q) => q.id !== p.id));
+    } catch (e) {
+      fail(e);
+    }
+  };
+
+  const togglePublic = async (p: PolicySummary, open: boolean) => {
+    setError(null);
+    const mark = (value: boolean | undefined) =>
+      setPolicies((ps) => (ps ?? []).map((q) => (q.id === p.id ? { ...q, public: value } : q)));
+    mark(open); // at once; put back if the server refuses
+    try {
+      mark((await api.setPublic(p.id, open)).public);
+    } catch (e) {
+      mark(p.public);
+      fail(e);
+    }
+  };
+
   const exportJson = async (p: PolicySummary) => {
     try {
       const full = await api.getPolicy(p.id);
@@ -165,19 +189,32 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
         ) : (
           <table className="policy-table">
             <thead>
-              <tr><th>Name</th><th>Version</th><th>Last changed</th><th><span className="sr-only">Actions</span></th></tr>
+              <tr><th>Name</th><th>Version</th><th>Last changed</th><th title="Public policies can be embedded in web sites with the chat widget (docs/widget.md)">Public</th><th><span className="sr-only">Actions</span></th></tr>
             </thead>
             <tbody>
               {policies.map((p) => (
                 <tr key={p.id}>
-                  <td><a href={`#/policies/${p.id}`}>{p.name}</a></td>
+                  <td>
+                    <a href={`#/policies/${p.id}`}>{p.name}</a>
+                    {p.description && (
+                      <p className="muted small" title={p.description}
+                        style={{ margin: "0.2rem 0 0", maxWidth: "46rem", display: "-webkit-box", WebkitLineClamp: 2, WebkitBoxOrient: "vertical", overflow: "hidden" }}>
+                        {p.description}
+                      </p>
+                    )}
+                  </td>
                   <td>v{p.version}</td>
                   <td className="muted small">{when(p.updated_at ?? p.created_at)}</td>
+                  <td>
+                    <input type="checkbox" checked={p.public === true} aria-label={`${p.name} is public (the chat widget may use it)`}
+                      onChange={(e) => void togglePublic(p, e.target.checked)} />
+                  </td>
                   <td style={{ textAlign: "right" }}>
                     <div className="row" style={{ justifyContent: "flex-end" }}>
                       <button onClick={() => void duplicate(p)} aria-label={`Duplicate ${p.name}`}>Duplicate</button>
                       <button onClick={() => void exportJson(p)} aria-label={`Export ${p.name} as JSON`}>Export JSON</button>
                       <button onClick={() => void exportText(p)} aria-label={`Export ${p.name} as text`}>Export text</button>
+                      <button onClick={() => void remove(p)} aria-label={`Delete ${p.name}`}>Delete</button>
                     </div>
                   </td>
                 </tr>
