@@ -65,7 +65,7 @@ def has_token(services: Services, credentials: HTTPAuthorizationCredentials | No
 
 async def require_token(request: Request, credentials: Bearer) -> None:
     services: Services = request.app.state.services
-    if not has_token(services, credentials):
+    if credentials is None or not has_token(services, credentials):
         raise unauthorized()
     # Saves record who made them (``author_of``).
     request.state.token_name = services.tokens.name_of(credentials.credentials)
