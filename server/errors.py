@@ -49,11 +49,23 @@ def _pointer(loc: tuple[Any, ...]) -> str:
     return "/" + "/".join(parts) if parts else ""
 
 
+def body_error(exc: json.JSONDecodeError) -> dict[str, Any]:
+    """The error item of a body that did not parse (``server.bodies``): ``malformed_json``
+    with its line and column, or ``invalid`` at the pointer of a value that cannot be kept."""
+    pointer = getattr(exc, "pointer", None)
+    if pointer is not None:
+        return {"pointer": pointer, "message": exc.msg, "code": "invalid"}
+    return {"pointer": "", "code": "malformed_json",
+            "message": f"malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"}
+
+
 async def _validation_errors(request: Request, exc: RequestValidationError) -> JSONResponse:
+    if isinstance(exc.__cause__, json.JSONDecodeError):
+        return JSONResponse({"errors": [body_error(exc.__cause__)]}, status_code=422)
     errors: list[dict[str, Any]] = []
     for err in exc.errors():
         loc = tuple(err.get("loc", ()))
-        if err.get("type") == "json_invalid":
+        if err.get("type") == "json_invalid":  # a body read by another parser (not expected)
             pos = loc[1] if len(loc) > 1 and isinstance(loc[1], int) else 0
             line, col = _line_col(await request.body(), pos)
             reason = (err.get("ctx") or {}).get("error", "invalid JSON")

@@ -10,13 +10,14 @@ from fastapi import APIRouter, Header, Query
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select, update
 
+from server.api._route import ApiRoute
 from server.api.sessions import submit_input, turn_response
 from server.db import policies as repo
 from server.db.models import SessionRow
 from server.deps import Services, Svc, unauthorized
 from server.errors import ApiError
 
-router = APIRouter(tags=["channel"])
+router = APIRouter(tags=["channel"], route_class=ApiRoute)
 
 
 class RestMessage(BaseModel):
@@ -31,16 +32,20 @@ _locks: weakref.WeakValueDictionary[tuple[int, str], asyncio.Lock] = (
 )
 
 
-def _policy(svc: Services, ref: str | None) -> tuple[int, bool]:
+def _policy(svc: Services, ref: str | None, authorized: bool) -> int:
+    """The policy's id. Without a valid token only a public policy answers: a private one and
+    one that does not exist are the same 401, so the channel does not tell them apart."""
     ref = ref or svc.settings.default_policy
     if not ref:
         raise ApiError(422, "name the policy with ?policy=ID_OR_NAME (no default is configured)",
                        code="invalid", pointer="?policy")
     with svc.db.read() as s:
         policy = repo.find(s, ref)
-        if policy is None:
+        if policy is None or not (authorized or policy.public):
+            if not authorized:
+                raise unauthorized()
             raise ApiError(404, f"no policy {ref!r}", code="not_found", pointer="?policy")
-        return policy.id, policy.public
+        return policy.id
 
 
 def _sender_session(svc: Services, policy_id: int, sender: str) -> str | None:
@@ -75,7 +80,8 @@ def to_messages(sender: str, events: list[dict[str, Any]]) -> list[dict[str, Any
 async def rest_webhook(
     body: RestMessage,
     svc: Svc,
-    policy: Annotated[str | None, Query()] = None,
+    policy: Annotated[str | None, Query(min_length=1, max_length=200,
+                                        pattern=r"^[^\x00]*$")] = None,
     authorization: Annotated[str | None, Header()] = None,
 ) -> list[dict[str, Any]]:
     """One message from ``sender``; answers with the acts as Rasa messages.
@@ -83,9 +89,10 @@ async def rest_webhook(
     A message ``/name`` is the intent ``name``. A new sender (or one whose session
     ended) starts a session; its opening acts come first in the answer.
     """
-    policy_id, public = await svc.runtime.io(_policy, svc, policy)
-    if not public and not svc.tokens.accepts(authorization):
-        raise unauthorized()
+    # The token first (no database), so that nothing is looked up for an unknown caller
+    # beyond the policy's public flag.
+    authorized = svc.tokens.accepts(authorization)
+    policy_id = await svc.runtime.io(_policy, svc, policy, authorized)
     key = (policy_id, body.sender)
     lock = _locks.get(key)
     if lock is None:

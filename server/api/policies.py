@@ -9,12 +9,15 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select
 
 from server._core import canonical_json, validate
+from server.api._ids import Id
+from server.api._route import ApiRoute
 from server.db import policies as repo
 from server.db.models import Policy
 from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
 
-router = APIRouter(prefix="/api", tags=["policies"], dependencies=[Depends(require_token)])
+router = APIRouter(prefix="/api", tags=["policies"],
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 
 
 class PolicyCreate(BaseModel):
@@ -86,7 +89,7 @@ def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
 
 
 @router.put("/policies/{policy_id}")
-def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc) -> dict[str, Any]:
+def update_policy(policy_id: Id, body: PolicyUpdate, svc: Svc) -> dict[str, Any]:
     check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
         policy = _get(svc, s, policy_id)
@@ -100,7 +103,7 @@ def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc) -> dict[str, Any
 
 
 @router.patch("/policies/{policy_id}")
-def patch_policy(policy_id: int, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
+def patch_policy(policy_id: Id, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
     with svc.db.write() as s, s.begin():
         policy = _get(svc, s, policy_id)
         if body.name is not None and body.name != policy.name:
@@ -121,21 +124,21 @@ def list_policies(svc: Svc) -> list[dict[str, Any]]:
 
 
 @router.get("/policies/{policy_id}")
-def get_policy(policy_id: int, svc: Svc) -> dict[str, Any]:
+def get_policy(policy_id: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         policy = _get(svc, s, policy_id)
         return {**repo.summary(policy), "document": repo.latest(s, policy).document}
 
 
 @router.get("/policies/{policy_id}/versions")
-def list_versions(policy_id: int, svc: Svc) -> list[dict[str, Any]]:
+def list_versions(policy_id: Id, svc: Svc) -> list[dict[str, Any]]:
     with svc.db.read() as s:
         _get(svc, s, policy_id)
         return [repo.version_json(v, False) for v in repo.versions(s, policy_id)]
 
 
 @router.get("/policies/{policy_id}/versions/{number}")
-def get_version(policy_id: int, number: int, svc: Svc) -> dict[str, Any]:
+def get_version(policy_id: Id, number: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         _get(svc, s, policy_id)
         version = repo.get_version(s, policy_id, number)

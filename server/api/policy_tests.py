@@ -16,6 +16,8 @@ from fastapi import APIRouter, Depends, Path, Response
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
 
+from server.api._ids import Id
+from server.api._route import ApiRoute
 from server.api.sessions import InputBody
 from server.api.transcripts_of_tests import transcripts_of
 from server.db import policy_tests as repo
@@ -24,11 +26,10 @@ from server.deps import Svc, require_token
 from server.errors import ApiError, not_found
 
 router = APIRouter(prefix="/api/policies/{policy_id}/tests", tags=["policy tests"],
-                   dependencies=[Depends(require_token)])
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 
-# Ids are 32-bit columns: a larger number cannot name a row (and PostgreSQL would refuse it).
-PolicyId = Annotated[int, Path(ge=1, lt=2**31)]
-TestId = Annotated[int, Path(ge=1, lt=2**31)]
+PolicyId = Annotated[Id, Path()]
+TestId = Annotated[Id, Path()]
 
 
 class TestStep(BaseModel):

@@ -11,6 +11,8 @@ from fastapi import APIRouter, Depends, Header, Query, Request, Response
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from server.api._ids import Id, Position, SessionId, in_range
+from server.api._route import ApiRoute
 from server.api.policies import check_document
 from server.db import sessions as reads
 from server.deps import Services, Svc, require_token
@@ -21,15 +23,15 @@ from server.runtime._turn import TurnResult
 from server.runtime.actor import ActorClosed
 
 router = APIRouter(prefix="/api/sessions", tags=["sessions"],
-                   dependencies=[Depends(require_token)])
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 
 
 class SessionCreate(BaseModel):
     """A stored policy (``policy_id``, ``version``?) or a draft ``document``."""
 
     model_config = ConfigDict(extra="forbid")
-    policy_id: int | None = None
-    version: int | None = Field(default=None, ge=1)
+    policy_id: Id | None = None
+    version: Id | None = None
     document: Any = Field(default=None, description="A draft: validated, stored by hash.")
     seed: int | None = Field(default=None, ge=0, lt=2**31)
     ack: bool = Field(default=False, description="Acts stay pending until acknowledged.")
@@ -58,7 +60,7 @@ class InputBody(BaseModel):
 
 class AckBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    seq: int = Field(ge=0)
+    seq: Position
 
 
 async def _guard(svc: Services, coro: Any, session_id: str) -> Any:
@@ -109,18 +111,18 @@ async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
 
 @router.get("")
 async def list_sessions(
-    svc: Svc, policy_id: int | None = None, limit: Annotated[int, Query(ge=1, le=1000)] = 100
+    svc: Svc, policy_id: Id | None = None, limit: Annotated[int, Query(ge=1, le=1000)] = 100
 ) -> list[dict[str, Any]]:
     return await svc.runtime.io(reads.list_sessions, svc.db, policy_id, limit)
 
 
 @router.post("/{session_id}/input")
-async def post_input(session_id: str, body: InputBody, svc: Svc) -> dict[str, Any]:
+async def post_input(session_id: SessionId, body: InputBody, svc: Svc) -> dict[str, Any]:
     return turn_response(await submit_input(svc, session_id, body.text, body.intent))
 
 
 @router.get("/{session_id}")
-async def get_session(session_id: str, svc: Svc) -> dict[str, Any]:
+async def get_session(session_id: SessionId, svc: Svc) -> dict[str, Any]:
     out: dict[str, Any] = await _guard(
         svc, svc.runtime.io(reads.details, svc.db, svc.programs, session_id), session_id
     )
@@ -130,7 +132,7 @@ async def get_session(session_id: str, svc: Svc) -> dict[str, Any]:
 
 @router.get("/{session_id}/events")
 async def get_events(
-    session_id: str, svc: Svc, after: Annotated[int, Query(ge=0)] = 0,
+    session_id: SessionId, svc: Svc, after: Position = 0,
     limit: Annotated[int, Query(ge=1, le=10_000)] = 1000,
 ) -> dict[str, Any]:
     out: dict[str, Any] = await _guard(
@@ -140,7 +142,7 @@ async def get_events(
 
 
 @router.post("/{session_id}/ack")
-async def ack(session_id: str, body: AckBody, svc: Svc) -> dict[str, Any]:
+async def ack(session_id: SessionId, body: AckBody, svc: Svc) -> dict[str, Any]:
     try:
         acked = await _guard(svc, svc.runtime.ack(session_id, body.seq), session_id)
     except ValueError as exc:
@@ -149,7 +151,7 @@ async def ack(session_id: str, body: AckBody, svc: Svc) -> dict[str, Any]:
 
 
 @router.delete("/{session_id}", status_code=204)
-async def delete_session(session_id: str, svc: Svc) -> Response:
+async def delete_session(session_id: SessionId, svc: Svc) -> Response:
     if not await svc.runtime.delete(session_id):
         raise not_found("session", session_id)
     return Response(status_code=204)
@@ -161,15 +163,21 @@ def _sse(entry: dict[str, Any]) -> str:
 
 @router.get("/{session_id}/stream")
 async def stream(
-    session_id: str, request: Request, svc: Svc,
-    after: Annotated[int | None, Query(ge=0)] = None,
+    session_id: SessionId, request: Request, svc: Svc,
+    after: Position | None = None,
     last_event_id: Annotated[str | None, Header()] = None,
 ) -> StreamingResponse:
     """Server-sent events: the log after ``after`` (or Last-Event-ID), then live entries,
     each exactly once and in log order (whichever process wrote them)."""
-    start = after if after is not None else (
-        int(last_event_id) if last_event_id and last_event_id.isdigit() else None
-    )
+    start = after
+    if start is None and last_event_id and last_event_id.isascii() and last_event_id.isdigit():
+        # The browser sends back the last ``id:`` it saw; one out of range names no entry.
+        if not in_range(last_event_id):
+            raise ApiError(422, "Last-Event-ID is past the largest log position", code="invalid",
+                           errors=[{"pointer": "/last-event-id", "in": "header",
+                                    "message": "Last-Event-ID is past the largest log position",
+                                    "code": "invalid"}])
+        start = int(last_event_id)
     sub = svc.runtime.bus.subscribe(session_id)
     try:
         page = await _guard(

@@ -13,6 +13,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dmpl_core.errors import ValidationError
 from dmpl_core.synthesis.locked import base_locks
+from server.api._ids import Id
+from server.api._route import ApiRoute
 from server.db import policies as repo
 from server.db.models import Policy, TranscriptSet
 from server.deps import Services, Svc, require_token
@@ -21,7 +23,7 @@ from server.jobs import _store
 from server.jobs._store import FINAL, JobGone
 
 router = APIRouter(prefix="/api/synthesis", tags=["synthesis"],
-                   dependencies=[Depends(require_token)])
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 POLL_SECONDS = 0.25
 
 
@@ -44,14 +46,14 @@ class BasePolicy(BaseModel):
     """The policy synthesis starts from: its ``[locked]`` statements are kept."""
 
     model_config = ConfigDict(extra="forbid")
-    policy_id: int
-    version: int | None = Field(default=None, ge=1)
+    policy_id: Id
+    version: Id | None = None
 
 
 class SynthesisBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    transcript_set_id: int
-    test_set_id: int | None = None
+    transcript_set_id: Id
+    test_set_id: Id | None = None
     seed: int = Field(default=0, ge=0, lt=2**31)
     options: SynthesisOptions = Field(default_factory=SynthesisOptions)
     base: BasePolicy | None = None
@@ -133,12 +135,12 @@ async def list_jobs(svc: Svc, limit: Annotated[int, Query(ge=1, le=1000)] = 100
 
 
 @router.get("/{job_id}")
-async def get_job(job_id: int, svc: Svc) -> dict[str, Any]:
+async def get_job(job_id: Id, svc: Svc) -> dict[str, Any]:
     return await _job(svc, job_id)
 
 
 @router.delete("/{job_id}", status_code=202)
-async def cancel(job_id: int, svc: Svc) -> dict[str, Any]:
+async def cancel(job_id: Id, svc: Svc) -> dict[str, Any]:
     """Cancel a queued or running job (a running one stops within a fraction of a second)."""
     job = await _job(svc, job_id)
     if job["status"] in FINAL:
@@ -148,7 +150,7 @@ async def cancel(job_id: int, svc: Svc) -> dict[str, Any]:
 
 
 @router.get("/{job_id}/stream")
-async def stream(job_id: int, request: Request, svc: Svc) -> StreamingResponse:
+async def stream(job_id: Id, request: Request, svc: Svc) -> StreamingResponse:
     """Server-sent events: the job (as ``GET`` shows it) whenever it changes, ending
     with its final state."""
     first = await _job(svc, job_id)

@@ -10,11 +10,13 @@ from pydantic import BaseModel, ConfigDict, Field
 from dmpl_core.errors import DmplError, TextSyntaxError, ValidationError
 from dmpl_core.textsyntax import compile_text, format_document
 from server._core import validate
+from server.api._route import ApiRoute
 from server.api.policies import check_size
 from server.deps import Svc, require_token
 from server.errors import ApiError
 
-router = APIRouter(prefix="/api", tags=["text syntax"], dependencies=[Depends(require_token)])
+router = APIRouter(prefix="/api", tags=["text syntax"],
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 
 
 class CompileBody(BaseModel):

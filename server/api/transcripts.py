@@ -18,12 +18,15 @@ from starlette.datastructures import UploadFile
 
 from dmpl_core.errors import TranscriptError
 from dmpl_core.synthesis import Transcript, load_files
+from server.api._ids import Id
+from server.api._route import ApiRoute
+from server.bodies import parse_json
 from server.db.models import TranscriptSet, iso
 from server.deps import Svc, require_token
-from server.errors import ApiError, not_found
+from server.errors import ApiError, body_error, not_found
 
 router = APIRouter(prefix="/api/transcripts", tags=["transcripts"],
-                   dependencies=[Depends(require_token)])
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 MAX_NAME = 200
 
 
@@ -62,10 +65,12 @@ async def _files_of(request: Request) -> tuple[str | None, list[tuple[str, bytes
                                code="invalid", pointer=f"/{key}")
         return (name if isinstance(name, str) else None), files
     try:
-        body = json.loads(await request.body())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ApiError(422, f"send multipart/form-data with files, or JSON: {exc}",
-                       code="malformed_json") from None
+        body = parse_json(await request.body())
+    except json.JSONDecodeError as exc:
+        item = body_error(exc)
+        if item["code"] == "malformed_json":
+            item["message"] += " (send multipart/form-data with files, or JSON)"
+        raise ApiError(422, item["message"], errors=[item]) from None
     if not isinstance(body, dict) or not isinstance(body.get("transcripts"), list):
         raise ApiError(422, "a JSON body is {\"name\", \"transcripts\": [...]}", code="invalid",
                        pointer="/transcripts")
@@ -122,7 +127,7 @@ def list_sets(svc: Svc) -> list[dict[str, Any]]:
 
 
 @router.get("/{set_id}")
-def get_set(set_id: int, svc: Svc) -> dict[str, Any]:
+def get_set(set_id: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         t = s.get(TranscriptSet, set_id)
         if t is None:
@@ -131,7 +136,7 @@ def get_set(set_id: int, svc: Svc) -> dict[str, Any]:
 
 
 @router.delete("/{set_id}", status_code=204)
-def delete_set(set_id: int, svc: Svc) -> Response:
+def delete_set(set_id: Id, svc: Svc) -> Response:
     with svc.db.write() as s, s.begin():
         t = s.get(TranscriptSet, set_id)
         if t is None:

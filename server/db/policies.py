@@ -41,8 +41,12 @@ def by_name(s: Session, name: str) -> Policy | None:
 
 def find(s: Session, ref: str | int) -> Policy | None:
     """A policy by id, or by name when ``ref`` is not a number."""
-    if isinstance(ref, int) or (isinstance(ref, str) and ref.isdigit()):
-        return s.get(Policy, int(ref))
+    if isinstance(ref, str) and ref.isascii() and ref.isdigit():
+        # An id past 32 bits names no row (and would overflow SQLite's or PostgreSQL's
+        # integer); ``isascii`` keeps digits such as "²" for names.
+        ref = int(ref) if len(ref) <= 10 else 0
+    if isinstance(ref, int):
+        return s.get(Policy, ref) if 1 <= ref < 2**31 else None
     return by_name(s, ref)
 
 
