@@ -48,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
 
     from server._loader import LoadError
     from server.app import create_app
+    from server.headers import uvicorn_options
 
     for f in args.load:
         if not Path(f).is_file():
@@ -59,7 +60,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"dmpl serve: {where}/ (API docs at {where}/docs, health at {where}/healthz)",
           file=sys.stderr, flush=True)
     try:
-        uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
+        uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level,
+                    **uvicorn_options(settings))
     except LoadError as exc:
         print(f"dmpl serve: {exc}", file=sys.stderr)
         return 2

@@ -24,6 +24,9 @@ class Settings(BaseSettings):
         default=None, description="Policy (id or name) of the chat channel when ?policy= is absent."
     )
     max_body_bytes: int = 2_000_000
+    max_header_bytes: int = Field(
+        default=16_384, ge=1024,
+        description="A request line and headers longer than this are answered 431 (dmpl serve).")
     max_document_bytes: int = 1_000_000
     inputs_per_second: float = 20.0
     input_burst: int = 40
