@@ -30,7 +30,7 @@ from server.db.engine import Database
 from server.db.migrate import upgrade
 from server.deps import Services
 from server.jobs.runner import JobRunner
-from server.limits import BodyLimit, RateLimiter
+from server.limits import ACTIONS, BodyLimit, ClientLimits, LiveCap, RateLimiter
 from server.runtime.manager import SessionManager
 from server.settings import Settings
 
@@ -61,6 +61,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             settings=settings, db=db, tokens=tokens, programs=programs,
             limiter=RateLimiter(settings.inputs_per_second, settings.input_burst),
             runtime=runtime, jobs=jobs,
+            client_limits=ClientLimits(
+                {a: getattr(settings, f"{a}_per_minute") for a in ACTIONS},
+                {a: getattr(settings, f"{a}_burst") for a in ACTIONS}),
+            live_cap=LiveCap(settings.max_live_sessions_per_policy),
         )
         await runtime.listen()
         await runtime.recover()

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
@@ -12,7 +13,7 @@ from server._core import ProgramCache
 from server.auth import TokenCheck
 from server.db.engine import Database
 from server.errors import ApiError
-from server.limits import RateLimiter
+from server.limits import ClientLimits, LiveCap, RateLimiter
 from server.settings import Settings
 
 if TYPE_CHECKING:
@@ -29,6 +30,8 @@ class Services:
     limiter: RateLimiter
     runtime: SessionManager
     jobs: JobRunner
+    client_limits: ClientLimits
+    live_cap: LiveCap
 
 
 async def get_services(request: Request) -> Services:
@@ -63,3 +66,31 @@ async def require_token(
     services: Services = request.app.state.services
     if credentials is None or not services.tokens.accepts_token(credentials.credentials):
         raise unauthorized()
+
+
+def client_of(request: Request) -> str:
+    """The client's address (uvicorn puts a trusted proxy's ``X-Forwarded-For`` there)."""
+    return request.client.host if request.client else "unknown"
+
+
+def too_many(what: str, wait: float) -> ApiError:
+    seconds = max(1, math.ceil(wait))
+    return ApiError(429, f"too many {what}; retry in {seconds} s", code="rate_limited",
+                    headers={"Retry-After": str(seconds)})
+
+
+def spend(svc: Services, action: str, client: str) -> None:
+    """Take one of ``client``'s ``action`` (``server.limits.ACTIONS``), or raise 429."""
+    wait = svc.client_limits.take(action, client)
+    if wait is not None:
+        raise too_many(action.replace("_", " "), wait)
+
+
+def rate_limited(action: str) -> Any:
+    """A route dependency spending one of the caller's ``action``; after the token check
+    (router dependencies run first), so an unknown caller spends nothing."""
+
+    async def check(request: Request) -> None:
+        spend(request.app.state.services, action, client_of(request))
+
+    return Depends(check)

@@ -59,6 +59,20 @@ def body_error(exc: json.JSONDecodeError) -> dict[str, Any]:
             "message": f"malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"}
 
 
+def _max_errors(request: Request) -> int:
+    services = getattr(request.app.state, "services", None)
+    return services.settings.max_errors if services is not None else 100
+
+
+def capped(errors: list[dict[str, Any]], limit: int, key: str = "errors") -> dict[str, Any]:
+    """``{key: the first limit items}``, and ``{key[:-1]}_count`` with the whole count when
+    the list was cut: a 150 000-row upload of bad rows is a short answer, not a 23 MB one."""
+    out: dict[str, Any] = {key: errors[:limit]}
+    if len(errors) > limit:
+        out[f"{key[:-1]}_count"] = len(errors)
+    return out
+
+
 async def _validation_errors(request: Request, exc: RequestValidationError) -> JSONResponse:
     if isinstance(exc.__cause__, json.JSONDecodeError):
         return JSONResponse({"errors": [body_error(exc.__cause__)]}, status_code=422)
@@ -83,11 +97,12 @@ async def _validation_errors(request: Request, exc: RequestValidationError) -> J
             item["in"] = str(where)
             item["pointer"] = "/" + "/".join(str(p) for p in loc[1:])
         errors.append(item)
-    return JSONResponse({"errors": errors}, status_code=422)
+    return JSONResponse(capped(errors, _max_errors(request)), status_code=422)
 
 
-async def _api_error(_request: Request, exc: ApiError) -> JSONResponse:
-    return JSONResponse({"errors": exc.errors}, status_code=exc.status, headers=exc.headers)
+async def _api_error(request: Request, exc: ApiError) -> JSONResponse:
+    return JSONResponse(capped(exc.errors, _max_errors(request)), status_code=exc.status,
+                        headers=exc.headers)
 
 
 async def _http_error(_request: Request, exc: StarletteHTTPException) -> JSONResponse:

@@ -1,9 +1,11 @@
-"""Request size limit (413) and per-session input rate limit (429)."""
+"""Request size limit (413), per-session input and per-client action rate limits (429), and
+the cap on live sessions per policy (429)."""
 
 from __future__ import annotations
 
 import json
 import time
+from collections.abc import Mapping
 from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
@@ -92,3 +94,46 @@ class RateLimiter:
         full = [k for k, (t, s) in self._buckets.items() if t + (now - s) * self.rate >= self.burst]
         for k in full:
             del self._buckets[k]
+
+
+ACTIONS = ("session_starts", "uploads", "policy_writes", "jobs")
+"""What a client is limited in (``DMPL_<ACTION>_PER_MINUTE`` and ``DMPL_<ACTION>_BURST``)."""
+
+
+class ClientLimits:
+    """One token bucket per client address and action (``ACTIONS``): a flood of session
+    starts, uploads, policy writes or synthesis jobs from one client is refused with the
+    seconds until its next one is due, while everyone else carries on. A rate of 0 turns
+    the action's limit off. In memory and per process, like the input limit."""
+
+    def __init__(self, per_minute: Mapping[str, float], burst: Mapping[str, int]) -> None:
+        self._buckets = {action: RateLimiter(per_minute[action] / 60.0, burst[action])
+                         for action in ACTIONS if per_minute[action] > 0}
+
+    def take(self, action: str, client: str) -> float | None:
+        """Spend one of ``client``'s ``action``; on refusal, the seconds to wait."""
+        bucket = self._buckets.get(action)
+        return None if bucket is None else bucket.take(client)
+
+
+class LiveCap:
+    """At most ``cap`` live sessions (loaded in this process) per policy.
+
+    The runtime's ``actors`` are the live sessions; this keeps the policy of each one the
+    API started. Counting runs only when the process as a whole has ``cap`` live sessions
+    or more, so below that a start costs one ``len``. 0 turns the cap off."""
+
+    def __init__(self, cap: int) -> None:
+        self.cap = cap
+        self._policy_of: dict[str, int] = {}
+
+    def full(self, actors: Mapping[str, object], policy_id: int) -> bool:
+        if self.cap <= 0 or len(actors) < self.cap:
+            return False
+        for sid in [sid for sid in self._policy_of if sid not in actors]:
+            del self._policy_of[sid]  # unloaded, ended or deleted since
+        return sum(1 for p in self._policy_of.values() if p == policy_id) >= self.cap
+
+    def started(self, session_id: str, policy_id: int | None) -> None:
+        if self.cap > 0 and policy_id is not None:
+            self._policy_of[session_id] = policy_id

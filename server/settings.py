@@ -30,6 +30,21 @@ class Settings(BaseSettings):
     max_document_bytes: int = 1_000_000
     inputs_per_second: float = 20.0
     input_burst: int = 40
+    # Per client address (429 with Retry-After); a rate of 0 turns that limit off.
+    session_starts_per_minute: float = Field(default=300.0, ge=0)
+    session_starts_burst: int = Field(default=100, ge=1)
+    uploads_per_minute: float = Field(default=30.0, ge=0)
+    uploads_burst: int = Field(default=10, ge=1)
+    policy_writes_per_minute: float = Field(default=300.0, ge=0)
+    policy_writes_burst: int = Field(default=100, ge=1)
+    jobs_per_minute: float = Field(default=30.0, ge=0)
+    jobs_burst: int = Field(default=10, ge=1)
+    max_live_sessions_per_policy: int = Field(
+        default=1000, ge=0, description="Live (loaded) sessions of one policy in one process; "
+        "a start past it is 429 (0: no cap).")
+    max_errors: int = Field(
+        default=100, ge=1, description="Error lists in answers are cut to this many, with the "
+        "whole count in 'error_count'.")
     idle_unload_seconds: float = 300.0
     slice_ms: float = 20.0
     inline_turn_ms: float = Field(

@@ -23,7 +23,8 @@ Id = Annotated[int, at.Interval(ge=1, le=MAX_ID)]
 """A row id or a version number: 1 … 2³¹−1."""
 
 Position = Annotated[int, at.Interval(ge=0, le=MAX_ID)]
-"""A place in a session's log (``after``, ``Last-Event-ID``) or an act's ``seq``: 0 … 2³¹−1."""
+"""A place in a session's log (``after``, ``Last-Event-ID``) or an act's ``seq``:
+0 … 2³¹−1."""
 
 SessionId = Annotated[str, StringConstraints(min_length=1, max_length=64,
                                              pattern=r"^[A-Za-z0-9_-]+$")]

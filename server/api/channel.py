@@ -6,15 +6,15 @@ import asyncio
 import weakref
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Header, Query
+from fastapi import APIRouter, Header, Query, Request
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select, update
 
 from server.api._route import ApiRoute
-from server.api.sessions import submit_input, turn_response
+from server.api.sessions import check_live_cap, submit_input, turn_response
 from server.db import policies as repo
 from server.db.models import SessionRow
-from server.deps import Services, Svc, unauthorized
+from server.deps import Services, Svc, client_of, spend, unauthorized
 from server.errors import ApiError
 
 router = APIRouter(tags=["channel"], route_class=ApiRoute)
@@ -80,6 +80,7 @@ def to_messages(sender: str, events: list[dict[str, Any]]) -> list[dict[str, Any
 async def rest_webhook(
     body: RestMessage,
     svc: Svc,
+    request: Request,
     policy: Annotated[str | None, Query(min_length=1, max_length=200,
                                         pattern=r"^[^\x00]*$")] = None,
     authorization: Annotated[str | None, Header()] = None,
@@ -101,8 +102,13 @@ async def rest_webhook(
     async with lock:
         sid = await svc.runtime.io(_sender_session, svc, policy_id, body.sender)
         if sid is None:
+            # Only a new sender's first message starts a session: the limits are spent here,
+            # never on a turn.
+            spend(svc, "session_starts", client_of(request))
+            check_live_cap(svc, policy_id)
             started = await svc.runtime.start(policy_id, None, None, sender=body.sender)
             sid = started.row["id"]
+            svc.live_cap.started(sid, policy_id)
             events.extend(started.events)
     text: str | None = body.message
     intent = None

@@ -13,11 +13,14 @@ from server.api._ids import Id
 from server.api._route import ApiRoute
 from server.db import policies as repo
 from server.db.models import Policy
-from server.deps import Services, Svc, require_token
-from server.errors import ApiError, not_found
+from server.deps import Services, Svc, rate_limited, require_token
+from server.errors import ApiError, capped, not_found
 
 router = APIRouter(prefix="/api", tags=["policies"],
                    dependencies=[Depends(require_token)], route_class=ApiRoute)
+
+
+_WRITE = rate_limited("policy_writes")
 
 
 class PolicyCreate(BaseModel):
@@ -75,7 +78,7 @@ def _get(svc: Svc, s: Any, policy_id: int) -> Policy:
     return policy
 
 
-@router.post("/policies", status_code=201)
+@router.post("/policies", status_code=201, dependencies=[_WRITE])
 def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
     check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
@@ -88,7 +91,7 @@ def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
         return repo.summary(policy)
 
 
-@router.put("/policies/{policy_id}")
+@router.put("/policies/{policy_id}", dependencies=[_WRITE])
 def update_policy(policy_id: Id, body: PolicyUpdate, svc: Svc) -> dict[str, Any]:
     check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
@@ -102,7 +105,7 @@ def update_policy(policy_id: Id, body: PolicyUpdate, svc: Svc) -> dict[str, Any]
         return {**repo.summary(policy), "version": version.number, "created": created}
 
 
-@router.patch("/policies/{policy_id}")
+@router.patch("/policies/{policy_id}", dependencies=[_WRITE])
 def patch_policy(policy_id: Id, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
     with svc.db.write() as s, s.begin():
         policy = _get(svc, s, policy_id)
@@ -150,4 +153,7 @@ def get_version(policy_id: Id, number: Id, svc: Svc) -> dict[str, Any]:
 @router.post("/validate")
 def validate_document(body: ValidateBody, svc: Svc) -> dict[str, Any]:
     check_size(svc, body.document)
-    return validate(body.document)
+    report = validate(body.document)
+    limit = svc.settings.max_errors
+    return {**report, **capped(report["errors"], limit), **capped(report["warnings"], limit,
+                                                                "warnings")}

@@ -22,12 +22,13 @@ from server.api.sessions import InputBody
 from server.api.transcripts_of_tests import transcripts_of
 from server.db import policy_tests as repo
 from server.db.models import Policy, PolicyTest
-from server.deps import Svc, require_token
+from server.deps import Svc, rate_limited, require_token
 from server.errors import ApiError, not_found
 
 router = APIRouter(prefix="/api/policies/{policy_id}/tests", tags=["policy tests"],
                    dependencies=[Depends(require_token)], route_class=ApiRoute)
 
+_WRITE = rate_limited("policy_writes")  # a policy's tests are part of it
 PolicyId = Annotated[Id, Path()]
 TestId = Annotated[Id, Path()]
 
@@ -145,7 +146,7 @@ def tests_as_transcripts(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     return [t.to_json() for t in transcripts_of(policy_id, name, tests)]
 
 
-@router.post("", status_code=201, response_model=PolicyTestPublic)
+@router.post("", status_code=201, response_model=PolicyTestPublic, dependencies=[_WRITE])
 def create_test(policy_id: PolicyId, body: PolicyTestCreate, svc: Svc) -> dict[str, Any]:
     conversation = _conversation(body)
     with svc.db.write() as s, s.begin():
@@ -161,7 +162,7 @@ def get_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> dict[str, Any]:
         return repo.public(_test(s, policy_id, test_id))
 
 
-@router.put("/{test_id}", response_model=PolicyTestPublic)
+@router.put("/{test_id}", response_model=PolicyTestPublic, dependencies=[_WRITE])
 def replace_test(policy_id: PolicyId, test_id: TestId, body: PolicyTestUpdate,
                  svc: Svc) -> dict[str, Any]:
     conversation = _conversation(body)
@@ -174,7 +175,7 @@ def replace_test(policy_id: PolicyId, test_id: TestId, body: PolicyTestUpdate,
         return repo.public(test)
 
 
-@router.delete("/{test_id}", status_code=204)
+@router.delete("/{test_id}", status_code=204, dependencies=[_WRITE])
 def delete_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> Response:
     with svc.db.write() as s, s.begin():
         s.delete(_test(s, policy_id, test_id))

@@ -15,7 +15,7 @@ from server.api._ids import Id, Position, SessionId, in_range
 from server.api._route import ApiRoute
 from server.api.policies import check_document
 from server.db import sessions as reads
-from server.deps import Services, Svc, require_token
+from server.deps import Services, Svc, rate_limited, require_token, too_many
 from server.errors import ApiError, not_found
 from server.runtime._start import PolicyMissing
 from server.runtime._store import SessionEnded, SessionGone
@@ -95,17 +95,27 @@ async def submit_input(svc: Services, session_id: str, text: str | None,
     return result
 
 
-@router.post("", status_code=201)
+def check_live_cap(svc: Services, policy_id: int) -> None:
+    """429 when the policy has as many live sessions in this process as it may."""
+    if svc.live_cap.full(svc.runtime.actors, policy_id):
+        raise too_many("live sessions of this policy",
+                       min(60.0, svc.settings.idle_unload_seconds))
+
+
+@router.post("", status_code=201, dependencies=[rate_limited("session_starts")])
 async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
     draft = "document" in body.model_fields_set
     if draft:
         await svc.runtime.io(check_document, svc, body.document)
+    elif body.policy_id is not None:
+        check_live_cap(svc, body.policy_id)
     try:
         started = await svc.runtime.start(body.policy_id, body.version, body.seed,
                                           ack_mode=body.ack,
                                           draft=body.document if draft else None)
     except PolicyMissing as exc:
         raise ApiError(404, exc.what, code="not_found", pointer="/policy_id") from None
+    svc.live_cap.started(started.row["id"], body.policy_id)
     return {**started.row, "events": started.events}
 
 

@@ -17,7 +17,7 @@ from server.api._ids import Id
 from server.api._route import ApiRoute
 from server.db import policies as repo
 from server.db.models import Policy, TranscriptSet
-from server.deps import Services, Svc, require_token
+from server.deps import Services, Svc, rate_limited, require_token
 from server.errors import ApiError, not_found
 from server.jobs import _store
 from server.jobs._store import FINAL, JobGone
@@ -113,7 +113,7 @@ async def _job(svc: Services, job_id: int) -> dict[str, Any]:
     return job
 
 
-@router.post("", status_code=202)
+@router.post("", status_code=202, dependencies=[rate_limited("jobs")])
 async def start(body: SynthesisBody, svc: Svc) -> dict[str, Any]:
     """Queue a job; it runs in a worker process. Follow it at ``/api/synthesis/{id}``."""
     await svc.runtime.io(_check_sets, svc, body)

@@ -22,7 +22,7 @@ from server.api._ids import Id
 from server.api._route import ApiRoute
 from server.bodies import parse_json
 from server.db.models import TranscriptSet, iso
-from server.deps import Svc, require_token
+from server.deps import Svc, rate_limited, require_token
 from server.errors import ApiError, body_error, not_found
 
 router = APIRouter(prefix="/api/transcripts", tags=["transcripts"],
@@ -101,7 +101,7 @@ _UPLOAD = {"requestBody": {"required": True, "content": {
 }}}
 
 
-@router.post("", status_code=201, openapi_extra=_UPLOAD)
+@router.post("", status_code=201, openapi_extra=_UPLOAD, dependencies=[rate_limited("uploads")])
 async def create(request: Request, svc: Svc) -> dict[str, Any]:
     """Upload a transcript set (see the module's description for the two forms)."""
     name, files = await _files_of(request)

@@ -1,0 +1,122 @@
+"""Floods (issue 12 item 10): error lists are cut to a count, each client has a budget of
+session starts, uploads, policy writes and synthesis jobs, and a policy has a cap on live
+sessions; a refusal is 429 with ``Retry-After`` and the error shape, and stores nothing."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import httpx
+import pytest
+from conftest import Running
+from srv_helpers import make_policy
+from srv_policies import ECHO
+
+pytestmark = pytest.mark.anyio
+HOOK = "/webhooks/rest/webhook"
+NO_AUTH = {"Authorization": ""}
+TRANSCRIPT = {"id": "a", "turns": [{"speaker": "system", "intent": "hi", "text": "hi"}]}
+
+
+def _refused(r: httpx.Response) -> None:
+    assert r.status_code == 429, (r.status_code, r.text)
+    assert int(r.headers["Retry-After"]) >= 1
+    assert r.json()["errors"][0]["code"] == "rate_limited"
+
+
+async def test_an_upload_of_150000_bad_rows_lists_the_first_errors_and_counts_them(
+        client: httpx.AsyncClient) -> None:
+    tsv = "agent\tintent\tutterance\n" + "x\n" * 150_000
+    r = await client.post("/api/transcripts", files={"files": ("bad.tsv", tsv.encode())})
+    assert r.status_code == 422
+    body = r.json()
+    assert len(body["errors"]) == 100 and body["error_count"] == 150_000
+    assert body["errors"][0]["line"] == 2 and body["errors"][99]["line"] == 101
+    assert len(r.content) < 50_000, len(r.content)
+    assert (await client.get("/api/transcripts")).json() == []
+
+
+async def test_the_cap_is_a_setting_and_short_lists_have_no_count(running: Running) -> None:
+    bad = {"dmpl": "1.0", "main": {"@do": [{"@akt": i} for i in range(30)]}}
+    async with running(max_errors=5) as (_app, client):
+        r = await client.post("/api/validate", json={"document": bad})
+        assert r.status_code == 200
+        report = r.json()
+        assert not report["valid"] and len(report["errors"]) == 5
+        assert report["error_count"] >= 30
+        r = await client.post("/api/policies", json={"name": "b", "document": bad})
+        assert r.status_code == 422 and len(r.json()["errors"]) == 5
+        assert r.json()["error_count"] == report["error_count"]
+        r = await client.post("/api/policies", json={"name": "b", "document": {
+            "dmpl": "1.0", "main": {"@akt": 1}}})
+        assert r.status_code == 422 and "error_count" not in r.json()
+
+
+async def test_session_starts_are_limited_per_client_and_turns_are_not(running: Running) -> None:
+    async with running(session_starts_per_minute=6, session_starts_burst=3) as (_app, client):
+        pid = await make_policy(client, ECHO, public=True)
+        for _ in range(2):
+            assert (await client.post("/api/sessions", json={"policy_id": pid})).status_code == 201
+        r = await client.post(HOOK, params={"policy": pid}, json={"sender": "a", "message": "hi"})
+        assert r.status_code == 200
+        _refused(await client.post("/api/sessions", json={"policy_id": pid}))
+        _refused(await client.post(HOOK, params={"policy": pid},
+                                   json={"sender": "b", "message": "hi"}, headers=NO_AUTH))
+        # The channel's turns of a sender who has a session spend nothing.
+        for i in range(10):
+            r = await client.post(HOOK, params={"policy": pid},
+                                  json={"sender": "a", "message": f"m{i}"}, headers=NO_AUTH)
+            assert r.status_code == 200, r.text
+        # A caller without the token is refused before it spends anything.
+        r = await client.post("/api/sessions", json={"policy_id": pid}, headers=NO_AUTH)
+        assert r.status_code == 401
+        assert len((await client.get("/api/sessions")).json()) == 3
+
+
+async def test_uploads_policy_writes_and_jobs_are_limited(running: Running) -> None:
+    limits = {"uploads_per_minute": 1, "uploads_burst": 2, "policy_writes_per_minute": 1,
+              "policy_writes_burst": 3, "jobs_per_minute": 1, "jobs_burst": 1}
+    async with running(**limits) as (_app, client):
+        pid = await make_policy(client, ECHO)
+        assert (await client.patch(f"/api/policies/{pid}", json={"public": True})).status_code \
+            == 200
+        r = await client.put(f"/api/policies/{pid}", json={"document": ECHO})
+        assert r.status_code == 200
+        _refused(await client.post("/api/policies", json={"name": "x", "document": ECHO}))
+        _refused(await client.put(f"/api/policies/{pid}", json={"document": ECHO}))
+        # Reads are not writes.
+        assert (await client.get(f"/api/policies/{pid}")).status_code == 200
+        sets = []
+        for i in range(2):
+            r = await client.post("/api/transcripts",
+                                  json={"name": f"t{i}", "transcripts": [TRANSCRIPT]})
+            assert r.status_code == 201, r.text
+            sets.append(r.json()["id"])
+        _refused(await client.post("/api/transcripts",
+                                   json={"name": "t2", "transcripts": [TRANSCRIPT]}))
+        assert len((await client.get("/api/transcripts")).json()) == 2
+        body: dict[str, Any] = {"transcript_set_id": sets[0], "options": {"iterations": 1}}
+        r = await client.post("/api/synthesis", json=body)
+        assert r.status_code == 202, r.text
+        _refused(await client.post("/api/synthesis", json=body))
+        assert len((await client.get("/api/synthesis")).json()) == 1
+        assert [p["name"] for p in (await client.get("/api/policies")).json()][:1] == ["echo"]
+
+
+async def test_a_policy_has_a_cap_on_live_sessions(running: Running) -> None:
+    async with running(max_live_sessions_per_policy=2) as (_app, client):
+        pid = await make_policy(client, ECHO, public=True)
+        other = await make_policy(client, ECHO, name="other")
+        first = (await client.post("/api/sessions", json={"policy_id": pid})).json()["id"]
+        r = await client.post(HOOK, params={"policy": pid}, json={"sender": "a", "message": "hi"})
+        assert r.status_code == 200
+        _refused(await client.post("/api/sessions", json={"policy_id": pid}))
+        _refused(await client.post(HOOK, params={"policy": pid},
+                                   json={"sender": "b", "message": "hi"}, headers=NO_AUTH))
+        # Another policy is not held up, and the sender who has a session carries on.
+        assert (await client.post("/api/sessions", json={"policy_id": other})).status_code == 201
+        r = await client.post(HOOK, params={"policy": pid}, json={"sender": "a", "message": "yo"})
+        assert r.status_code == 200
+        # A deleted session is no longer live.
+        assert (await client.delete(f"/api/sessions/{first}")).status_code == 204
+        assert (await client.post("/api/sessions", json={"policy_id": pid})).status_code == 201
