@@ -20,7 +20,14 @@ class _Request(Request):
 
 class ApiRoute(APIRoute):
     """An ``APIRoute`` whose request's ``json()`` is ``parse_json``: FastAPI reads every JSON
-    body through it, so malformed, too deep or unkeepable bodies are all the one 422."""
+    body through it, so malformed, too deep or unkeepable bodies are all the one 422.
+
+    Responses are their model's fields as the handler gave them (``exclude_unset``): an
+    optional field the handler left out stays out rather than becoming ``null``."""
+
+    def __init__(self, path: str, endpoint: Callable[..., Any], **kwargs: Any) -> None:
+        kwargs["response_model_exclude_unset"] = True
+        super().__init__(path, endpoint, **kwargs)
 
     def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
         handler = super().get_route_handler()

@@ -11,6 +11,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select, update
 
 from server.api._route import ApiRoute
+from server.api._schemas import Out, errors
 from server.api.sessions import check_live_cap, submit_input, turn_response
 from server.db import policies as repo
 from server.db.models import SessionRow
@@ -25,6 +26,15 @@ class RestMessage(BaseModel):
     sender: str = Field(min_length=1, max_length=200)
     message: str = Field(max_length=10_000)
     metadata: dict[str, Any] | None = None
+
+
+class RestReply(Out):
+    """A Rasa REST channel message: an act whose payload is a string is ``text``, any other
+    payload (or a runtime error, ``{"type": "error", …}``) is ``custom``."""
+
+    recipient_id: str
+    text: str | None = None
+    custom: Any = None
 
 
 _locks: weakref.WeakValueDictionary[tuple[int, str], asyncio.Lock] = (
@@ -76,7 +86,8 @@ def to_messages(sender: str, events: list[dict[str, Any]]) -> list[dict[str, Any
     return out
 
 
-@router.post("/webhooks/rest/webhook")
+@router.post("/webhooks/rest/webhook", response_model=list[RestReply],
+             responses=errors(401, 404, 409, 413, 422, 429))
 async def rest_webhook(
     body: RestMessage,
     svc: Svc,

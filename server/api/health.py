@@ -6,9 +6,11 @@ from typing import Any
 
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
+from pydantic import Field
 from sqlalchemy import text
 
 from server.api._route import ApiRoute
+from server.api._schemas import Out
 from server.deps import Services, Svc
 
 router = APIRouter(tags=["health"], route_class=ApiRoute)
@@ -23,7 +25,14 @@ def _db_ok(svc: Services) -> bool:
         return False
 
 
-@router.get("/healthz")
+class Health(Out):
+    status: str = Field(description="ok, or unavailable (with status 503).")
+    database: str = Field(description="ok or unreachable.")
+    live_sessions: int = Field(description="Sessions loaded in this process.")
+
+
+@router.get("/healthz", response_model=Health,
+            responses={503: {"model": Health, "description": "The database is unreachable."}})
 async def healthz(svc: Svc) -> Any:
     ok = await svc.runtime.io(_db_ok, svc)
     body = {"status": "ok" if ok else "unavailable", "database": "ok" if ok else "unreachable",

@@ -11,6 +11,7 @@ from sqlalchemy import select
 from server._core import canonical_json, validate
 from server.api._ids import Id
 from server.api._route import ApiRoute
+from server.api._schemas import Out, ValidationReport, errors
 from server.db import policies as repo
 from server.db.models import Policy
 from server.deps import Services, Svc, rate_limited, require_token
@@ -51,6 +52,36 @@ class ValidateBody(BaseModel):
     document: Any
 
 
+class PolicySummary(Out):
+    id: int
+    name: str
+    version: int = Field(description="The latest version's number.")
+    public: bool = Field(description="Whether the chat channel serves it without a token.")
+    created_at: str
+    updated_at: str
+
+
+class PolicySaved(PolicySummary):
+    created: bool = Field(description="False when the document equals the latest version "
+                          "(by content hash): no version was added.")
+
+
+class PolicyDetail(PolicySummary):
+    document: Any = Field(description="The latest version's document.")
+
+
+class VersionSummary(Out):
+    number: int
+    content_hash: str
+    author: str | None
+    message: str | None
+    created_at: str
+
+
+class VersionDetail(VersionSummary):
+    document: Any
+
+
 def check_size(svc: Services, document: Any) -> None:
     """Raise 413 for a document over the size limit (canonical JSON)."""
     size = len(canonical_json(document).encode())
@@ -78,7 +109,8 @@ def _get(svc: Svc, s: Any, policy_id: int) -> Policy:
     return policy
 
 
-@router.post("/policies", status_code=201, dependencies=[_WRITE])
+@router.post("/policies", status_code=201, dependencies=[_WRITE], response_model=PolicySummary,
+             responses=errors(401, 409, 413, 422, 429))
 def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
     check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
@@ -91,7 +123,8 @@ def create_policy(body: PolicyCreate, svc: Svc) -> dict[str, Any]:
         return repo.summary(policy)
 
 
-@router.put("/policies/{policy_id}", dependencies=[_WRITE])
+@router.put("/policies/{policy_id}", dependencies=[_WRITE], response_model=PolicySaved,
+            responses=errors(401, 404, 413, 422, 429))
 def update_policy(policy_id: Id, body: PolicyUpdate, svc: Svc) -> dict[str, Any]:
     check_document(svc, body.document)
     with svc.db.write() as s, s.begin():
@@ -105,7 +138,8 @@ def update_policy(policy_id: Id, body: PolicyUpdate, svc: Svc) -> dict[str, Any]
         return {**repo.summary(policy), "version": version.number, "created": created}
 
 
-@router.patch("/policies/{policy_id}", dependencies=[_WRITE])
+@router.patch("/policies/{policy_id}", dependencies=[_WRITE], response_model=PolicySummary,
+              responses=errors(401, 404, 409, 413, 422, 429))
 def patch_policy(policy_id: Id, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
     with svc.db.write() as s, s.begin():
         policy = _get(svc, s, policy_id)
@@ -120,27 +154,30 @@ def patch_policy(policy_id: Id, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
         return repo.summary(policy)
 
 
-@router.get("/policies")
+@router.get("/policies", response_model=list[PolicySummary], responses=errors(401))
 def list_policies(svc: Svc) -> list[dict[str, Any]]:
     with svc.db.read() as s:
         return [repo.summary(p) for p in s.scalars(select(Policy).order_by(Policy.id))]
 
 
-@router.get("/policies/{policy_id}")
+@router.get("/policies/{policy_id}", response_model=PolicyDetail,
+            responses=errors(401, 404, 422))
 def get_policy(policy_id: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         policy = _get(svc, s, policy_id)
         return {**repo.summary(policy), "document": repo.latest(s, policy).document}
 
 
-@router.get("/policies/{policy_id}/versions")
+@router.get("/policies/{policy_id}/versions", response_model=list[VersionSummary],
+            responses=errors(401, 404, 422))
 def list_versions(policy_id: Id, svc: Svc) -> list[dict[str, Any]]:
     with svc.db.read() as s:
         _get(svc, s, policy_id)
         return [repo.version_json(v, False) for v in repo.versions(s, policy_id)]
 
 
-@router.get("/policies/{policy_id}/versions/{number}")
+@router.get("/policies/{policy_id}/versions/{number}", response_model=VersionDetail,
+            responses=errors(401, 404, 422))
 def get_version(policy_id: Id, number: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         _get(svc, s, policy_id)
@@ -150,7 +187,7 @@ def get_version(policy_id: Id, number: Id, svc: Svc) -> dict[str, Any]:
         return repo.version_json(version, True)
 
 
-@router.post("/validate")
+@router.post("/validate", response_model=ValidationReport, responses=errors(401, 413, 422))
 def validate_document(body: ValidateBody, svc: Svc) -> dict[str, Any]:
     check_size(svc, body.document)
     report = validate(body.document)

@@ -18,6 +18,7 @@ from sqlalchemy.orm import Session
 
 from server.api._ids import Id
 from server.api._route import ApiRoute
+from server.api._schemas import errors
 from server.api.sessions import InputBody
 from server.api.transcripts_of_tests import transcripts_of
 from server.db import policy_tests as repo
@@ -125,7 +126,7 @@ def _name_taken(name: str) -> ApiError:
                     pointer="/name")
 
 
-@router.get("", response_model=list[PolicyTestPublic])
+@router.get("", response_model=list[PolicyTestPublic], responses=errors(401, 404, 422))
 def list_tests(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     """Every test of the policy, conversations included, oldest first."""
     with svc.db.read() as s:
@@ -134,7 +135,8 @@ def list_tests(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
 
 
 # Before "/{test_id}", which would otherwise take "transcripts" for an id (and refuse it).
-@router.get("/transcripts", response_model=list[TranscriptOfTest])
+@router.get("/transcripts", response_model=list[TranscriptOfTest],
+            responses=errors(401, 404, 422))
 def tests_as_transcripts(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     """Every test of the policy as a transcript (docs/transcripts.md, JSON), oldest first:
     the start's acts as system turns, then each input as a user turn and the acts that
@@ -146,7 +148,8 @@ def tests_as_transcripts(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     return [t.to_json() for t in transcripts_of(policy_id, name, tests)]
 
 
-@router.post("", status_code=201, response_model=PolicyTestPublic, dependencies=[_WRITE])
+@router.post("", status_code=201, response_model=PolicyTestPublic, dependencies=[_WRITE],
+             responses=errors(401, 404, 409, 413, 422, 429))
 def create_test(policy_id: PolicyId, body: PolicyTestCreate, svc: Svc) -> dict[str, Any]:
     conversation = _conversation(body)
     with svc.db.write() as s, s.begin():
@@ -156,13 +159,14 @@ def create_test(policy_id: PolicyId, body: PolicyTestCreate, svc: Svc) -> dict[s
         return repo.public(repo.create(s, policy_id, body.name, body.seed, conversation))
 
 
-@router.get("/{test_id}", response_model=PolicyTestPublic)
+@router.get("/{test_id}", response_model=PolicyTestPublic, responses=errors(401, 404, 422))
 def get_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         return repo.public(_test(s, policy_id, test_id))
 
 
-@router.put("/{test_id}", response_model=PolicyTestPublic, dependencies=[_WRITE])
+@router.put("/{test_id}", response_model=PolicyTestPublic, dependencies=[_WRITE],
+            responses=errors(401, 404, 409, 413, 422, 429))
 def replace_test(policy_id: PolicyId, test_id: TestId, body: PolicyTestUpdate,
                  svc: Svc) -> dict[str, Any]:
     conversation = _conversation(body)
@@ -175,7 +179,8 @@ def replace_test(policy_id: PolicyId, test_id: TestId, body: PolicyTestUpdate,
         return repo.public(test)
 
 
-@router.delete("/{test_id}", status_code=204, dependencies=[_WRITE])
+@router.delete("/{test_id}", status_code=204, dependencies=[_WRITE],
+               responses=errors(401, 404, 422, 429))
 def delete_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> Response:
     with svc.db.write() as s, s.begin():
         s.delete(_test(s, policy_id, test_id))

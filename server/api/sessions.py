@@ -13,6 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from server.api._ids import Id, Position, SessionId, in_range
 from server.api._route import ApiRoute
+from server.api._schemas import LogEntry, Out, errors, sse
 from server.api.policies import check_document
 from server.db import sessions as reads
 from server.deps import Services, Svc, rate_limited, require_token, too_many
@@ -26,10 +27,20 @@ router = APIRouter(prefix="/api/sessions", tags=["sessions"],
                    dependencies=[Depends(require_token)], route_class=ApiRoute)
 
 
+# The rule of ``SessionCreate._one_source`` in the schema, so that a client (or a fuzzer)
+# reading the OpenAPI document knows it: a stored policy, or a draft with no version.
+_ONE_SOURCE = {"oneOf": [
+    {"title": "StoredPolicy", "required": ["policy_id"],
+     "properties": {"policy_id": {"type": "integer"}}, "not": {"required": ["document"]}},
+    {"title": "Draft", "required": ["document"],
+     "properties": {"policy_id": {"type": "null"}, "version": {"type": "null"}}},
+]}
+
+
 class SessionCreate(BaseModel):
     """A stored policy (``policy_id``, ``version``?) or a draft ``document``."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", json_schema_extra=_ONE_SOURCE)
     policy_id: Id | None = None
     version: Id | None = None
     document: Any = Field(default=None, description="A draft: validated, stored by hash.")
@@ -47,7 +58,13 @@ class SessionCreate(BaseModel):
 
 
 class InputBody(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    """A user input: ``text``, ``intent`` or both (semantics §5)."""
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"anyOf": [
+        {"title": "Text", "required": ["text"], "properties": {"text": {"type": "string"}}},
+        {"title": "Intent", "required": ["intent"],
+         "properties": {"intent": {"type": "string"}}},
+    ]})
     text: str | None = Field(default=None, max_length=10_000)
     intent: str | None = Field(default=None, max_length=200)
 
@@ -61,6 +78,66 @@ class InputBody(BaseModel):
 class AckBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
     seq: Position
+
+
+class SessionSummary(Out):
+    id: str
+    status: str = Field(description="idle, running, suspended or ended.")
+    policy_id: int | None
+    version: int | None
+    draft: bool
+    turns: int
+    updated_at: str
+
+
+class SessionStarted(Out):
+    id: str
+    status: str
+    policy_id: int | None = Field(description="null for a draft.")
+    version: int | None
+    seed: int
+    draft: bool
+    document_hash: str | None = Field(description="A draft's document, by content hash.")
+    events: list[LogEntry] = Field(description="The start turn's entries (its opening acts).")
+
+
+class SessionDetail(Out):
+    id: str
+    status: str
+    policy_id: int | None
+    version: int | None
+    draft: bool
+    document_hash: str | None
+    seed: int
+    variables: dict[str, Any]
+    path: list[Any]
+    ack_mode: bool
+    acked_seq: int
+    last_act_seq: int
+    pending_seqs: list[int]
+    turns: int
+    last_event: int
+    sender: str | None
+    created_at: str
+    updated_at: str
+    live: bool = Field(description="Loaded in this process.")
+
+
+class TurnAnswer(Out):
+    status: str
+    outcome: str = Field(description="done, or interrupted (a later input barged in).")
+    input_id: int | None
+    events: list[LogEntry]
+
+
+class EventsPage(Out):
+    events: list[LogEntry]
+    last_event: int
+    status: str
+
+
+class Acked(Out):
+    acked_seq: int
 
 
 async def _guard(svc: Services, coro: Any, session_id: str) -> Any:
@@ -102,7 +179,8 @@ def check_live_cap(svc: Services, policy_id: int) -> None:
                        min(60.0, svc.settings.idle_unload_seconds))
 
 
-@router.post("", status_code=201, dependencies=[rate_limited("session_starts")])
+@router.post("", status_code=201, dependencies=[rate_limited("session_starts")],
+             response_model=SessionStarted, responses=errors(401, 404, 413, 422, 429))
 async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
     draft = "document" in body.model_fields_set
     if draft:
@@ -119,19 +197,20 @@ async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
     return {**started.row, "events": started.events}
 
 
-@router.get("")
+@router.get("", response_model=list[SessionSummary], responses=errors(401, 422))
 async def list_sessions(
     svc: Svc, policy_id: Id | None = None, limit: Annotated[int, Query(ge=1, le=1000)] = 100
 ) -> list[dict[str, Any]]:
     return await svc.runtime.io(reads.list_sessions, svc.db, policy_id, limit)
 
 
-@router.post("/{session_id}/input")
+@router.post("/{session_id}/input", response_model=TurnAnswer,
+             responses=errors(401, 404, 409, 413, 422, 429))
 async def post_input(session_id: SessionId, body: InputBody, svc: Svc) -> dict[str, Any]:
     return turn_response(await submit_input(svc, session_id, body.text, body.intent))
 
 
-@router.get("/{session_id}")
+@router.get("/{session_id}", response_model=SessionDetail, responses=errors(401, 404, 422))
 async def get_session(session_id: SessionId, svc: Svc) -> dict[str, Any]:
     out: dict[str, Any] = await _guard(
         svc, svc.runtime.io(reads.details, svc.db, svc.programs, session_id), session_id
@@ -140,7 +219,8 @@ async def get_session(session_id: SessionId, svc: Svc) -> dict[str, Any]:
     return out
 
 
-@router.get("/{session_id}/events")
+@router.get("/{session_id}/events", response_model=EventsPage,
+            responses=errors(401, 404, 422))
 async def get_events(
     session_id: SessionId, svc: Svc, after: Position = 0,
     limit: Annotated[int, Query(ge=1, le=10_000)] = 1000,
@@ -151,7 +231,8 @@ async def get_events(
     return out
 
 
-@router.post("/{session_id}/ack")
+@router.post("/{session_id}/ack", response_model=Acked,
+             responses=errors(401, 404, 409, 413, 422))
 async def ack(session_id: SessionId, body: AckBody, svc: Svc) -> dict[str, Any]:
     try:
         acked = await _guard(svc, svc.runtime.ack(session_id, body.seq), session_id)
@@ -160,7 +241,7 @@ async def ack(session_id: SessionId, body: AckBody, svc: Svc) -> dict[str, Any]:
     return {"acked_seq": acked}
 
 
-@router.delete("/{session_id}", status_code=204)
+@router.delete("/{session_id}", status_code=204, responses=errors(401, 404, 422))
 async def delete_session(session_id: SessionId, svc: Svc) -> Response:
     if not await svc.runtime.delete(session_id):
         raise not_found("session", session_id)
@@ -171,7 +252,10 @@ def _sse(entry: dict[str, Any]) -> str:
     return f"id: {entry['id']}\ndata: {json.dumps(entry, separators=(',', ':'))}\n\n"
 
 
-@router.get("/{session_id}/stream")
+@router.get("/{session_id}/stream", response_class=StreamingResponse,
+            responses={**sse("Server-sent events: log entries (`id:` is the log id), then "
+                             "`event: closed` when the session is deleted."),
+                       **errors(401, 404, 422)})
 async def stream(
     session_id: SessionId, request: Request, svc: Svc,
     after: Position | None = None,

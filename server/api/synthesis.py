@@ -15,6 +15,7 @@ from dmpl_core.errors import ValidationError
 from dmpl_core.synthesis.locked import base_locks
 from server.api._ids import Id
 from server.api._route import ApiRoute
+from server.api._schemas import Out, errors, sse
 from server.db import policies as repo
 from server.db.models import Policy, TranscriptSet
 from server.deps import Services, Svc, rate_limited, require_token
@@ -57,6 +58,25 @@ class SynthesisBody(BaseModel):
     seed: int = Field(default=0, ge=0, lt=2**31)
     options: SynthesisOptions = Field(default_factory=SynthesisOptions)
     base: BasePolicy | None = None
+
+
+class Job(Out):
+    """A synthesis job as ``GET /api/synthesis/{id}`` shows it."""
+
+    id: int
+    status: str = Field(description="queued, running, cancelling, done, failed, cancelled or "
+                        "interrupted.")
+    progress: float = Field(description="0 … 1.")
+    best_costs: list[Any] = Field(description="The best cost so far, per progress report.")
+    message: str | None
+    result: dict[str, Any] | None = Field(description="When done: {policy_id, version, "
+                                          "report, scores: [{name, synthesized, baseline}]}.")
+    transcript_set_id: int | None
+    test_set_id: int | None
+    seed: int | None
+    options: dict[str, Any]
+    created_at: str
+    updated_at: str
 
 
 def _check_base(svc: Services, base: BasePolicy) -> dict[str, int]:
@@ -113,7 +133,8 @@ async def _job(svc: Services, job_id: int) -> dict[str, Any]:
     return job
 
 
-@router.post("", status_code=202, dependencies=[rate_limited("jobs")])
+@router.post("", status_code=202, dependencies=[rate_limited("jobs")], response_model=Job,
+             responses=errors(401, 404, 413, 422, 429))
 async def start(body: SynthesisBody, svc: Svc) -> dict[str, Any]:
     """Queue a job; it runs in a worker process. Follow it at ``/api/synthesis/{id}``."""
     await svc.runtime.io(_check_sets, svc, body)
@@ -127,19 +148,20 @@ async def start(body: SynthesisBody, svc: Svc) -> dict[str, Any]:
     return job
 
 
-@router.get("")
+@router.get("", response_model=list[Job], responses=errors(401, 422))
 async def list_jobs(svc: Svc, limit: Annotated[int, Query(ge=1, le=1000)] = 100
                     ) -> list[dict[str, Any]]:
     jobs: list[dict[str, Any]] = await svc.runtime.io(_store.list_jobs, svc.db, limit)
     return jobs
 
 
-@router.get("/{job_id}")
+@router.get("/{job_id}", response_model=Job, responses=errors(401, 404, 422))
 async def get_job(job_id: Id, svc: Svc) -> dict[str, Any]:
     return await _job(svc, job_id)
 
 
-@router.delete("/{job_id}", status_code=202)
+@router.delete("/{job_id}", status_code=202, response_model=Job,
+               responses=errors(401, 404, 409, 422))
 async def cancel(job_id: Id, svc: Svc) -> dict[str, Any]:
     """Cancel a queued or running job (a running one stops within a fraction of a second)."""
     job = await _job(svc, job_id)
@@ -149,7 +171,9 @@ async def cancel(job_id: Id, svc: Svc) -> dict[str, Any]:
     return out
 
 
-@router.get("/{job_id}/stream")
+@router.get("/{job_id}/stream", response_class=StreamingResponse,
+            responses={**sse("Server-sent events: `data:` the job whenever it changes, the last "
+                             "one final."), **errors(401, 404, 422)})
 async def stream(job_id: Id, request: Request, svc: Svc) -> StreamingResponse:
     """Server-sent events: the job (as ``GET`` shows it) whenever it changes, ending
     with its final state."""

@@ -11,6 +11,7 @@ from dmpl_core.errors import DmplError, TextSyntaxError, ValidationError
 from dmpl_core.textsyntax import compile_text, format_document
 from server._core import validate
 from server.api._route import ApiRoute
+from server.api._schemas import Out, errors
 from server.api.policies import check_size
 from server.deps import Svc, require_token
 from server.errors import ApiError
@@ -31,7 +32,15 @@ class FormatBody(BaseModel):
     document: Any
 
 
-@router.post("/compile")
+class Compiled(Out):
+    document: Any
+
+
+class Formatted(Out):
+    text: str
+
+
+@router.post("/compile", response_model=Compiled, responses=errors(401, 413, 422))
 def compile_(body: CompileBody, svc: Svc) -> dict[str, Any]:
     """Text → ``{"document"}``; a syntax error is 422 with its line and column."""
     size = len(body.text.encode())
@@ -47,7 +56,7 @@ def compile_(body: CompileBody, svc: Svc) -> dict[str, Any]:
             "code": "text_syntax"}]) from None
 
 
-@router.post("/format")
+@router.post("/format", response_model=Formatted, responses=errors(401, 413, 422))
 def format_(body: FormatBody, svc: Svc) -> dict[str, Any]:
     """A valid document → ``{"text"}`` that compiles back to it; otherwise 422 with
     pointers (validation errors, or the part that has no text form)."""

@@ -13,6 +13,7 @@ from pathlib import PurePath
 from typing import Any
 
 from fastapi import APIRouter, Depends, Request, Response
+from pydantic import Field
 from sqlalchemy import select
 from starlette.datastructures import UploadFile
 
@@ -20,6 +21,7 @@ from dmpl_core.errors import TranscriptError
 from dmpl_core.synthesis import Transcript, load_files
 from server.api._ids import Id
 from server.api._route import ApiRoute
+from server.api._schemas import Out, errors
 from server.bodies import parse_json
 from server.db.models import TranscriptSet, iso
 from server.deps import Svc, rate_limited, require_token
@@ -28,6 +30,19 @@ from server.errors import ApiError, body_error, not_found
 router = APIRouter(prefix="/api/transcripts", tags=["transcripts"],
                    dependencies=[Depends(require_token)], route_class=ApiRoute)
 MAX_NAME = 200
+
+
+class TranscriptSetSummary(Out):
+    id: int
+    name: str
+    count: int = Field(description="Transcripts in the set.")
+    turns: int = Field(description="Turns in all of them.")
+    created_at: str
+
+
+class TranscriptSetDetail(TranscriptSetSummary):
+    transcripts: list[dict[str, Any]] = Field(description="The core's JSON form: "
+                                              "[{id, meta, turns: [{speaker, intent, text}]}].")
 
 
 def _json(t: TranscriptSet, full: bool) -> dict[str, Any]:
@@ -101,7 +116,8 @@ _UPLOAD = {"requestBody": {"required": True, "content": {
 }}}
 
 
-@router.post("", status_code=201, openapi_extra=_UPLOAD, dependencies=[rate_limited("uploads")])
+@router.post("", status_code=201, openapi_extra=_UPLOAD, dependencies=[rate_limited("uploads")],
+             response_model=TranscriptSetSummary, responses=errors(400, 401, 409, 413, 422, 429))
 async def create(request: Request, svc: Svc) -> dict[str, Any]:
     """Upload a transcript set (see the module's description for the two forms)."""
     name, files = await _files_of(request)
@@ -120,13 +136,13 @@ async def create(request: Request, svc: Svc) -> dict[str, Any]:
     return out
 
 
-@router.get("")
+@router.get("", response_model=list[TranscriptSetSummary], responses=errors(401))
 def list_sets(svc: Svc) -> list[dict[str, Any]]:
     with svc.db.read() as s:
         return [_json(t, False) for t in s.scalars(select(TranscriptSet).order_by(TranscriptSet.id))]
 
 
-@router.get("/{set_id}")
+@router.get("/{set_id}", response_model=TranscriptSetDetail, responses=errors(401, 404, 422))
 def get_set(set_id: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         t = s.get(TranscriptSet, set_id)
@@ -135,7 +151,7 @@ def get_set(set_id: Id, svc: Svc) -> dict[str, Any]:
         return _json(t, True)
 
 
-@router.delete("/{set_id}", status_code=204)
+@router.delete("/{set_id}", status_code=204, responses=errors(401, 404, 422))
 def delete_set(set_id: Id, svc: Svc) -> Response:
     with svc.db.write() as s, s.begin():
         t = s.get(TranscriptSet, set_id)
