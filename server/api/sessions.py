@@ -10,6 +10,7 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, Header, Query, Request, Response
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic.json_schema import JsonDict
 
 from server.api._ids import Id, Position, SessionId, in_range
 from server.api._route import ApiRoute
@@ -29,7 +30,7 @@ router = APIRouter(prefix="/api/sessions", tags=["sessions"],
 
 # The rule of ``SessionCreate._one_source`` in the schema, so that a client (or a fuzzer)
 # reading the OpenAPI document knows it: a stored policy, or a draft with no version.
-_ONE_SOURCE = {"oneOf": [
+_ONE_SOURCE: JsonDict = {"oneOf": [
     {"title": "StoredPolicy", "required": ["policy_id"],
      "properties": {"policy_id": {"type": "integer"}}, "not": {"required": ["document"]}},
     {"title": "Draft", "required": ["document"],
