@@ -17,8 +17,9 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 class ServerProcess:
-    def __init__(self, db_url: str, log: Path, **env: str) -> None:
+    def __init__(self, db_url: str, log: Path, *args: str, **env: str) -> None:
         self.db_url = db_url
+        self.args = args  # more ``dmpl serve`` arguments
         self.port = free_port()
         self.log = log
         self.env = {**os.environ, "DMPL_API_TOKEN": TOKEN, "DMPL_INPUTS_PER_SECOND": "1000",
@@ -33,7 +34,7 @@ class ServerProcess:
         out = open(self.log, "ab")  # noqa: SIM115 - closed with the process
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "server", "serve", "--host", "127.0.0.1",
-             "--port", str(self.port), "--db", self.db_url, "--log-level", "warning"],
+             "--port", str(self.port), "--db", self.db_url, "--log-level", "warning", *self.args],
             cwd=ROOT, env=self.env, stdout=out, stderr=subprocess.STDOUT,
         )
         deadline = time.monotonic() + timeout
