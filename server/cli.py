@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from importlib import resources
 from pathlib import Path
@@ -68,10 +69,38 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def openapi_document() -> dict[str, Any]:
+    """The service's OpenAPI document, as ``/openapi.json`` serves it (no database touched)."""
+    from server.app import create_app
+
+    document: dict[str, Any] = create_app(Settings(database_url="sqlite://",
+                                                   api_token="-")).openapi()
+    return document
+
+
+def openapi_text() -> str:
+    """The document as ``dmpl openapi`` writes it: indented, one trailing newline, stable
+    (what web/src/api/openapi.json holds and the studio's types are generated from)."""
+    return json.dumps(openapi_document(), indent=2, ensure_ascii=False) + "\n"
+
+
+def write_openapi(args: argparse.Namespace) -> int:
+    text = openapi_text()
+    if args.output in (None, "-"):
+        sys.stdout.write(text)
+    else:
+        Path(args.output).write_text(text, encoding="utf-8")
+        print(f"dmpl openapi: wrote {args.output}", file=sys.stderr)
+    return 0
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("serve", help="run the HTTP service (API, chat channel, studio)")
     add_arguments(p)
     p.set_defaults(func=run)
+    o = subparsers.add_parser("openapi", help="write the service's OpenAPI document (JSON)")
+    o.add_argument("--output", "-o", metavar="FILE", help="file to write (default: stdout)")
+    o.set_defaults(func=write_openapi)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -79,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command")
     register(sub)
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] not in ("serve", "-h", "--help"):
+    if not argv or argv[0] not in ("serve", "openapi", "-h", "--help"):
         argv = ["serve", *argv]
     args = parser.parse_args(argv)
     code: int = args.func(args)

@@ -61,10 +61,15 @@ class SessionCreate(BaseModel):
 class InputBody(BaseModel):
     """A user input: ``text``, ``intent`` or both (semantics §5)."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"anyOf": [
-        {"title": "Text", "required": ["text"], "properties": {"text": {"type": "string"}}},
+    # ``_one_of`` in the schema: a text, an intent, or both (and neither ``null``).
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"oneOf": [
+        {"title": "Text", "required": ["text"], "properties": {"text": {"type": "string"}},
+         "not": {"required": ["intent"]}},
         {"title": "Intent", "required": ["intent"],
-         "properties": {"intent": {"type": "string"}}},
+         "properties": {"intent": {"type": "string"}}, "not": {"required": ["text"]}},
+        {"title": "TextAndIntent", "required": ["text", "intent"],
+         "anyOf": [{"properties": {"text": {"type": "string"}}},
+                   {"properties": {"intent": {"type": "string"}}}]},
     ]})
     text: str | None = Field(default=None, max_length=10_000)
     intent: str | None = Field(default=None, max_length=200)

@@ -4,6 +4,7 @@ import type {
   Json,
   JsonObject,
   PolicyDetail,
+  PolicyRef,
   PolicySummary,
   PolicyTest,
   PolicyTestBody,
@@ -19,7 +20,7 @@ import type {
 import { readSse } from "./sse";
 
 /** What a session runs: a stored policy version (the latest when omitted) or an unsaved document. */
-export type SessionTarget = { policyId: PolicySummary["id"]; version?: number } | { document: Json };
+export type SessionTarget = { policyId: PolicyRef; version?: number } | { document: Json };
 
 /** An HTTP error from the server, with its status and (for 422) the issues it named. */
 export class ApiError extends Error {
@@ -119,46 +120,46 @@ export class ApiClient {
       (r) => (Array.isArray(r) ? r : r.policies),
     );
   }
-  getPolicy(id: PolicySummary["id"]): Promise<PolicyDetail> {
+  getPolicy(id: PolicyRef): Promise<PolicyDetail> {
     return this.request("GET", `/api/policies/${id}`);
   }
   createPolicy(name: string, document: Json): Promise<PolicySummary> {
     return this.request("POST", "/api/policies", { name, document });
   }
-  savePolicy(id: PolicySummary["id"], document: Json, message?: string): Promise<PolicySummary> {
+  savePolicy(id: PolicyRef, document: Json, message?: string): Promise<PolicySummary> {
     const body: Record<string, Json> = { document };
     if (message) body.message = message;
     return this.request("PUT", `/api/policies/${id}`, body);
   }
-  listVersions(id: PolicySummary["id"]): Promise<VersionSummary[]> {
+  listVersions(id: PolicyRef): Promise<VersionSummary[]> {
     return this.request<VersionSummary[] | { versions: VersionSummary[] }>(
       "GET",
       `/api/policies/${id}/versions`,
     ).then((r) => (Array.isArray(r) ? r : r.versions));
   }
-  getVersion(id: PolicySummary["id"], n: number): Promise<VersionDetail> {
+  getVersion(id: PolicyRef, n: number): Promise<VersionDetail> {
     return this.request("GET", `/api/policies/${id}/versions/${n}`);
   }
   /** The policy's saved test conversations, oldest first. */
-  listTests(policyId: PolicySummary["id"]): Promise<PolicyTest[]> {
+  listTests(policyId: PolicyRef): Promise<PolicyTest[]> {
     return this.request("GET", `/api/policies/${policyId}/tests`);
   }
   /** Store a new test; a name the policy already has is a 409. */
-  createTest(policyId: PolicySummary["id"], test: PolicyTestBody): Promise<PolicyTest> {
+  createTest(policyId: PolicyRef, test: PolicyTestBody): Promise<PolicyTest> {
     return this.request("POST", `/api/policies/${policyId}/tests`, testBody(test));
   }
   /** Replace a stored test (name, seed and conversation). */
-  replaceTest(policyId: PolicySummary["id"], testId: PolicyTest["id"], test: PolicyTestBody): Promise<PolicyTest> {
+  replaceTest(policyId: PolicyRef, testId: PolicyTest["id"] | string, test: PolicyTestBody): Promise<PolicyTest> {
     return this.request("PUT", `/api/policies/${policyId}/tests/${testId}`, testBody(test));
   }
-  deleteTest(policyId: PolicySummary["id"], testId: PolicyTest["id"]): Promise<unknown> {
+  deleteTest(policyId: PolicyRef, testId: PolicyTest["id"] | string): Promise<unknown> {
     return this.request("DELETE", `/api/policies/${policyId}/tests/${testId}`);
   }
   /**
    * The policy's saved tests as transcripts, oldest first (one per test that has a turn): the
    * file `dmpl evaluate` and "Learn from transcripts" read.
    */
-  testTranscripts(policyId: PolicySummary["id"]): Promise<TranscriptJson[]> {
+  testTranscripts(policyId: PolicyRef): Promise<TranscriptJson[]> {
     return this.request("GET", `/api/policies/${policyId}/tests/transcripts`);
   }
   /** Compile an appendix A text file to a document; a 422 carries errors by line and column. */
@@ -216,14 +217,14 @@ export class ApiClient {
   listSynthesis(): Promise<SynthesisJob[]> {
     return this.request<SynthesisJob[] | { jobs: SynthesisJob[] }>("GET", "/api/synthesis").then((r) => (Array.isArray(r) ? r : r.jobs));
   }
-  getSynthesis(id: SynthesisJob["id"], signal?: AbortSignal): Promise<SynthesisJob> {
+  getSynthesis(id: SynthesisJob["id"] | string, signal?: AbortSignal): Promise<SynthesisJob> {
     return this.request("GET", `/api/synthesis/${id}`, undefined, signal);
   }
-  cancelSynthesis(id: SynthesisJob["id"]): Promise<unknown> {
+  cancelSynthesis(id: SynthesisJob["id"] | string): Promise<unknown> {
     return this.request("DELETE", `/api/synthesis/${id}`);
   }
   /** Follow a synthesis job's server-sent events until the stream ends; each message is the job. */
-  async streamSynthesis(id: SynthesisJob["id"], onJob: (job: SynthesisJob) => void, signal?: AbortSignal): Promise<void> {
+  async streamSynthesis(id: SynthesisJob["id"] | string, onJob: (job: SynthesisJob) => void, signal?: AbortSignal): Promise<void> {
     const headers: Record<string, string> = { Accept: "text/event-stream" };
     if (this.token) headers.Authorization = `Bearer ${this.token}`;
     const response = await this.fetchFn(`${this.baseUrl}/api/synthesis/${id}/stream`, { headers, signal });

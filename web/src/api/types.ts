@@ -1,71 +1,59 @@
-/** Shapes of the DMPL server's public API (issue 4), as the studio uses them. */
+/**
+ * Readable names for the DMPL server's API shapes.
+ *
+ * The shapes are GENERATED: `./schema.ts` is written by openapi-typescript from `./openapi.json`,
+ * the server's OpenAPI document as `dmpl openapi` prints it. After changing a route or a response
+ * model, run `npm run gen:api` (in web/); never edit those two files by hand (a test fails when
+ * they are stale). This module only names the generated shapes and narrows the few places where
+ * the API is open on purpose: JSON values (`unknown` in the schema), log entries by `type`, and
+ * the plan explanations inside them.
+ */
+import type { components } from "./schema";
 import type { Turn } from "../dmpl/transcripts";
+
+type Schemas = components["schemas"];
 
 export type Json = null | boolean | number | string | Json[] | { [key: string]: Json };
 export type JsonObject = { [key: string]: Json };
 
-export interface Issue {
-  pointer: string;
-  message: string;
-  suggestion?: string | null;
-  code?: string;
-  severity?: "error" | "warning";
-}
+/** The one error shape of every 4xx/5xx answer: `{errors: [...], error_count?}`. */
+export type ErrorBody = Schemas["ErrorBody"];
+export type ErrorItem = Schemas["ErrorItem"];
+/** A validation error or warning of a document, as the server reports it. */
+export type ApiIssue = Schemas["Issue"];
 
-export interface ValidationReport {
-  valid: boolean;
-  errors: Issue[];
-  warnings: Issue[];
-}
+/** An issue as the studio shows it: the server's (validation or request error) or its own. */
+export type Issue = Pick<ApiIssue, "pointer" | "message"> &
+  Partial<Pick<ApiIssue, "code" | "suggestion">> & { severity?: "error" | "warning" };
 
-export interface PolicySummary {
-  id: number | string;
-  name: string;
-  version: number;
-  updated_at?: string;
-  created_at?: string;
-}
+export type ValidationReport = Schemas["ValidationReport"];
 
-export interface PolicyDetail extends PolicySummary {
-  document: Json;
-}
-
-export interface VersionSummary {
-  number: number;
-  author?: string | null;
-  created_at?: string | null;
-  message?: string | null;
-  content_hash?: string | null;
-}
-
-export interface VersionDetail extends VersionSummary {
-  document: Json;
-}
+export type PolicySummary = Schemas["PolicySummary"];
+/** A policy's id in a URL: the studio keeps some as the strings it read from one. */
+export type PolicyRef = PolicySummary["id"] | string;
+export type PolicySaved = Schemas["PolicySaved"];
+export type PolicyDetail = Schemas["PolicyDetail"] & { document: Json };
+export type VersionSummary = Schemas["VersionSummary"];
+export type VersionDetail = Schemas["VersionDetail"] & { document: Json };
 
 /** A saved test conversation as sent to the server: seed, opening acts, each input and its acts. */
-export interface PolicyTestBody {
-  name: string;
-  seed: number;
+export type PolicyTestBody = Pick<Schemas["PolicyTestCreate"], "name" | "seed"> & {
   start: Json[];
   steps: { input: { text?: string; intent?: string }; acts: Json[] }[];
-}
+};
 
 /** A saved test conversation as the server keeps it (`/api/policies/{id}/tests`). */
-export interface PolicyTest extends PolicyTestBody {
-  id: number;
-  policy_id: number;
-  created_at: string;
-  updated_at: string;
-}
+export type PolicyTest = Pick<Schemas["PolicyTestPublic"], "id" | "policy_id" | "created_at" | "updated_at"> &
+  PolicyTestBody;
 
 /** A transcript in the JSON form: what `dmpl evaluate` and "Learn from transcripts" read. */
-export interface TranscriptJson {
-  id: string;
-  meta: JsonObject;
-  turns: Turn[];
-}
+export type TranscriptJson = Schemas["TranscriptOfTest"] & { meta: JsonObject; turns: Turn[] };
+export type TranscriptSetSummary = Schemas["TranscriptSetSummary"];
 
 export type SessionStatus = "suspended" | "idle" | "ended" | "running" | string;
+
+/** Any entry of a session's log, as the schema gives it (`type` and the fields of that type). */
+export type LogEntry = Schemas["LogEntry"];
 
 export interface ActEvent {
   type: "act";
@@ -99,6 +87,7 @@ export interface OtherEvent {
   type: string;
   [key: string]: Json | undefined;
 }
+/** A log entry narrowed by its `type` (docs/server.md, "The log"). */
 export type SessionEvent =
   | ActEvent
   | CancelledEvent
@@ -107,21 +96,17 @@ export type SessionEvent =
   | EndEvent
   | OtherEvent;
 
-export interface TurnResult {
-  id?: string;
-  status: SessionStatus;
-  events: SessionEvent[];
-}
+/** A turn's answer (`POST …/input`) or a start's (`POST /api/sessions`), its entries narrowed. */
+export type TurnResult = Pick<Schemas["TurnAnswer"], "status"> &
+  Partial<Pick<Schemas["TurnAnswer"], "outcome" | "input_id">> & {
+    id?: string;
+    events: SessionEvent[];
+  };
+export type SessionStarted = Schemas["SessionStarted"] & { events: SessionEvent[] };
 
-export interface SessionDetail {
-  id: string;
-  status: SessionStatus;
-  variables?: JsonObject;
-  policy_id?: number | string;
-  version?: number;
-  path?: string[];
-  trace?: Json[];
-}
+export type SessionDetail = Schemas["SessionDetail"] & { variables: JsonObject; path: string[] };
+export type SessionSummary = Schemas["SessionSummary"];
+export type EventsPage = Schemas["EventsPage"] & { events: SessionEvent[] };
 
 /** One branch a planning fork weighed (semantics §6.3; `value` is "-inf" when it reaches nothing). */
 export interface PlanBranch {
@@ -150,10 +135,7 @@ export interface PlanEntry {
 }
 
 /** A compile error of the appendix A text syntax, by line and column. */
-export interface CompileError extends Issue {
-  line?: number | null;
-  column?: number | null;
-}
+export type CompileError = Issue & Partial<Pick<ErrorItem, "line" | "column">>;
 
 export type SynthesisStatus = "queued" | "running" | "done" | "failed" | "cancelled" | "interrupted";
 
@@ -163,16 +145,14 @@ export interface SynthesisScore {
   baseline: number;
 }
 
-export interface SynthesisJob {
-  id: string | number;
+/** A synthesis job; `result` is narrowed to what a finished job holds. */
+export type SynthesisJob = Schemas["Job"] & {
   status: SynthesisStatus | string;
-  progress?: number;
-  best_costs?: number[];
-  message?: string | null;
-  result?: {
-    policy_id: number | string;
+  best_costs: number[];
+  result: {
+    policy_id: number;
     version?: number;
     report?: Json;
     scores?: SynthesisScore[];
   } | null;
-}
+};

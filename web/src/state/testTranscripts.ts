@@ -1,6 +1,6 @@
 /** A policy's saved tests as one transcript file, for `dmpl evaluate` or "Learn from transcripts". */
 import type { ApiClient } from "../api/client";
-import type { PolicySummary } from "../api/types";
+import type { PolicyRef } from "../api/types";
 
 /** `<policy name>-tests.json`; characters that file systems refuse (and control characters) become `_`. */
 export function transcriptsFileName(policyName: string): string {
@@ -20,7 +20,7 @@ export interface TranscriptsFile {
  * some), named after the policy's current name; `null` when no test has a turn to write (an
  * empty list is not a transcript file the importers take).
  */
-export async function testTranscriptsFile(api: ApiClient, policyId: PolicySummary["id"]): Promise<TranscriptsFile | null> {
+export async function testTranscriptsFile(api: ApiClient, policyId: PolicyRef): Promise<TranscriptsFile | null> {
   const [transcripts, policy] = await Promise.all([api.testTranscripts(policyId), api.getPolicy(policyId)]);
   if (transcripts.length === 0) return null;
   return { filename: transcriptsFileName(policy.name), text: JSON.stringify(transcripts, null, 2) + "\n", count: transcripts.length };

@@ -1,12 +1,12 @@
 /** Saved test conversations (kept on the server, per policy) and replaying them against a draft or a version. */
 import { ApiError, type ApiClient, type SessionTarget } from "../api/client";
-import type { Json, PolicySummary, PolicyTest } from "../api/types";
+import type { Json, PolicyRef, PolicyTest } from "../api/types";
 import { sameActs, type TestOutcome, type TestTranscript } from "./chat";
 
 /** A test as the studio holds it: the transcript and the server's id for it. */
 export type SavedTest = TestTranscript & { id: PolicyTest["id"] };
 
-type PolicyId = PolicySummary["id"];
+type PolicyId = PolicyRef;
 
 /** Where the studio kept a policy's tests before the server stored them. */
 export const legacyKey = (policyId: PolicyId) => `dmpl-studio.tests.${policyId}`;
