@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["MAX_DEPTH", "BodyError", "parse_json"]
+__all__ = ["MAX_DEPTH", "BodyError", "may_hold_unkeepable", "parse_json", "unkeepable"]
 
 MAX_DEPTH = 256
 """Arrays and objects nested deeper than this are refused before parsing. Documents are
@@ -64,8 +64,16 @@ def _escape(key: str) -> str:
     return key.replace("~", "~0").replace("/", "~1")
 
 
-def _bad_value(value: Any, pointer: str) -> tuple[str, str] | None:
-    """``(pointer, why)`` of the first value that cannot be kept, depth first."""
+def may_hold_unkeepable(raw: bytes) -> bool:
+    """Whether JSON (or any UTF-8 text) ``raw`` may hold a value ``unkeepable`` finds: a cheap
+    look at the bytes, so that only those that may are walked."""
+    return (b"\\u0000" in raw or b"\x00" in raw or b"NaN" in raw or b"Infinity" in raw
+            or _SURROGATE_ESCAPE.search(raw) is not None)
+
+
+def unkeepable(value: Any, pointer: str = "") -> tuple[str, str] | None:
+    """``(pointer, why)`` of the first value that no JSON text, SQLite or PostgreSQL can hold
+    (a lone surrogate, U+0000, a NaN or an infinity), depth first; None when there is none."""
     stack: list[tuple[Any, str]] = [(value, pointer)]
     while stack:
         v, ptr = stack.pop()
@@ -124,9 +132,8 @@ def parse_json(body: bytes) -> Any:
         found = re.search(rf"\d{{{digits + 1},}}", text)
         raise BodyError(f"a number with more than {digits} digits", text,
                         found.start() if found else 0) from None
-    if (b"\\u0000" in body or b"NaN" in body or b"Infinity" in body
-            or _SURROGATE_ESCAPE.search(body)):
-        bad = _bad_value(value, "")
+    if may_hold_unkeepable(body):
+        bad = unkeepable(value)
         if bad is not None:
             pointer, why = bad
             raise BodyError(why, text, 0, pointer=pointer)

@@ -7,6 +7,7 @@ Bad input is collected over the whole set and raised as one ``TranscriptError``
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -116,11 +117,22 @@ def _transcript_from_json(
     return Transcript(str(tid), tuple(t for t in turns if t is not None), dict(meta), name)
 
 
+def _unreadable(exc: RecursionError | ValueError) -> str:
+    """What ``json.loads`` could not read although the text may be JSON: nesting deeper than
+    Python recurses, or an integer longer than ``sys.get_int_max_str_digits()``."""
+    if isinstance(exc, RecursionError):
+        return "invalid JSON: nested too deeply"
+    return f"invalid JSON: a number with more than {sys.get_int_max_str_digits()} digits"
+
+
 def _parse_json(text: str, name: str, stem: str, problems: _Problems) -> list[Transcript]:
     try:
         obj = json.loads(text)
     except json.JSONDecodeError as exc:
         problems.add(name, f"invalid JSON: {exc.msg} (column {exc.colno})", exc.lineno)
+        return []
+    except (RecursionError, ValueError) as exc:
+        problems.add(name, _unreadable(exc))
         return []
     if isinstance(obj, list):  # a JSON array of transcripts is accepted too
         out = []
@@ -147,6 +159,9 @@ def _parse_jsonl(text: str, name: str, stem: str, problems: _Problems) -> list[T
             obj = json.loads(raw)
         except json.JSONDecodeError as exc:
             problems.add(name, f"invalid JSON: {exc.msg} (column {exc.colno})", lineno)
+            continue
+        except (RecursionError, ValueError) as exc:
+            problems.add(name, _unreadable(exc), lineno)
             continue
         t = _transcript_from_json(obj, name, f"{stem}-{lineno}", lineno, problems)
         if t is not None:

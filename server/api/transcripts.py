@@ -22,7 +22,7 @@ from dmpl_core.synthesis import Transcript, load_files
 from server.api._ids import Id
 from server.api._route import ApiRoute
 from server.api._schemas import Out, errors
-from server.bodies import parse_json
+from server.bodies import may_hold_unkeepable, parse_json, unkeepable
 from server.db.models import TranscriptSet, iso
 from server.deps import Svc, rate_limited, require_token
 from server.errors import ApiError, body_error, not_found
@@ -96,6 +96,20 @@ async def _files_of(request: Request) -> tuple[str | None, list[tuple[str, bytes
     return name, [("transcripts.json", data)]
 
 
+def _check_keepable(transcripts: list[Transcript]) -> None:
+    """422 for a text the database cannot keep (U+0000, a lone surrogate) or a number JSON
+    cannot hold, in any transcript: the importer takes them, SQLite or PostgreSQL would not."""
+    problems = []
+    for t in transcripts:
+        bad = unkeepable(t.to_json())
+        if bad is not None:
+            pointer, why = bad
+            problems.append({"pointer": pointer, "code": "bad_transcript", "file": t.source,
+                             "message": f"{t.source}: transcript {t.id!r} at {pointer}: {why}"})
+    if problems:
+        raise ApiError(422, "bad transcripts", errors=problems)
+
+
 def _store(svc: Svc, name: str, transcripts: list[Transcript]) -> dict[str, Any]:
     with svc.db.write() as s, s.begin():
         if s.scalars(select(TranscriptSet).where(TranscriptSet.name == name)).first():
@@ -127,10 +141,16 @@ async def create(request: Request, svc: Svc) -> dict[str, Any]:
     if name is not None and not 1 <= len(name.strip()) <= MAX_NAME:
         raise ApiError(422, f"name must have 1 to {MAX_NAME} characters", code="invalid",
                        pointer="/name")
+    for value, pointer in [(name, "/name"), *((f, "/files") for f, _ in files)]:
+        bad = unkeepable(value)
+        if bad is not None:
+            raise ApiError(422, f"{value!r}: {bad[1]}", code="invalid", pointer=pointer)
     try:
         transcripts = await svc.runtime.io(load_files, files)
     except TranscriptError as exc:
         raise _problems(exc) from None
+    if any(may_hold_unkeepable(data) for _, data in files):
+        await svc.runtime.io(_check_keepable, transcripts)
     name = name.strip() if name else PurePath(files[0][0]).stem or "transcripts"
     out: dict[str, Any] = await svc.runtime.io(_store, svc, name, transcripts)
     return out

@@ -173,3 +173,26 @@ async def test_a_deep_document_within_the_parser_gets_the_validators_pointer(
         **ECHO, "main": {"@act": deep}}})
     assert r.status_code == 422, r.text
     assert any(e["pointer"].startswith("/main/@act/0/0") for e in r.json()["errors"]), r.text
+
+
+async def test_uploaded_files_no_parser_should_try_are_422_with_their_file(
+        client: httpx.AsyncClient) -> None:
+    """The same limits for transcript files sent as a form (the importer reads them)."""
+    turn = '{"id": "a", "turns": [{"speaker": "user", "text": %s}]}'
+    files = {
+        "deep.json": DEEP,
+        "lone.json": (turn % '"x\\ud800"').encode(),
+        "nul.json": (turn % '"a\\u0000b"').encode(),
+        "nul.tsv": b"agent\tintent\tutterance\nuser\thi\ta\x00b\n",
+        "latin1.tsv": b"agent\tintent\tutterance\nuser\thi\tcaf\xe9\n",
+        "digits.json": (turn % ("1" * 5000)).encode(),
+    }
+    for name, content in files.items():
+        r = await client.post("/api/transcripts", files={"files": (name, content)})
+        assert r.status_code == 422, (name, r.status_code, r.text[:300])
+        errors = r.json()["errors"]
+        assert errors and all(e.get("file") == name for e in errors), (name, errors)
+    r = await client.post("/api/transcripts", data={"name": "a\x00b"},
+                          files={"files": ("ok.tsv", b"agent\tintent\tutterance\nuser\thi\thi\n")})
+    assert r.status_code == 422 and r.json()["errors"][0]["pointer"] == "/name", r.text
+    assert (await client.get("/api/transcripts")).json() == []
