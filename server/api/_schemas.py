@@ -7,8 +7,11 @@ adds reaches clients before its model names it, and the OpenAPI document says so
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
+import orjson
+from fastapi import Response
 from pydantic import BaseModel, ConfigDict, Field
 
 
@@ -109,3 +112,18 @@ def sse(description: str) -> dict[int | str, dict[str, Any]]:
     """The 200 response of a server-sent event stream."""
     return {200: {"description": description,
                   "content": {"text/event-stream": {"schema": {"type": "string"}}}}}
+
+
+def hot_json(content: Any, status_code: int = 200) -> Response:
+    """A JSON answer of the turn path (an input, a chat message, a start), written as it is.
+
+    Its route still declares the response model, which documents the shape; the contract test
+    checks real answers against it. Validating the runtime's own output into the model and
+    serializing it again cost ≈ 57 µs a turn (≈ 22 µs with ``dict[str, Any]``); orjson ≈ 6 µs.
+    ``json`` writes what orjson cannot: integers past 64 bits, which DMPL values may hold.
+    """
+    try:
+        body = orjson.dumps(content)
+    except TypeError:
+        body = json.dumps(content, ensure_ascii=False, separators=(",", ":")).encode()
+    return Response(body, status_code=status_code, media_type="application/json")

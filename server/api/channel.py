@@ -6,12 +6,12 @@ import asyncio
 import weakref
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Header, Query, Request
+from fastapi import APIRouter, Header, Query, Request, Response
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select, update
 
 from server.api._route import ApiRoute
-from server.api._schemas import Out, errors
+from server.api._schemas import Out, errors, hot_json
 from server.api.sessions import check_live_cap, submit_input, turn_response
 from server.db import policies as repo
 from server.db.models import SessionRow
@@ -95,7 +95,7 @@ async def rest_webhook(
     policy: Annotated[str | None, Query(min_length=1, max_length=200,
                                         pattern=r"^[^\x00]*$")] = None,
     authorization: Annotated[str | None, Header()] = None,
-) -> list[dict[str, Any]]:
+) -> Response:
     """One message from ``sender``; answers with the acts as Rasa messages.
 
     A message ``/name`` is the intent ``name``. A new sender (or one whose session
@@ -127,4 +127,4 @@ async def rest_webhook(
         text, intent = None, body.message[1:]
     result = await submit_input(svc, sid, text, intent)
     events.extend(turn_response(result)["events"])
-    return to_messages(body.sender, events)
+    return hot_json(to_messages(body.sender, events))

@@ -14,7 +14,7 @@ from pydantic.json_schema import JsonDict
 
 from server.api._ids import Id, Position, SessionId, in_range
 from server.api._route import ApiRoute
-from server.api._schemas import LogEntry, Out, errors, sse
+from server.api._schemas import LogEntry, Out, errors, hot_json, sse
 from server.api.policies import check_document
 from server.db import sessions as reads
 from server.deps import Services, Svc, rate_limited, require_token, too_many
@@ -187,7 +187,7 @@ def check_live_cap(svc: Services, policy_id: int) -> None:
 
 @router.post("", status_code=201, dependencies=[rate_limited("session_starts")],
              response_model=SessionStarted, responses=errors(401, 404, 413, 422, 429))
-async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
+async def create_session(body: SessionCreate, svc: Svc) -> Response:
     draft = "document" in body.model_fields_set
     if draft:
         await svc.runtime.io(check_document, svc, body.document)
@@ -200,7 +200,7 @@ async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
     except PolicyMissing as exc:
         raise ApiError(404, exc.what, code="not_found", pointer="/policy_id") from None
     svc.live_cap.started(started.row["id"], body.policy_id)
-    return {**started.row, "events": started.events}
+    return hot_json({**started.row, "events": started.events}, 201)
 
 
 @router.get("", response_model=list[SessionSummary], responses=errors(401, 422))
@@ -212,8 +212,8 @@ async def list_sessions(
 
 @router.post("/{session_id}/input", response_model=TurnAnswer,
              responses=errors(401, 404, 409, 413, 422, 429))
-async def post_input(session_id: SessionId, body: InputBody, svc: Svc) -> dict[str, Any]:
-    return turn_response(await submit_input(svc, session_id, body.text, body.intent))
+async def post_input(session_id: SessionId, body: InputBody, svc: Svc) -> Response:
+    return hot_json(turn_response(await submit_input(svc, session_id, body.text, body.intent)))
 
 
 @router.get("/{session_id}", response_model=SessionDetail, responses=errors(401, 404, 422))
