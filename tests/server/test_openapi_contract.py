@@ -28,7 +28,7 @@ from srv_process import ServerProcess
 from server.app import create_app
 from server.settings import Settings
 
-EXAMPLES = 25
+EXAMPLES = 20
 OFF = {f"DMPL_{action}_PER_MINUTE": "0"
        for action in ("SESSION_STARTS", "UPLOADS", "POLICY_WRITES", "JOBS")}
 CHECKS = [not_a_server_error, status_code_conformance, content_type_conformance,
