@@ -47,6 +47,7 @@ class ServerProcess:
             except httpx.HTTPError:
                 pass
             time.sleep(0.1)
+        self.stop()  # leave no process behind
         raise RuntimeError("server did not come up:\n" + self.log.read_text())
 
     def kill(self) -> None:
