@@ -25,6 +25,13 @@ describe("API client", () => {
     expect(err.status).toBe(422);
     expect(err.issues).toEqual([{ pointer: "/main", message: "bad" }]);
   });
+  it("says how many errors a cut list left out", async () => {
+    const errors = [{ pointer: "", message: "a.tsv:2: bad", code: "bad_transcript" }];
+    const api = new ApiClient({ fetch: fakeFetch(422, { errors, error_count: 150000 }) });
+    const err = await api.validate({}).catch((e) => e);
+    expect(err.message).toBe("a.tsv:2: bad (and 149999 more)");
+    expect(err.issues).toEqual(errors);
+  });
   it("explains FastAPI's own shape errors by pointer", async () => {
     const api = new ApiClient({ fetch: fakeFetch(422, { detail: [{ loc: ["body", "document"], msg: "Field required" }] }) });
     const err = await api.validate({}).catch((e) => e);

@@ -50,7 +50,11 @@ function messageOf(status: number, body: unknown): { message: string; issues: Is
     const b = body as Record<string, unknown>;
     if (Array.isArray(b.errors)) {
       const issues = b.errors as Issue[];
-      return { message: issues.map((i) => i.message).join("; ") || `HTTP ${status}`, issues };
+      const message = issues.map((i) => i.message).join("; ") || `HTTP ${status}`;
+      // The server cuts long lists (ErrorBody.error_count): say how many were left out.
+      const count = typeof b.error_count === "number" ? b.error_count : issues.length;
+      const more = count > issues.length ? ` (and ${count - issues.length} more)` : "";
+      return { message: message + more, issues };
     }
     if (typeof b.detail === "string") return { message: b.detail, issues: [] };
     if (Array.isArray(b.detail)) {
