@@ -6,15 +6,17 @@ import asyncio
 import weakref
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Header, Query
+from fastapi import APIRouter, Header, Query, Request, Response
 from pydantic import BaseModel, ConfigDict, Field
 
-from server.api.sessions import submit_input, turn_response
-from server.deps import Services, Svc, unauthorized
+from server.api._route import ApiRoute
+from server.api._schemas import Out, errors, hot_json
+from server.api.sessions import check_live_cap, submit_input, turn_response
+from server.deps import Services, Svc, client_of, spend, unauthorized
 from server.errors import ApiError
 from server.runtime._turn import TurnResult
 
-router = APIRouter(tags=["channel"])
+router = APIRouter(tags=["channel"], route_class=ApiRoute)
 
 
 class RestMessage(BaseModel):
@@ -24,13 +26,23 @@ class RestMessage(BaseModel):
     metadata: dict[str, Any] | None = None
 
 
+class RestReply(Out):
+    """A Rasa REST channel message: an act whose payload is a string is ``text``, any other
+    payload (or a runtime error, ``{"type": "error", …}``) is ``custom``."""
+
+    recipient_id: str
+    text: str | None = None
+    custom: Any = None
+
+
 _locks: weakref.WeakValueDictionary[tuple[int, str], asyncio.Lock] = (
     weakref.WeakValueDictionary()
 )
 
 
-async def _policy(svc: Services, ref: str | None) -> tuple[int, bool]:
-    """``(id, public)`` of the policy ``?policy=`` names (or the default one)."""
+async def _policy(svc: Services, ref: str | None, authorized: bool) -> int:
+    """The policy's id. Without a valid token only a public policy answers: a private one and
+    one that does not exist are the same 401, so the channel does not tell them apart."""
     ref = ref or svc.settings.default_policy
     if not ref:
         raise ApiError(422, "name the policy with ?policy=ID_OR_NAME (no default is configured)",
@@ -40,10 +52,13 @@ async def _policy(svc: Services, ref: str | None) -> tuple[int, bool]:
     if found is None:
         generation = refs.generation
         found = await svc.runtime.read(svc.db.hot.policy_ref, ref)
-        if found is None:
-            raise ApiError(404, f"no policy {ref!r}", code="not_found", pointer="?policy")
-        refs.keep_policy(ref, found, generation)
-    return found
+        if found is not None:
+            refs.keep_policy(ref, found, generation)
+    if found is None or not (authorized or found[1]):
+        if not authorized:
+            raise unauthorized()
+        raise ApiError(404, f"no policy {ref!r}", code="not_found", pointer="?policy")
+    return found[0]
 
 
 async def _sender_session(svc: Services, policy_id: int, sender: str) -> str | None:
@@ -89,21 +104,25 @@ def to_messages(sender: str, events: list[dict[str, Any]]) -> list[dict[str, Any
     return out
 
 
-@router.post("/webhooks/rest/webhook")
+@router.post("/webhooks/rest/webhook", response_model=list[RestReply],
+             responses=errors(401, 404, 409, 413, 422, 429))
 async def rest_webhook(
     body: RestMessage,
     svc: Svc,
-    policy: Annotated[str | None, Query()] = None,
+    request: Request,
+    policy: Annotated[str | None, Query(min_length=1, max_length=200,
+                                        pattern=r"^[^\x00]*$")] = None,
     authorization: Annotated[str | None, Header()] = None,
-) -> list[dict[str, Any]]:
+) -> Response:
     """One message from ``sender``; answers with the acts as Rasa messages.
 
     A message ``/name`` is the intent ``name``. A new sender (or one whose session
     ended) starts a session; its opening acts come first in the answer.
     """
-    policy_id, public = await _policy(svc, policy)
-    if not public and not svc.tokens.accepts(authorization):
-        raise unauthorized()
+    # The token first (no database), so that nothing is looked up for an unknown caller
+    # beyond the policy's public flag.
+    authorized = svc.tokens.accepts(authorization)
+    policy_id = await _policy(svc, policy, authorized)
     text: str | None = body.message
     intent = None
     if body.message.startswith("/") and len(body.message) > 1 and " " not in body.message:
@@ -124,12 +143,17 @@ async def rest_webhook(
         async with lock:
             sid = await _sender_session(svc, policy_id, body.sender)
             if sid is None:
+                # Only a new sender's first message starts a session: the limits are spent
+                # here, never on a turn.
+                spend(svc, "session_starts", client_of(request))
+                check_live_cap(svc, policy_id)
                 started = await svc.runtime.start(policy_id, None, None, sender=body.sender)
                 sid = started.row["id"]
+                svc.live_cap.started(sid, policy_id)
                 events.extend(started.events)
             refs.keep_session(policy_id, body.sender, sid)
         result = await submit_input(svc, sid, text, intent)
     if result.status == "ended":
         refs.forget_session(policy_id, body.sender)
     events.extend(turn_response(result)["events"])
-    return to_messages(body.sender, events)
+    return hot_json(to_messages(body.sender, events))

@@ -11,13 +11,20 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
 
 from server._core import canonical_json, validate
+from server.api._ids import Id
+from server.api._route import ApiRoute
+from server.api._schemas import Out, ValidationReport, errors
 from server.db import policies as repo
 from server.db.models import Policy
-from server.deps import Services, Svc, author_of, require_token
-from server.errors import ApiError, not_found
+from server.deps import Services, Svc, author_of, rate_limited, require_token
+from server.errors import ApiError, capped, not_found
 from server.runtime.notify import announce_policy
 
-router = APIRouter(prefix="/api", tags=["policies"], dependencies=[Depends(require_token)])
+router = APIRouter(prefix="/api", tags=["policies"],
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
+
+
+_WRITE = rate_limited("policy_writes")
 
 
 class PolicyCreate(BaseModel):
@@ -49,6 +56,38 @@ class PolicyPatch(BaseModel):
 
 class ValidateBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
+    document: Any
+
+
+class PolicySummary(Out):
+    id: int
+    name: str
+    version: int = Field(description="The latest version's number.")
+    public: bool = Field(description="Whether the chat channel serves it without a token.")
+    created_at: str
+    updated_at: str
+    description: str | None = Field(
+        default=None, description="The latest document's description (in the list only).")
+
+
+class PolicySaved(PolicySummary):
+    created: bool = Field(description="False when the document equals the latest version "
+                          "(by content hash): no version was added.")
+
+
+class PolicyDetail(PolicySummary):
+    document: Any = Field(description="The latest version's document.")
+
+
+class VersionSummary(Out):
+    number: int
+    content_hash: str
+    author: str | None
+    message: str | None
+    created_at: str
+
+
+class VersionDetail(VersionSummary):
     document: Any
 
 
@@ -92,7 +131,8 @@ def _get(svc: Svc, s: Any, policy_id: int) -> Policy:
     return policy
 
 
-@router.post("/policies", status_code=201)
+@router.post("/policies", status_code=201, dependencies=[_WRITE], response_model=PolicySummary,
+             responses=errors(401, 409, 413, 422, 429))
 def create_policy(body: PolicyCreate, svc: Svc, request: Request) -> dict[str, Any]:
     check_document(svc, body.document)
     with _writing(svc) as s:
@@ -105,8 +145,9 @@ def create_policy(body: PolicyCreate, svc: Svc, request: Request) -> dict[str, A
         return repo.summary(policy)
 
 
-@router.put("/policies/{policy_id}")
-def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc,
+@router.put("/policies/{policy_id}", dependencies=[_WRITE], response_model=PolicySaved,
+            responses=errors(401, 404, 413, 422, 429))
+def update_policy(policy_id: Id, body: PolicyUpdate, svc: Svc,
                   request: Request) -> dict[str, Any]:
     check_document(svc, body.document)
     with _writing(svc) as s:
@@ -121,8 +162,9 @@ def update_policy(policy_id: int, body: PolicyUpdate, svc: Svc,
         return {**repo.summary(policy), "version": version.number, "created": created}
 
 
-@router.patch("/policies/{policy_id}")
-def patch_policy(policy_id: int, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
+@router.patch("/policies/{policy_id}", dependencies=[_WRITE], response_model=PolicySummary,
+              responses=errors(401, 404, 409, 413, 422, 429))
+def patch_policy(policy_id: Id, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
     with _writing(svc) as s:
         policy = _get(svc, s, policy_id)
         if body.name is not None and body.name != policy.name:
@@ -136,15 +178,16 @@ def patch_policy(policy_id: int, body: PolicyPatch, svc: Svc) -> dict[str, Any]:
         return repo.summary(policy)
 
 
-@router.get("/policies")
+@router.get("/policies", response_model=list[PolicySummary], responses=errors(401))
 def list_policies(svc: Svc) -> list[dict[str, Any]]:
     """Every policy, with the ``description`` of its latest version's document (or null)."""
     with svc.db.read() as s:
         return [{**repo.summary(p), "description": d} for p, d in repo.with_descriptions(s)]
 
 
-@router.delete("/policies/{policy_id}", status_code=204)
-async def delete_policy(policy_id: int, svc: Svc) -> Response:
+@router.delete("/policies/{policy_id}", status_code=204, dependencies=[_WRITE],
+               response_class=Response, responses=errors(401, 404, 422, 429))
+async def delete_policy(policy_id: Id, svc: Svc) -> Response:
     """Delete a policy with its versions, saved tests and sessions (live ones are closed
     first, as ``DELETE /api/sessions/{id}`` does)."""
     for session_id in await svc.runtime.io(_session_ids, svc, policy_id):
@@ -164,22 +207,25 @@ def _delete(svc: Services, policy_id: int) -> None:
         s.delete(_get(svc, s, policy_id))
 
 
-@router.get("/policies/{policy_id}")
-def get_policy(policy_id: int, svc: Svc) -> dict[str, Any]:
+@router.get("/policies/{policy_id}", response_model=PolicyDetail,
+            responses=errors(401, 404, 422))
+def get_policy(policy_id: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         policy = _get(svc, s, policy_id)
         return {**repo.summary(policy), "document": repo.latest(s, policy).document}
 
 
-@router.get("/policies/{policy_id}/versions")
-def list_versions(policy_id: int, svc: Svc) -> list[dict[str, Any]]:
+@router.get("/policies/{policy_id}/versions", response_model=list[VersionSummary],
+            responses=errors(401, 404, 422))
+def list_versions(policy_id: Id, svc: Svc) -> list[dict[str, Any]]:
     with svc.db.read() as s:
         _get(svc, s, policy_id)
         return [repo.version_json(v, False) for v in repo.versions(s, policy_id)]
 
 
-@router.get("/policies/{policy_id}/versions/{number}")
-def get_version(policy_id: int, number: int, svc: Svc) -> dict[str, Any]:
+@router.get("/policies/{policy_id}/versions/{number}", response_model=VersionDetail,
+            responses=errors(401, 404, 422))
+def get_version(policy_id: Id, number: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         _get(svc, s, policy_id)
         version = repo.get_version(s, policy_id, number)
@@ -188,10 +234,13 @@ def get_version(policy_id: int, number: int, svc: Svc) -> dict[str, Any]:
         return repo.version_json(version, True)
 
 
-@router.post("/validate")
+@router.post("/validate", response_model=ValidationReport, responses=errors(401, 413, 422))
 def validate_document(body: ValidateBody, svc: Svc) -> dict[str, Any]:
     check_size(svc, body.document)
-    return validate(body.document)
+    report = validate(body.document)
+    limit = svc.settings.max_errors
+    return {**report, **capped(report["errors"], limit), **capped(report["warnings"], limit,
+                                                                "warnings")}
 
 
 class WhoAmI(BaseModel):
@@ -200,7 +249,7 @@ class WhoAmI(BaseModel):
     name: str | None = Field(description="The display name the token carries, or null.")
 
 
-@router.get("/whoami", response_model=WhoAmI)
+@router.get("/whoami", response_model=WhoAmI, responses=errors(401))
 async def whoami(request: Request) -> WhoAmI:
     name = getattr(request.state, "token_name", None)
     return WhoAmI(name=name if isinstance(name, str) else None)

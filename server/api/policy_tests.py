@@ -16,19 +16,22 @@ from fastapi import APIRouter, Depends, Path, Response
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
 
+from server.api._ids import Id
+from server.api._route import ApiRoute
+from server.api._schemas import errors
 from server.api.sessions import InputBody
 from server.api.transcripts_of_tests import transcripts_of
 from server.db import policy_tests as repo
 from server.db.models import Policy, PolicyTest
-from server.deps import Svc, require_token
+from server.deps import Svc, rate_limited, require_token
 from server.errors import ApiError, not_found
 
 router = APIRouter(prefix="/api/policies/{policy_id}/tests", tags=["policy tests"],
-                   dependencies=[Depends(require_token)])
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 
-# Ids are 32-bit columns: a larger number cannot name a row (and PostgreSQL would refuse it).
-PolicyId = Annotated[int, Path(ge=1, lt=2**31)]
-TestId = Annotated[int, Path(ge=1, lt=2**31)]
+_WRITE = rate_limited("policy_writes")  # a policy's tests are part of it
+PolicyId = Annotated[Id, Path()]
+TestId = Annotated[Id, Path()]
 
 
 class TestStep(BaseModel):
@@ -123,7 +126,7 @@ def _name_taken(name: str) -> ApiError:
                     pointer="/name")
 
 
-@router.get("", response_model=list[PolicyTestPublic])
+@router.get("", response_model=list[PolicyTestPublic], responses=errors(401, 404, 422))
 def list_tests(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     """Every test of the policy, conversations included, oldest first."""
     with svc.db.read() as s:
@@ -132,7 +135,8 @@ def list_tests(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
 
 
 # Before "/{test_id}", which would otherwise take "transcripts" for an id (and refuse it).
-@router.get("/transcripts", response_model=list[TranscriptOfTest])
+@router.get("/transcripts", response_model=list[TranscriptOfTest],
+            responses=errors(401, 404, 422))
 def tests_as_transcripts(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     """Every test of the policy as a transcript (docs/transcripts.md, JSON), oldest first:
     the start's acts as system turns, then each input as a user turn and the acts that
@@ -144,7 +148,8 @@ def tests_as_transcripts(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     return [t.to_json() for t in transcripts_of(policy_id, name, tests)]
 
 
-@router.post("", status_code=201, response_model=PolicyTestPublic)
+@router.post("", status_code=201, response_model=PolicyTestPublic, dependencies=[_WRITE],
+             responses=errors(401, 404, 409, 413, 422, 429))
 def create_test(policy_id: PolicyId, body: PolicyTestCreate, svc: Svc) -> dict[str, Any]:
     conversation = _conversation(body)
     with svc.db.write() as s, s.begin():
@@ -154,13 +159,14 @@ def create_test(policy_id: PolicyId, body: PolicyTestCreate, svc: Svc) -> dict[s
         return repo.public(repo.create(s, policy_id, body.name, body.seed, conversation))
 
 
-@router.get("/{test_id}", response_model=PolicyTestPublic)
+@router.get("/{test_id}", response_model=PolicyTestPublic, responses=errors(401, 404, 422))
 def get_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         return repo.public(_test(s, policy_id, test_id))
 
 
-@router.put("/{test_id}", response_model=PolicyTestPublic)
+@router.put("/{test_id}", response_model=PolicyTestPublic, dependencies=[_WRITE],
+            responses=errors(401, 404, 409, 413, 422, 429))
 def replace_test(policy_id: PolicyId, test_id: TestId, body: PolicyTestUpdate,
                  svc: Svc) -> dict[str, Any]:
     conversation = _conversation(body)
@@ -173,7 +179,8 @@ def replace_test(policy_id: PolicyId, test_id: TestId, body: PolicyTestUpdate,
         return repo.public(test)
 
 
-@router.delete("/{test_id}", status_code=204)
+@router.delete("/{test_id}", status_code=204, dependencies=[_WRITE],
+               responses=errors(401, 404, 422, 429))
 def delete_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> Response:
     with svc.db.write() as s, s.begin():
         s.delete(_test(s, policy_id, test_id))

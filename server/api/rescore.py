@@ -18,6 +18,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dmpl_core import load_program
 from dmpl_core.synthesis import PolicyReplayer, Transcript, evaluate, parse_transcript_bytes
+from server.api._ids import Id
+from server.api._route import ApiRoute
+from server.api._schemas import errors
 from server.api.policies import check_document
 from server.db import policies as repo
 from server.db.models import SynthesisJob, TranscriptSet
@@ -25,7 +28,7 @@ from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
 
 router = APIRouter(prefix="/api/synthesis", tags=["synthesis"],
-                   dependencies=[Depends(require_token)])
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 
 
 class RescoreBody(BaseModel):
@@ -108,8 +111,9 @@ def _compare(before: Any, after: Any, transcripts: list[Transcript], seed: int
     return metrics, changed
 
 
-@router.post("/{job_id}/rescore")
-async def rescore(job_id: int, body: RescoreBody, svc: Svc) -> Rescore:
+@router.post("/{job_id}/rescore", response_model=Rescore,
+             responses=errors(401, 404, 409, 413, 422))
+async def rescore(job_id: Id, body: RescoreBody, svc: Svc) -> Rescore:
     """Score an edit of the job's policy beside the policy as learned (both run here, in a
     thread: a few seconds for tens of transcripts)."""
     await svc.runtime.io(check_document, svc, body.document)

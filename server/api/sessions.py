@@ -10,11 +10,24 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, Header, Query, Request, Response
 from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic.json_schema import JsonDict
 
+from server.api._ids import Id, Position, SessionId, in_range
+from server.api._route import ApiRoute
+from server.api._schemas import LogEntry, Out, errors, hot_json, sse
 from server.api.policies import check_document
 from server.db import policies as policy_repo
 from server.db import sessions as reads
-from server.deps import Bearer, Services, Svc, has_token, require_token, unauthorized
+from server.deps import (
+    Bearer,
+    Services,
+    Svc,
+    has_token,
+    rate_limited,
+    require_token,
+    too_many,
+    unauthorized,
+)
 from server.errors import ApiError, not_found
 from server.runtime._start import PolicyMissing
 from server.runtime._store import SessionEnded, SessionGone
@@ -23,10 +36,11 @@ from server.runtime.actor import ActorClosed
 
 # Every route needs the token, except that a session of a ``public`` policy is open to
 # whoever holds its id (the chat widget on a web page): see ``token_or_public_session``.
-router = APIRouter(prefix="/api/sessions", tags=["sessions"])
+router = APIRouter(prefix="/api/sessions", tags=["sessions"], route_class=ApiRoute)
 
 
-async def token_or_public_session(session_id: str, request: Request, credentials: Bearer) -> None:
+async def token_or_public_session(session_id: SessionId, request: Request,
+                                  credentials: Bearer) -> None:
     """The token, or a session of a ``public`` policy: a web page's chat widget talks to such
     a policy with no token, and the session id it was given (144 random bits) is its key.
     An unknown session is refused in the same words, so nothing is learned by guessing."""
@@ -41,14 +55,30 @@ _TOKEN = [Depends(require_token)]
 _VISITOR = [Depends(token_or_public_session)]
 
 
+# The rule of ``SessionCreate._one_source`` in the schema, so that a client (or a fuzzer)
+# reading the OpenAPI document knows it: a stored policy (by id, or by id or name), or a
+# draft with no version.
+_ONE_SOURCE: JsonDict = {"oneOf": [
+    {"title": "StoredPolicy", "required": ["policy_id"],
+     "properties": {"policy_id": {"type": "integer"}, "policy": {"type": "null"}},
+     "not": {"required": ["document"]}},
+    {"title": "PolicyByRef", "required": ["policy"],
+     "properties": {"policy": {"type": "string"}, "policy_id": {"type": "null"}},
+     "not": {"required": ["document"]}},
+    {"title": "Draft", "required": ["document"],
+     "properties": {"policy_id": {"type": "null"}, "policy": {"type": "null"},
+                    "version": {"type": "null"}}},
+]}
+
+
 class SessionCreate(BaseModel):
     """A stored policy (``policy_id``, ``version``?) or a draft ``document``."""
 
-    model_config = ConfigDict(extra="forbid")
-    policy_id: int | None = None
+    model_config = ConfigDict(extra="forbid", json_schema_extra=_ONE_SOURCE)
+    policy_id: Id | None = None
     policy: str | None = Field(default=None, min_length=1, max_length=200,
                                description="The policy by id or name (instead of policy_id).")
-    version: int | None = Field(default=None, ge=1)
+    version: Id | None = None
     document: Any = Field(default=None, description="A draft: validated, stored by hash.")
     seed: int | None = Field(default=None, ge=0, lt=2**31)
     ack: bool = Field(default=False, description="Acts stay pending until acknowledged.")
@@ -66,9 +96,23 @@ class SessionCreate(BaseModel):
 
 
 class InputBody(BaseModel):
-    """What the user said (``text``, ``intent``), or what the backend reports (``event``)."""
+    """What the user said (``text``, ``intent`` or both; semantics §5), or what the backend
+    reports (``event``)."""
 
-    model_config = ConfigDict(extra="forbid")
+    # ``_one_of`` in the schema: a text, an intent, both (and not both ``null``), or an event.
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"oneOf": [
+        {"title": "Text", "required": ["text"], "properties": {"text": {"type": "string"}},
+         "not": {"anyOf": [{"required": ["intent"]}, {"required": ["event"]}]}},
+        {"title": "Intent", "required": ["intent"],
+         "properties": {"intent": {"type": "string"}},
+         "not": {"anyOf": [{"required": ["text"]}, {"required": ["event"]}]}},
+        {"title": "TextAndIntent", "required": ["text", "intent"],
+         "anyOf": [{"properties": {"text": {"type": "string"}}},
+                   {"properties": {"intent": {"type": "string"}}}],
+         "not": {"required": ["event"]}},
+        {"title": "Event", "required": ["event"], "properties": {"event": {"type": "string"}},
+         "not": {"anyOf": [{"required": ["text"]}, {"required": ["intent"]}]}},
+    ]})
     text: str | None = Field(default=None, max_length=10_000)
     intent: str | None = Field(default=None, max_length=200)
     event: str | None = Field(
@@ -92,7 +136,86 @@ class InputBody(BaseModel):
 
 class AckBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    seq: int = Field(ge=0)
+    seq: Position
+
+
+class SessionSummary(Out):
+    id: str
+    status: str = Field(description="idle, running, suspended or ended.")
+    policy_id: int | None
+    version: int | None
+    draft: bool
+    turns: int
+    updated_at: str
+
+
+class SessionStarted(Out):
+    id: str
+    status: str
+    policy_id: int | None = Field(description="null for a draft.")
+    version: int | None
+    seed: int
+    draft: bool
+    document_hash: str | None = Field(description="A draft's document, by content hash.")
+    events: list[LogEntry] = Field(description="The start turn's entries (its opening acts).")
+
+
+class SessionDetail(Out):
+    id: str
+    status: str
+    policy_id: int | None
+    version: int | None
+    draft: bool
+    document_hash: str | None
+    seed: int
+    variables: dict[str, Any]
+    path: list[Any]
+    ack_mode: bool
+    acked_seq: int
+    last_act_seq: int
+    pending_seqs: list[int]
+    turns: int
+    last_event: int
+    sender: str | None
+    created_at: str
+    updated_at: str
+    live: bool = Field(description="Loaded in this process.")
+
+
+class RunnerUp(Out):
+    intent: str
+    confidence: float
+
+
+class Understood(Out):
+    """What the NLU made of the input's words (the studio's trace shows it)."""
+
+    intent: str | None = Field(description="The intent taken; null when not sure enough.")
+    confidence: float
+    best: str | None = Field(default=None, description="The nearest intent, even below the "
+                             "threshold.")
+    runner_up: RunnerUp | None = None
+    exact: bool = Field(default=False, description="The words are one of the examples.")
+    threshold: float | None = None
+
+
+class TurnAnswer(Out):
+    status: str
+    outcome: str = Field(description="done, or interrupted (a later input barged in).")
+    input_id: int | None
+    events: list[LogEntry]
+    understood: Understood | None = Field(
+        default=None, description="The NLU's reading of a text input; null otherwise.")
+
+
+class EventsPage(Out):
+    events: list[LogEntry]
+    last_event: int
+    status: str
+
+
+class Acked(Out):
+    acked_seq: int
 
 
 async def _guard(svc: Services, coro: Any, session_id: str) -> Any:
@@ -135,8 +258,16 @@ def _resolve(svc: Services, ref: str) -> tuple[int, bool]:
         return policy.id, policy.public
 
 
-@router.post("", status_code=201)
-async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer) -> dict[str, Any]:
+def check_live_cap(svc: Services, policy_id: int) -> None:
+    """429 when the policy has as many live sessions in this process as it may."""
+    if svc.live_cap.full(svc.runtime.actors, policy_id):
+        raise too_many("live sessions of this policy",
+                       min(60.0, svc.settings.idle_unload_seconds))
+
+
+@router.post("", status_code=201, dependencies=[rate_limited("session_starts")],
+             response_model=SessionStarted, responses=errors(401, 404, 413, 422, 429))
+async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer) -> Response:
     """Start a session. Without the token only on a ``public`` policy (the chat widget)."""
     token = has_token(svc, credentials)
     draft = "document" in body.model_fields_set
@@ -155,29 +286,35 @@ async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer) -> 
             raise unauthorized()
     if draft:
         await svc.runtime.io(check_document, svc, body.document)
+    elif policy_id is not None:
+        check_live_cap(svc, policy_id)
     try:
         started = await svc.runtime.start(policy_id, body.version, body.seed,
                                           ack_mode=body.ack,
                                           draft=body.document if draft else None)
     except PolicyMissing as exc:
         raise ApiError(404, exc.what, code="not_found", pointer="/policy_id") from None
-    return {**started.row, "events": started.events}
+    svc.live_cap.started(started.row["id"], policy_id)
+    return hot_json({**started.row, "events": started.events}, 201)
 
 
-@router.get("", dependencies=_TOKEN)
+@router.get("", dependencies=_TOKEN, response_model=list[SessionSummary],
+            responses=errors(401, 422))
 async def list_sessions(
-    svc: Svc, policy_id: int | None = None, limit: Annotated[int, Query(ge=1, le=1000)] = 100
+    svc: Svc, policy_id: Id | None = None, limit: Annotated[int, Query(ge=1, le=1000)] = 100
 ) -> list[dict[str, Any]]:
     return await svc.runtime.io(reads.list_sessions, svc.db, policy_id, limit)
 
 
-@router.post("/{session_id}/input", dependencies=_VISITOR)
-async def post_input(session_id: str, body: InputBody, svc: Svc) -> dict[str, Any]:
-    return turn_response(await submit_input(svc, session_id, *body.as_input()))
+@router.post("/{session_id}/input", dependencies=_VISITOR, response_model=TurnAnswer,
+             responses=errors(401, 404, 409, 413, 422, 429))
+async def post_input(session_id: SessionId, body: InputBody, svc: Svc) -> Response:
+    return hot_json(turn_response(await submit_input(svc, session_id, *body.as_input())))
 
 
-@router.get("/{session_id}", dependencies=_TOKEN)
-async def get_session(session_id: str, svc: Svc) -> dict[str, Any]:
+@router.get("/{session_id}", dependencies=_TOKEN, response_model=SessionDetail,
+            responses=errors(401, 404, 422))
+async def get_session(session_id: SessionId, svc: Svc) -> dict[str, Any]:
     out: dict[str, Any] = await _guard(
         svc, svc.runtime.io(reads.details, svc.db, svc.programs, session_id), session_id
     )
@@ -185,9 +322,10 @@ async def get_session(session_id: str, svc: Svc) -> dict[str, Any]:
     return out
 
 
-@router.get("/{session_id}/events", dependencies=_VISITOR)
+@router.get("/{session_id}/events", dependencies=_VISITOR, response_model=EventsPage,
+            responses=errors(401, 404, 422))
 async def get_events(
-    session_id: str, svc: Svc, after: Annotated[int, Query(ge=0)] = 0,
+    session_id: SessionId, svc: Svc, after: Position = 0,
     limit: Annotated[int, Query(ge=1, le=10_000)] = 1000,
 ) -> dict[str, Any]:
     out: dict[str, Any] = await _guard(
@@ -196,8 +334,9 @@ async def get_events(
     return out
 
 
-@router.post("/{session_id}/ack", dependencies=_VISITOR)
-async def ack(session_id: str, body: AckBody, svc: Svc) -> dict[str, Any]:
+@router.post("/{session_id}/ack", dependencies=_VISITOR, response_model=Acked,
+             responses=errors(401, 404, 409, 413, 422))
+async def ack(session_id: SessionId, body: AckBody, svc: Svc) -> dict[str, Any]:
     try:
         acked = await _guard(svc, svc.runtime.ack(session_id, body.seq), session_id)
     except ValueError as exc:
@@ -205,8 +344,9 @@ async def ack(session_id: str, body: AckBody, svc: Svc) -> dict[str, Any]:
     return {"acked_seq": acked}
 
 
-@router.delete("/{session_id}", status_code=204, dependencies=_VISITOR)
-async def delete_session(session_id: str, svc: Svc) -> Response:
+@router.delete("/{session_id}", status_code=204, dependencies=_VISITOR,
+               responses=errors(401, 404, 422))
+async def delete_session(session_id: SessionId, svc: Svc) -> Response:
     if not await svc.runtime.delete(session_id):
         raise not_found("session", session_id)
     return Response(status_code=204)
@@ -216,17 +356,26 @@ def _sse(entry: dict[str, Any]) -> str:
     return f"id: {entry['id']}\ndata: {json.dumps(entry, separators=(',', ':'))}\n\n"
 
 
-@router.get("/{session_id}/stream", dependencies=_VISITOR)
+@router.get("/{session_id}/stream", dependencies=_VISITOR, response_class=StreamingResponse,
+            responses={**sse("Server-sent events: log entries (`id:` is the log id), then "
+                             "`event: closed` when the session is deleted."),
+                       **errors(401, 404, 422)})
 async def stream(
-    session_id: str, request: Request, svc: Svc,
-    after: Annotated[int | None, Query(ge=0)] = None,
+    session_id: SessionId, request: Request, svc: Svc,
+    after: Position | None = None,
     last_event_id: Annotated[str | None, Header()] = None,
 ) -> StreamingResponse:
     """Server-sent events: the log after ``after`` (or Last-Event-ID), then live entries,
     each exactly once and in log order (whichever process wrote them)."""
-    start = after if after is not None else (
-        int(last_event_id) if last_event_id and last_event_id.isdigit() else None
-    )
+    start = after
+    if start is None and last_event_id and last_event_id.isascii() and last_event_id.isdigit():
+        # The browser sends back the last ``id:`` it saw; one out of range names no entry.
+        if not in_range(last_event_id):
+            raise ApiError(422, "Last-Event-ID is past the largest log position", code="invalid",
+                           errors=[{"pointer": "/last-event-id", "in": "header",
+                                    "message": "Last-Event-ID is past the largest log position",
+                                    "code": "invalid"}])
+        start = int(last_event_id)
     sub = svc.runtime.bus.subscribe(session_id)
     try:
         page = await _guard(

@@ -13,15 +13,18 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dmpl_core.errors import ValidationError
 from dmpl_core.synthesis.locked import base_locks
+from server.api._ids import Id
+from server.api._route import ApiRoute
+from server.api._schemas import Out, errors, sse
 from server.db import policies as repo
 from server.db.models import Policy, TranscriptSet
-from server.deps import Services, Svc, require_token
+from server.deps import Services, Svc, rate_limited, require_token
 from server.errors import ApiError, not_found
 from server.jobs import _store
 from server.jobs._store import FINAL, JobGone
 
 router = APIRouter(prefix="/api/synthesis", tags=["synthesis"],
-                   dependencies=[Depends(require_token)])
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 POLL_SECONDS = 0.25
 
 
@@ -44,17 +47,36 @@ class BasePolicy(BaseModel):
     """The policy synthesis starts from: its ``[locked]`` statements are kept."""
 
     model_config = ConfigDict(extra="forbid")
-    policy_id: int
-    version: int | None = Field(default=None, ge=1)
+    policy_id: Id
+    version: Id | None = None
 
 
 class SynthesisBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    transcript_set_id: int
-    test_set_id: int | None = None
+    transcript_set_id: Id
+    test_set_id: Id | None = None
     seed: int = Field(default=0, ge=0, lt=2**31)
     options: SynthesisOptions = Field(default_factory=SynthesisOptions)
     base: BasePolicy | None = None
+
+
+class Job(Out):
+    """A synthesis job as ``GET /api/synthesis/{id}`` shows it."""
+
+    id: int
+    status: str = Field(description="queued, running, cancelling, done, failed, cancelled or "
+                        "interrupted.")
+    progress: float = Field(description="0 … 1.")
+    best_costs: list[Any] = Field(description="The best cost so far, per progress report.")
+    message: str | None
+    result: dict[str, Any] | None = Field(description="When done: {policy_id, version, "
+                                          "report, scores: [{name, synthesized, baseline}]}.")
+    transcript_set_id: int | None
+    test_set_id: int | None
+    seed: int | None
+    options: dict[str, Any]
+    created_at: str
+    updated_at: str
 
 
 def _check_base(svc: Services, base: BasePolicy) -> dict[str, int]:
@@ -111,7 +133,8 @@ async def _job(svc: Services, job_id: int) -> dict[str, Any]:
     return job
 
 
-@router.post("", status_code=202)
+@router.post("", status_code=202, dependencies=[rate_limited("jobs")], response_model=Job,
+             responses=errors(401, 404, 413, 422, 429))
 async def start(body: SynthesisBody, svc: Svc) -> dict[str, Any]:
     """Queue a job; it runs in a worker process. Follow it at ``/api/synthesis/{id}``."""
     await svc.runtime.io(_check_sets, svc, body)
@@ -125,20 +148,21 @@ async def start(body: SynthesisBody, svc: Svc) -> dict[str, Any]:
     return job
 
 
-@router.get("")
+@router.get("", response_model=list[Job], responses=errors(401, 422))
 async def list_jobs(svc: Svc, limit: Annotated[int, Query(ge=1, le=1000)] = 100
                     ) -> list[dict[str, Any]]:
     jobs: list[dict[str, Any]] = await svc.runtime.io(_store.list_jobs, svc.db, limit)
     return jobs
 
 
-@router.get("/{job_id}")
-async def get_job(job_id: int, svc: Svc) -> dict[str, Any]:
+@router.get("/{job_id}", response_model=Job, responses=errors(401, 404, 422))
+async def get_job(job_id: Id, svc: Svc) -> dict[str, Any]:
     return await _job(svc, job_id)
 
 
-@router.delete("/{job_id}", status_code=202)
-async def cancel(job_id: int, svc: Svc) -> dict[str, Any]:
+@router.delete("/{job_id}", status_code=202, response_model=Job,
+               responses=errors(401, 404, 409, 422))
+async def cancel(job_id: Id, svc: Svc) -> dict[str, Any]:
     """Cancel a queued or running job (a running one stops within a fraction of a second)."""
     job = await _job(svc, job_id)
     if job["status"] in FINAL:
@@ -147,8 +171,10 @@ async def cancel(job_id: int, svc: Svc) -> dict[str, Any]:
     return out
 
 
-@router.get("/{job_id}/stream")
-async def stream(job_id: int, request: Request, svc: Svc) -> StreamingResponse:
+@router.get("/{job_id}/stream", response_class=StreamingResponse,
+            responses={**sse("Server-sent events: `data:` the job whenever it changes, the last "
+                             "one final."), **errors(401, 404, 422)})
+async def stream(job_id: Id, request: Request, svc: Svc) -> StreamingResponse:
     """Server-sent events: the job (as ``GET`` shows it) whenever it changes, ending
     with its final state."""
     first = await _job(svc, job_id)

@@ -13,18 +13,36 @@ from pathlib import PurePath
 from typing import Any
 
 from fastapi import APIRouter, Depends, Request, Response
+from pydantic import Field
 from sqlalchemy import select
 from starlette.datastructures import UploadFile
 
 from dmpl_core.errors import TranscriptError
 from dmpl_core.synthesis import Transcript, load_files
+from server.api._ids import Id
+from server.api._route import ApiRoute
+from server.api._schemas import Out, errors
+from server.bodies import may_hold_unkeepable, parse_json, unkeepable
 from server.db.models import TranscriptSet, iso
-from server.deps import Svc, require_token
-from server.errors import ApiError, not_found
+from server.deps import Svc, rate_limited, require_token
+from server.errors import ApiError, body_error, not_found
 
 router = APIRouter(prefix="/api/transcripts", tags=["transcripts"],
-                   dependencies=[Depends(require_token)])
+                   dependencies=[Depends(require_token)], route_class=ApiRoute)
 MAX_NAME = 200
+
+
+class TranscriptSetSummary(Out):
+    id: int
+    name: str
+    count: int = Field(description="Transcripts in the set.")
+    turns: int = Field(description="Turns in all of them.")
+    created_at: str
+
+
+class TranscriptSetDetail(TranscriptSetSummary):
+    transcripts: list[dict[str, Any]] = Field(description="The core's JSON form: "
+                                              "[{id, meta, turns: [{speaker, intent, text}]}].")
 
 
 def _json(t: TranscriptSet, full: bool) -> dict[str, Any]:
@@ -62,10 +80,12 @@ async def _files_of(request: Request) -> tuple[str | None, list[tuple[str, bytes
                                code="invalid", pointer=f"/{key}")
         return (name if isinstance(name, str) else None), files
     try:
-        body = json.loads(await request.body())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ApiError(422, f"send multipart/form-data with files, or JSON: {exc}",
-                       code="malformed_json") from None
+        body = parse_json(await request.body())
+    except json.JSONDecodeError as exc:
+        item = body_error(exc)
+        if item["code"] == "malformed_json":
+            item["message"] += " (send multipart/form-data with files, or JSON)"
+        raise ApiError(422, item["message"], errors=[item]) from None
     if not isinstance(body, dict) or not isinstance(body.get("transcripts"), list):
         raise ApiError(422, "a JSON body is {\"name\", \"transcripts\": [...]}", code="invalid",
                        pointer="/transcripts")
@@ -74,6 +94,20 @@ async def _files_of(request: Request) -> tuple[str | None, list[tuple[str, bytes
         raise ApiError(422, "name must be a string", code="invalid", pointer="/name")
     data = json.dumps(body["transcripts"], ensure_ascii=False).encode()
     return name, [("transcripts.json", data)]
+
+
+def _check_keepable(transcripts: list[Transcript]) -> None:
+    """422 for a text the database cannot keep (U+0000, a lone surrogate) or a number JSON
+    cannot hold, in any transcript: the importer takes them, SQLite or PostgreSQL would not."""
+    problems = []
+    for t in transcripts:
+        bad = unkeepable(t.to_json())
+        if bad is not None:
+            pointer, why = bad
+            problems.append({"pointer": pointer, "code": "bad_transcript", "file": t.source,
+                             "message": f"{t.source}: transcript {t.id!r} at {pointer}: {why}"})
+    if problems:
+        raise ApiError(422, "bad transcripts", errors=problems)
 
 
 def _store(svc: Svc, name: str, transcripts: list[Transcript]) -> dict[str, Any]:
@@ -96,7 +130,8 @@ _UPLOAD = {"requestBody": {"required": True, "content": {
 }}}
 
 
-@router.post("", status_code=201, openapi_extra=_UPLOAD)
+@router.post("", status_code=201, openapi_extra=_UPLOAD, dependencies=[rate_limited("uploads")],
+             response_model=TranscriptSetSummary, responses=errors(400, 401, 409, 413, 422, 429))
 async def create(request: Request, svc: Svc) -> dict[str, Any]:
     """Upload a transcript set (see the module's description for the two forms)."""
     name, files = await _files_of(request)
@@ -106,23 +141,29 @@ async def create(request: Request, svc: Svc) -> dict[str, Any]:
     if name is not None and not 1 <= len(name.strip()) <= MAX_NAME:
         raise ApiError(422, f"name must have 1 to {MAX_NAME} characters", code="invalid",
                        pointer="/name")
+    for value, pointer in [(name, "/name"), *((f, "/files") for f, _ in files)]:
+        bad = unkeepable(value)
+        if bad is not None:
+            raise ApiError(422, f"{value!r}: {bad[1]}", code="invalid", pointer=pointer)
     try:
         transcripts = await svc.runtime.io(load_files, files)
     except TranscriptError as exc:
         raise _problems(exc) from None
+    if any(may_hold_unkeepable(data) for _, data in files):
+        await svc.runtime.io(_check_keepable, transcripts)
     name = name.strip() if name else PurePath(files[0][0]).stem or "transcripts"
     out: dict[str, Any] = await svc.runtime.io(_store, svc, name, transcripts)
     return out
 
 
-@router.get("")
+@router.get("", response_model=list[TranscriptSetSummary], responses=errors(401))
 def list_sets(svc: Svc) -> list[dict[str, Any]]:
     with svc.db.read() as s:
         return [_json(t, False) for t in s.scalars(select(TranscriptSet).order_by(TranscriptSet.id))]
 
 
-@router.get("/{set_id}")
-def get_set(set_id: int, svc: Svc) -> dict[str, Any]:
+@router.get("/{set_id}", response_model=TranscriptSetDetail, responses=errors(401, 404, 422))
+def get_set(set_id: Id, svc: Svc) -> dict[str, Any]:
     with svc.db.read() as s:
         t = s.get(TranscriptSet, set_id)
         if t is None:
@@ -130,8 +171,8 @@ def get_set(set_id: int, svc: Svc) -> dict[str, Any]:
         return _json(t, True)
 
 
-@router.delete("/{set_id}", status_code=204)
-def delete_set(set_id: int, svc: Svc) -> Response:
+@router.delete("/{set_id}", status_code=204, responses=errors(401, 404, 422))
+def delete_set(set_id: Id, svc: Svc) -> Response:
     with svc.db.write() as s, s.begin():
         t = s.get(TranscriptSet, set_id)
         if t is None:

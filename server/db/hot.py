@@ -172,8 +172,10 @@ class HotSql:
         """``(id, public)`` of the policy ``ref`` names: its id when all digits, else its
         name (as ``server.db.policies.find``)."""
         cur = self._cursor(conn)
-        if ref.isdigit():
-            if int(ref) >= 2**63:  # no such row, and more than the driver can bind
+        if ref.isascii() and ref.isdigit():
+            # As ``find``: past 32 bits no row (nor what the driver can bind); ``isascii``
+            # keeps digits such as "²" for names.
+            if len(ref) > 10 or not 1 <= int(ref) < 2**31:
                 return None
             cur.execute(self._policy_by_id, {"ref": int(ref)})
         else:

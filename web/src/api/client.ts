@@ -4,6 +4,7 @@ import type {
   Json,
   JsonObject,
   PolicyDetail,
+  PolicyRef,
   PolicySummary,
   Rescore,
   PolicyTest,
@@ -21,7 +22,7 @@ import type {
 import { readSse } from "./sse";
 
 /** What a session runs: a stored policy version (the latest when omitted) or an unsaved document. */
-export type SessionTarget = { policyId: PolicySummary["id"]; version?: number } | { document: Json };
+export type SessionTarget = { policyId: PolicyRef; version?: number } | { document: Json };
 
 /** An HTTP error from the server, with its status and (for 422) the issues it named. */
 export class ApiError extends Error {
@@ -53,7 +54,11 @@ function messageOf(status: number, body: unknown): { message: string; issues: Is
     const b = body as Record<string, unknown>;
     if (Array.isArray(b.errors)) {
       const issues = b.errors as Issue[];
-      return { message: issues.map((i) => i.message).join("; ") || `HTTP ${status}`, issues };
+      const message = issues.map((i) => i.message).join("; ") || `HTTP ${status}`;
+      // The server cuts long lists (ErrorBody.error_count): say how many were left out.
+      const count = typeof b.error_count === "number" ? b.error_count : issues.length;
+      const more = count > issues.length ? ` (and ${count - issues.length} more)` : "";
+      return { message: message + more, issues };
     }
     if (typeof b.detail === "string") return { message: b.detail, issues: [] };
     if (Array.isArray(b.detail)) {
@@ -127,14 +132,14 @@ export class ApiClient {
     );
   }
   /** Make a policy public (the chat widget may use it without the token) or private again. */
-  setPublic(id: PolicySummary["id"], open: boolean): Promise<PolicySummary> {
+  setPublic(id: PolicyRef, open: boolean): Promise<PolicySummary> {
     return this.request("PATCH", `/api/policies/${id}`, { public: open });
   }
   /** Delete a policy with its versions, saved tests and conversations. */
-  deletePolicy(id: PolicySummary["id"]): Promise<unknown> {
+  deletePolicy(id: PolicyRef): Promise<unknown> {
     return this.request("DELETE", `/api/policies/${id}`);
   }
-  getPolicy(id: PolicySummary["id"]): Promise<PolicyDetail> {
+  getPolicy(id: PolicyRef): Promise<PolicyDetail> {
     return this.request("GET", `/api/policies/${id}`);
   }
   createPolicy(name: string, document: Json): Promise<PolicySummary> {
@@ -142,7 +147,7 @@ export class ApiClient {
     if (this.author) body.author = this.author;
     return this.request("POST", "/api/policies", body);
   }
-  savePolicy(id: PolicySummary["id"], document: Json, message?: string): Promise<PolicySummary> {
+  savePolicy(id: PolicyRef, document: Json, message?: string): Promise<PolicySummary> {
     const body: Record<string, Json> = { document };
     if (message) body.message = message;
     if (this.author) body.author = this.author;
@@ -152,35 +157,35 @@ export class ApiClient {
   whoami(): Promise<WhoAmI> {
     return this.request("GET", "/api/whoami");
   }
-  listVersions(id: PolicySummary["id"]): Promise<VersionSummary[]> {
+  listVersions(id: PolicyRef): Promise<VersionSummary[]> {
     return this.request<VersionSummary[] | { versions: VersionSummary[] }>(
       "GET",
       `/api/policies/${id}/versions`,
     ).then((r) => (Array.isArray(r) ? r : r.versions));
   }
-  getVersion(id: PolicySummary["id"], n: number): Promise<VersionDetail> {
+  getVersion(id: PolicyRef, n: number): Promise<VersionDetail> {
     return this.request("GET", `/api/policies/${id}/versions/${n}`);
   }
   /** The policy's saved test conversations, oldest first. */
-  listTests(policyId: PolicySummary["id"]): Promise<PolicyTest[]> {
+  listTests(policyId: PolicyRef): Promise<PolicyTest[]> {
     return this.request("GET", `/api/policies/${policyId}/tests`);
   }
   /** Store a new test; a name the policy already has is a 409. */
-  createTest(policyId: PolicySummary["id"], test: PolicyTestBody): Promise<PolicyTest> {
+  createTest(policyId: PolicyRef, test: PolicyTestBody): Promise<PolicyTest> {
     return this.request("POST", `/api/policies/${policyId}/tests`, testBody(test));
   }
   /** Replace a stored test (name, seed and conversation). */
-  replaceTest(policyId: PolicySummary["id"], testId: PolicyTest["id"], test: PolicyTestBody): Promise<PolicyTest> {
+  replaceTest(policyId: PolicyRef, testId: PolicyTest["id"] | string, test: PolicyTestBody): Promise<PolicyTest> {
     return this.request("PUT", `/api/policies/${policyId}/tests/${testId}`, testBody(test));
   }
-  deleteTest(policyId: PolicySummary["id"], testId: PolicyTest["id"]): Promise<unknown> {
+  deleteTest(policyId: PolicyRef, testId: PolicyTest["id"] | string): Promise<unknown> {
     return this.request("DELETE", `/api/policies/${policyId}/tests/${testId}`);
   }
   /**
    * The policy's saved tests as transcripts, oldest first (one per test that has a turn): the
    * file `dmpl evaluate` and "Learn from transcripts" read.
    */
-  testTranscripts(policyId: PolicySummary["id"]): Promise<TranscriptJson[]> {
+  testTranscripts(policyId: PolicyRef): Promise<TranscriptJson[]> {
     return this.request("GET", `/api/policies/${policyId}/tests/transcripts`);
   }
   /** Compile an appendix A text file to a document; a 422 carries errors by line and column. */
@@ -238,18 +243,18 @@ export class ApiClient {
   listSynthesis(): Promise<SynthesisJob[]> {
     return this.request<SynthesisJob[] | { jobs: SynthesisJob[] }>("GET", "/api/synthesis").then((r) => (Array.isArray(r) ? r : r.jobs));
   }
-  getSynthesis(id: SynthesisJob["id"], signal?: AbortSignal): Promise<SynthesisJob> {
+  getSynthesis(id: SynthesisJob["id"] | string, signal?: AbortSignal): Promise<SynthesisJob> {
     return this.request("GET", `/api/synthesis/${id}`, undefined, signal);
   }
   /** Score an edit of a job's learned policy beside the policy as learned. */
-  rescore(id: SynthesisJob["id"], document: Json): Promise<Rescore> {
+  rescore(id: SynthesisJob["id"] | string, document: Json): Promise<Rescore> {
     return this.request("POST", `/api/synthesis/${id}/rescore`, { document });
   }
-  cancelSynthesis(id: SynthesisJob["id"]): Promise<unknown> {
+  cancelSynthesis(id: SynthesisJob["id"] | string): Promise<unknown> {
     return this.request("DELETE", `/api/synthesis/${id}`);
   }
   /** Follow a synthesis job's server-sent events until the stream ends; each message is the job. */
-  async streamSynthesis(id: SynthesisJob["id"], onJob: (job: SynthesisJob) => void, signal?: AbortSignal): Promise<void> {
+  async streamSynthesis(id: SynthesisJob["id"] | string, onJob: (job: SynthesisJob) => void, signal?: AbortSignal): Promise<void> {
     const headers: Record<string, string> = { Accept: "text/event-stream" };
     if (this.token) headers.Authorization = `Bearer ${this.token}`;
     const response = await this.fetchFn(`${this.baseUrl}/api/synthesis/${id}/stream`, { headers, signal });

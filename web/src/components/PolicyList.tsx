@@ -106,7 +106,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
 
   const togglePublic = async (p: PolicySummary, open: boolean) => {
     setError(null);
-    const mark = (value: boolean | undefined) =>
+    const mark = (value: boolean) =>
       setPolicies((ps) => (ps ?? []).map((q) => (q.id === p.id ? { ...q, public: value } : q)));
     mark(open); // at once; put back if the server refuses
     try {
