@@ -48,8 +48,8 @@ describe("a learned policy: read, chat, edit, re-score", () => {
     await page.getByRole("button", { name: "Open the new policy" }).waitFor({ timeout: 90000 });
     await page.getByTestId("cost-x-axis").waitFor({ state: "attached" });  // (a line has no area)
     await page.getByTestId("cost-y-axis").waitFor({ state: "attached" });
-    assert.match(await page.getByTestId("cost-plot").innerHTML(), /search progress →.*cost/);
-    assert.match(await page.locator("figure.plot figcaption").innerText(), /replays the training conversations.*lower is better/);
+    assert.match(await page.getByTestId("cost-plot").innerHTML(), /search progress \(\d+ reports\) →.*cost/);
+    assert.match(await page.locator("figure.plot figcaption").innerText(), /replays the training conversations.*negated.*lower is better/);
     assert.match(await page.getByTestId("score-explained").innerText(), /Next-action accuracy: the share/);
     await shot(page, "40-learned-weather-result");
   });

@@ -23,14 +23,14 @@ export function CostPlot({ costs }: { costs: number[] }) {
           <line x1={0} y1={8} x2={0} y2={h - 8} className="axis" data-testid="cost-y-axis" />
           <polyline points={pts.map(([x, y]) => `${x.toFixed(1)},${y.toFixed(1)}`).join(" ")} fill="none" stroke="var(--accent)" strokeWidth={2} />
           <circle cx={pts[pts.length - 1][0]} cy={pts[pts.length - 1][1]} r={3.5} fill="var(--accent)" />
-          <text x={(w - 8) / 2} y={h + 12} textAnchor="middle" className="axis-label">search progress →</text>
+          <text x={(w - 8) / 2} y={h + 12} textAnchor="middle" className="axis-label">search progress ({costs.length} reports) →</text>
         </g>
         <text x={left - 4} y={14} textAnchor="end" className="axis-label">{fmt(worst)}</text>
         <text x={left - 4} y={h - 6} textAnchor="end" className="axis-label">{fmt(best)}</text>
         <text x={4} y={h / 2 + 4} className="axis-label">cost</text>
       </svg>
       <figcaption className="small muted">
-        Best cost so far: <strong>{fmt(best)}</strong> (started at {fmt(first)}). The cost counts how badly the policy found so far replays the training conversations, plus a small charge for each rule and condition; lower is better, and it falls as the search finds better policies.
+        Best cost so far: <strong>{fmt(best)}</strong> (started at {fmt(first)}). The cost is how well the policy found so far replays the training conversations (their alignment scores, summed), negated, plus a small charge for each rule and condition: the better it replays them, the lower; lower is better, and it falls as the search finds better policies.
       </figcaption>
     </figure>
   );
