@@ -10,6 +10,7 @@ import pytest
 from srv_jobs import LONG, TEST, TRAIN, is_running, upload, wait_job
 
 from dmpl_core.synthesis import load_transcripts, synthesize
+from dmpl_core.synthesis.emit import rules_of
 from server.jobs._worker import options_for, scores
 
 pytestmark = pytest.mark.anyio
@@ -164,7 +165,7 @@ async def test_job_from_a_base_keeps_its_locks(client: httpx.AsyncClient) -> Non
     train = load_transcripts(TRAIN)
     found = synthesize(train, seed=1, options=options_for(train, options), base=_base(GREET))
     assert doc == found.document
-    first = doc["main"]["@do"][-1]["@fork"][0]
+    first = rules_of(doc)[0]
     assert first["note"] == "[locked] kept from the base: /main/@fork/0"
     assert first["@do"][-1] == GREET  # the created policy keeps the lock
     assert job["result"]["report"]["locked"] == ["/main/@fork/0"]
