@@ -84,6 +84,8 @@ def _compile_string(s: str) -> Compiled:
         return Compiled(lambda m: m.frames[-1].args)
     if s == "_input":
         return Compiled(lambda m: m.input_view())
+    if s == "_nlu":
+        return Compiled(_nlu)
     if s == "_return":
         return Compiled(lambda m: m.ret_value if m.ret_visible else None)
     name = s
@@ -95,6 +97,15 @@ def _compile_string(s: str) -> Compiled:
             return m.unbound(name)
 
     return Compiled(symbol)
+
+
+def _nlu(m: Machine) -> Any:
+    """§10.2: the visible input's intent when it has one, else its text; null without one."""
+    inp = m.input_view()
+    if inp is None:
+        return None
+    intent = inp.get("intent")
+    return intent if intent is not None else inp.get("text")
 
 
 def _compile_dict(node: dict[str, Any]) -> Compiled:

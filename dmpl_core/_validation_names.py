@@ -29,6 +29,7 @@ NLU_KEYS: tuple[str, ...] = ("threshold",)
 DMPL_VERSION = "1.0"
 
 SCHEME_KEYS: tuple[str, ...] = ("greedy", "depth", "mcts", "random")
+SCHEME_OPTIONS: tuple[str, ...] = ("model", "idle")  # §10.1: beside depth (idle: and mcts)
 MCTS_KEYS: tuple[str, ...] = ("iterations", "depth", "time_ms", "exploration")
 
 BUILTIN_OPERATORS: frozenset[str] = BUILTIN_NAMES

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from dmpl_core._scheme import NOT_CONSTANT, constant_value, is_expression
 from dmpl_core._suggest import did_you_mean, near_miss
 from dmpl_core._validation_names import (
     EFFECT_ORDER,
@@ -21,6 +22,7 @@ from dmpl_core._validation_names import (
     MODIFIERS,
     PREDEFINED,
     REQUIRED_MODIFIER,
+    SCHEME_KEYS,
     STATEMENT_KEYS,
     esc,
     is_literal,
@@ -38,6 +40,7 @@ COMPONENT = 4  # the component of @run/@use
 FLUENT = 5  # the variable of a points utility rule
 
 _SCALARS = (int, bool, type(None))
+_READS_INPUT = frozenset({"_input", "_nlu"})  # symbols that read the visible input
 _EFFECT_LIST = ", ".join(EFFECT_ORDER)
 FLAG_KEYS = FLAGS | META
 # effect -> every key a statement with that effect may have
@@ -369,10 +372,21 @@ class Walker:
     def _fork(self, s: dict[str, Any], ptr: str, level: int, in_def: bool) -> None:
         greedy = True
         if "scheme" in s:
-            greedy = check_scheme(self, s["scheme"], f"{ptr}/scheme")
+            greedy = self._scheme(s["scheme"], ptr, level)
         body = self._branches(s, "@fork", ptr, level, in_def)
         if body is not None and greedy:
             self._unreachable(body, f"{ptr}/@fork")
+
+    def _scheme(self, sch: Any, ptr: str, level: int) -> bool:
+        """§10.1: the plain object, or an expression (checked now when it is constant)."""
+        if not is_expression(sch) or (type(sch) is str and sch in SCHEME_KEYS):
+            # A bare "greedy" is surely the plain object mistyped, not a variable of that name.
+            return check_scheme(self, sch, f"{ptr}/scheme")
+        value = constant_value(sch)
+        if value is NOT_CONSTANT:
+            self.value(sch, ptr, "scheme", level + 1)
+            return False
+        return check_scheme(self, value, f"{ptr}/scheme")
 
     def _unreachable(self, body: list[Any], sub: str) -> None:
         for i, branch in enumerate(body[:-1]):
@@ -423,7 +437,7 @@ class Walker:
             if not (len(e) > 1 and e[0] == "`" and e[-1] == "`"):
                 if e not in PREDEFINED:
                     self.uses.append((e, parent, key, role))
-                elif e == "_input":
+                elif e in _READS_INPUT:
                     self.facts.reads_input = True
         elif t is list:
             self.call(e, f"{parent}/{key}", level)
@@ -469,7 +483,7 @@ class Walker:
                 if x[-1:] != "`" or x[:1] != "`" or len(x) < 2:
                     if x not in PREDEFINED:
                         uses.append((x, ptr, i, VALUE))
-                    elif x == "_input":
+                    elif x in _READS_INPUT:
                         self.facts.reads_input = True
             elif tx is list:
                 self.call(x, f"{ptr}/{i}", level + 1)

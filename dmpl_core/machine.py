@@ -52,7 +52,7 @@ NEG_INF = -math.inf
 class Frame:
     """A component activation: its root, the caller's saved variables, ``_args``, its path."""
 
-    __slots__ = ("args", "component", "in_pass", "progress", "root", "saved", "stack")
+    __slots__ = ("args", "component", "in_pass", "progress", "root", "saved", "saved_once", "stack")
 
     def __init__(
         self, component: str | None, root: Stmt, saved: dict[str, Any] | None, args: Any
@@ -60,6 +60,7 @@ class Frame:
         self.component = component
         self.root = root
         self.saved = saved
+        self.saved_once: set[str] | None = None  # §10.5: the caller's once-set, back at @pop
         self.args = args
         self.stack: list[list[Any]] = []
         self.in_pass = False
@@ -68,6 +69,7 @@ class Frame:
     def copy(self) -> Frame:
         f = Frame(self.component, self.root, None if self.saved is None else dict(self.saved), self.args)
         f.stack = [c[:] for c in self.stack]
+        f.saved_once = None if self.saved_once is None else set(self.saved_once)
         f.in_pass = self.in_pass
         f.progress = self.progress
         return f
@@ -167,6 +169,8 @@ class Machine:
         self.sim_best_vars: dict[str, Any] | None = None  # the situation of the best pass end
         self.sim_pop_vars: dict[str, Any] | None = None
         self.sim_acts: list[Any] = []
+        # §10.1: a planning fork's own model values situations for its whole simulation.
+        self.model_rules: list[UtilityRule] | None = None
 
     # -- the context operators see ----------------------------------------------------------------
 
@@ -462,6 +466,9 @@ class Machine:
         caller.stack.append([RUN_C, s])
         caller.progress = True
         callee = Frame(comp, root, self.vars, args)
+        # §10.5: a run starts with its own once-set for the component's statements.
+        callee.saved_once = self.once
+        self.once = self.once - self.program.component_onces.get(comp, frozenset())
         callee.in_pass = True
         callee.progress = self.inp is not None  # an input visible at the @run counts as received
         self.vars = dict(self.vars)
@@ -489,6 +496,8 @@ class Machine:
         assert callee.saved is not None
         self.vars = callee.saved
         self.env = self.vars
+        if callee.saved_once is not None:
+            self.once = callee.saved_once
         self.ret_visible = True
         self.ret_value = value
         caller = self.frames[-1]
@@ -513,6 +522,8 @@ class Machine:
             self.frames[-1].stack.append([DO_C, s, 0])
 
     def _fork(self, s: Stmt) -> None:
+        if s.scheme_expr is not None:  # §10.1: a scheme evaluated when the fork is reached
+            s = self.program.scheme_at_run_time(s, s.scheme_expr(self))
         if s.scheme == GREEDY:
             choice = self._first_eligible(s)
         elif s.scheme == RANDOM:
@@ -735,6 +746,8 @@ class Machine:
             names = [names]
         if names is not None and (type(names) is not list or not all(type(n) is str for n in names)):
             raise DmplRuntimeError("type_error", "import must be a name or a list of names")
+        if names is not None and "_" in names:
+            names = None  # §10.4: import _ imports every symbol
         saved = self.env
         sandbox: dict[str, Any] = {}
         self.env = sandbox
@@ -759,7 +772,7 @@ class Machine:
         saved = self.env
         self.env = self.vars
         try:
-            return [self._rule_value(rule) for rule in self.program.utility]
+            return [self._rule_value(rule) for rule in self.utility_rules()]
         finally:
             self.env = saved
 
@@ -778,8 +791,16 @@ class Machine:
             raise DmplRuntimeError("type_error", f"a reward must be a number, got {describe(r)}", rule.pointer)
         return float(r)
 
+    def utility_rules(self) -> list[UtilityRule]:
+        """The rules that value situations now: a planning fork's model (§10.1) or the
+        document's (§6.1)."""
+        return self.model_rules if self.model_rules is not None else self.program.utility
+
+    def has_utility(self) -> bool:
+        return self.model_rules is not None or self.program.has_utility
+
     def _sim_utility(self) -> float:
-        if not self.program.has_utility:
+        if not self.has_utility():
             return 0.0
         return self.utility()
 

@@ -176,6 +176,6 @@ def decide_mcts(
     if not outcomes:
         return None, [], budget, stats
     best = min(outcomes, key=Outcome.rank)
-    if m.program.has_utility and not best.value > 0:
+    if s.idle and m.has_utility() and not best.value > 0:
         return None, outcomes, budget, stats
     return best, outcomes, budget, stats

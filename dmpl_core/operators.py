@@ -169,6 +169,25 @@ def _floor(m: Context, a: list[Any]) -> Any:
     return math.floor(_num("floor", a[0]))
 
 
+@register("pow", (2, 2))
+def _pow(m: Context, a: list[Any]) -> Any:
+    """§10.3: ``x`` raised to ``y``; an integer when both are integers and ``y >= 0``."""
+    x = _num("pow", a[0])
+    y = _num("pow", a[1])
+    if type(x) is int and type(y) is int and y >= 0:
+        # Refuse before computing: 2 ** 10**9 would hold the machine long before any check.
+        if x not in (-1, 0, 1) and (abs(x).bit_length() - 1) * y > MAX_INT_BITS:
+            raise DmplRuntimeError("limit_error", "pow: the number is too large")
+        return _checked(m, x**y)
+    try:
+        r = math.pow(float(x), float(y))
+    except (OverflowError, ValueError, ZeroDivisionError):
+        r = math.nan
+    if not math.isfinite(r):
+        raise _type_error("pow", f"{x!r} to the power {y!r} is not a finite number")
+    return r
+
+
 @register("|", (2, 2))
 def _divides(m: Context, a: list[Any]) -> Any:
     x, y = a
@@ -436,7 +455,7 @@ BUILTINS["exists"] = BuiltinOp("exists", _exists, (1, 1))
 
 # Operators whose result depends on more than their arguments: never folded at compile time.
 CONTEXTUAL = frozenset({"input", "return", "?", "exists", "pick", "shuffle", "map", "foldl"})
-READ_ONLY_SYMBOLS = frozenset({"_args", "_input", "_return"})
+READ_ONLY_SYMBOLS = frozenset({"_args", "_input", "_nlu", "_return"})
 BUILTIN_NAMES = frozenset(BUILTINS)
 
 __all__ = [

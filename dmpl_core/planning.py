@@ -116,7 +116,7 @@ def _outcome(c: Machine, index: int, b: Stmt, handler: bool, u0: float) -> Outco
 
 
 def _safe_utility(m: Machine) -> float:
-    if not m.program.has_utility:
+    if not m.has_utility():
         return 0.0
     try:
         return m.utility()
@@ -154,7 +154,7 @@ def _evaluate(
     passes: int,
 ) -> tuple[list[Outcome], list[Machine]]:
     u0 = _safe_utility(m)
-    has_utility = m.program.has_utility
+    has_utility = m.has_utility()
     # Without utility every finished path is worth 0 at its first pass end, so the first branch
     # in tie-break order that does not fail is the choice (§6.3): stop there.
     order = cands if has_utility else sorted(cands, key=lambda c: (not c[2], c[0]))
@@ -172,10 +172,10 @@ def _evaluate(
     return outcomes, children
 
 
-def _choose(m: Machine, outcomes: list[Outcome]) -> Outcome | None:
+def _choose(m: Machine, outcomes: list[Outcome], idle: bool = True) -> Outcome | None:
     best = min(outcomes, key=Outcome.rank)
-    if m.program.has_utility and not best.value > 0:
-        return None  # nothing worth doing
+    if idle and m.has_utility() and not best.value > 0:
+        return None  # nothing worth doing (§6.3); idle false runs the best anyway (§10.1)
     return best
 
 
@@ -190,6 +190,9 @@ def decide(m: Machine, s: Stmt) -> int | None:
         return _decide_in_simulation(m, s, cands)
     budget = SimBudget(m.limits.max_sim_steps)
     once_marked = s.once and s.ident in m.once
+    outer_model = m.model_rules
+    if s.model is not None:
+        m.model_rules = s.model  # §10.1: this fork's lookahead values situations by its model
     try:
         if s.scheme == MCTS:
             from .mcts import decide_mcts
@@ -200,6 +203,8 @@ def decide(m: Machine, s: Stmt) -> int | None:
             m.trace.append(entry)
             return None if chosen is None else chosen.index
         outcomes, _ = _evaluate(m, s, cands, budget, s.depth, 0)
+        chosen = _choose(m, outcomes, s.idle)
+        m.trace.append(_plan_trace(m, s, "choose", outcomes, chosen, budget, None))
     except Interrupted:
         # Barge-in while planning: the fork has not run; it is where the session now stands.
         m.pending = s
@@ -207,8 +212,8 @@ def decide(m: Machine, s: Stmt) -> int | None:
         if once_marked:
             m.once.discard(s.ident)
         raise
-    chosen = _choose(m, outcomes)
-    m.trace.append(_plan_trace(m, s, "choose", outcomes, chosen, budget, None))
+    finally:
+        m.model_rules = outer_model
     return None if chosen is None else chosen.index
 
 
@@ -217,6 +222,7 @@ def _state_key(m: Machine) -> Any:
         (
             f.component,
             None if f.saved is None else freeze(f.saved),
+            None if f.saved_once is None else frozenset(f.saved_once),
             tuple((c[0], c[1].sid, c[2] if len(c) > 2 else -1) for c in f.stack),
             f.in_pass,
             f.progress,
@@ -251,7 +257,7 @@ def _decide_in_simulation(m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool
     entry = budget.memo.get(key) if key is not None else None
     if entry is None:
         outcomes, children = _evaluate(m, s, cands, budget, m.sim_horizon, m.sim_passes)
-        chosen = _choose(m, outcomes)
+        chosen = _choose(m, outcomes, s.idle)
         child = None if chosen is None else children[outcomes.index(chosen)]
         entry = (child, m.sim_passes)
         if key is not None and not budget.spent:
@@ -313,6 +319,9 @@ def switch(m: Machine, k: int, j: int, index: int) -> None:
         saved = frames[k + 1].saved
         assert saved is not None
         m.vars = saved
+        saved_once = frames[k + 1].saved_once
+        if saved_once is not None:
+            m.once = saved_once  # §10.5: the abandoned runs' once-sets go too
         del frames[k + 1 :]
     m.env = m.vars
     frame = frames[k]
@@ -372,6 +381,11 @@ def _reconsider(
     saved_env = m.env
     m.env = env
     try:
+        if s.scheme_expr is not None:  # §10.1: after a reload the cursor holds the original
+            try:
+                s = m.program.scheme_at_run_time(s, s.scheme_expr(m))
+            except DmplRuntimeError:
+                return None  # the scheme no longer evaluates: keep the committed branch
         if s.scheme == GREEDY:
             new = m._first_eligible(s, before=recorded)
             if new is not None:
@@ -389,6 +403,19 @@ def _reconsider(
         return None
     if not alts:
         return None
+    outer_model = m.model_rules
+    if s.model is not None:
+        m.model_rules = s.model  # §10.1: the fork's model values its re-planning too
+    try:
+        return _reconsider_planning(m, k, j, s, recorded, alts, handlers, previous)
+    finally:
+        m.model_rules = outer_model
+
+
+def _reconsider_planning(
+    m: Machine, k: int, j: int, s: Stmt, recorded: int, alts: list[tuple[int, Stmt, bool]],
+    handlers: list[tuple[int, Stmt, bool]], previous: str,
+) -> int | None:
     budget = SimBudget(m.limits.max_sim_steps)
     if handlers:
         if len(handlers) == 1:
@@ -474,9 +501,9 @@ def _plan_trace(
 def _attribute_gains(m: Machine, outcomes: list[Outcome]) -> None:
     """For explanations: which utility rules change between now and each branch's best
     situation, and by how much."""
-    if not m.program.has_utility:
+    if not m.has_utility():
         return
-    rules = m.program.utility
+    rules = m.utility_rules()
     try:
         now = m.contributions()
     except DmplRuntimeError:

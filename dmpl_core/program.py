@@ -6,8 +6,9 @@ import copy
 from typing import Any
 
 from ._compile import Compiled, Expr, compile_expr, is_literal
+from ._scheme import NOT_CONSTANT, SchemeProblems, constant_value, is_expression, model_preferences
 from ._validation_names import EFFECT_ORDER
-from .errors import DmplError, Issue, ValidationError
+from .errors import DmplError, DmplRuntimeError, Issue, ValidationError
 from .nlu import DEFAULT_THRESHOLD, ExampleClassifier
 
 EFFECTS = EFFECT_ORDER
@@ -33,13 +34,16 @@ class Stmt:
         "expr",
         "hop",
         "ident",
+        "idle",
         "if_",
         "imports",
         "kind",
         "mcts",
+        "model",
         "once",
         "pointer",
         "scheme",
+        "scheme_expr",
         "set_name",
         "sid",
         "source",
@@ -65,11 +69,28 @@ class Stmt:
         self.scheme = GREEDY
         self.depth = 1
         self.mcts: dict[str, Any] = {}
+        self.idle = True  # §10.1: no branch worth doing → do nothing (False: run the best)
+        self.model: list[UtilityRule] | None = None  # §10.1: the fork's own learned utility
+        self.scheme_expr: Expr | None = None  # §10.1: a scheme evaluated when the fork is reached
         self.component: str | None = None  # a literal @run/@use target
         self.set_name: str | None = None  # a literal @set name: the common, fast case
 
     def __repr__(self) -> str:
         return f"<{KIND_NAMES.get(self.kind, '?')} at {self.pointer or '/'}>"
+
+
+def _onces(s: Stmt) -> list[str]:
+    """The identities of the once statements under ``s`` (operator bodies included)."""
+    out: list[str] = []
+    todo = [s]
+    while todo:
+        t = todo.pop()
+        if t.once:
+            out.append(t.ident)
+        todo.extend(t.children)
+        if t.body is not None:
+            todo.append(t.body)
+    return out
 
 
 def _null(m: Any) -> Any:
@@ -143,9 +164,15 @@ class Program:
         self.intents: dict[str, list[str]] = dict(document.get("intents") or {})
         self.nlu_threshold: float = nlu_threshold(document)
         self.components: dict[str, Stmt] = {}
+        self._models: dict[Any, list[UtilityRule]] = {}
+        self._variants: dict[Any, Stmt] = {}
         for name, body in (document.get("components") or {}).items():
             self.components[name] = self._stmt(body, "/components/" + escape_pointer_token(name))
         self.main = self._stmt(document["main"], "" if bare else "/main")
+        # §10.5: the identities of each component's once statements (a run's own once-set)
+        self.component_onces: dict[str, frozenset[str]] = {
+            name: frozenset(_onces(root)) for name, root in self.components.items()
+        }
         self.utility = [
             UtilityRule(f"/utility/{i}", r) for i, r in enumerate(document.get("utility") or [])
         ]
@@ -235,19 +262,80 @@ class Program:
                 self._scheme(s, src.get("scheme"))
         return s
 
-    @staticmethod
-    def _scheme(s: Stmt, scheme: Any) -> None:
+    def _scheme(self, s: Stmt, scheme: Any) -> None:
+        """§6.2, §10.1: the plain object, or an expression (constant: compiled now)."""
+        if scheme is None:
+            return
+        if is_expression(scheme):
+            value = constant_value(scheme)
+            if value is NOT_CONSTANT:
+                s.scheme_expr = compile_expr(scheme).fn
+                s.idle = False
+                return
+            self._apply_scheme(s, value, expression=True)
+        else:
+            self._apply_scheme(s, scheme, expression=False)
+
+    def _apply_scheme(self, s: Stmt, scheme: dict[str, Any], expression: bool) -> None:
+        s.idle = bool(scheme.get("idle", not expression))
         if not scheme or scheme.get("greedy"):
             s.scheme = GREEDY
         elif "depth" in scheme:
-            s.scheme = DEPTH
             s.depth = int(scheme["depth"])
+            s.scheme = DEPTH if s.depth > 0 else RANDOM  # §10.1: depth 0 picks at random
+            if scheme.get("model") and s.depth > 0:
+                s.model = self._model_rules(scheme["model"], f"{s.pointer}/scheme")
         elif "mcts" in scheme:
             s.scheme = MCTS
             s.mcts = dict(scheme["mcts"])
             s.depth = int(s.mcts.get("depth", 3))
         elif scheme.get("random"):
             s.scheme = RANDOM
+
+    def _model_rules(self, model: list[Any], pointer: str) -> list[UtilityRule]:
+        """§10.1/§6.4: the utility learned from a fork's preference pairs (learned once per
+        distinct model: a scheme evaluated at run time may give the same one every pass)."""
+        from .learning import learn_utility
+        from .values import freeze
+
+        key = freeze(model)
+        rules = self._models.get(key)
+        if rules is None:
+            learned = learn_utility(model_preferences(model), seed=0)
+            rules = [UtilityRule(pointer, rule) for rule in learned.rules]
+            self._models[key] = rules
+        return rules
+
+    def scheme_at_run_time(self, s: Stmt, value: Any) -> Stmt:
+        """§10.1: the fork ``s`` as the value of its scheme expression makes it (a copy of the
+        statement with that scheme; same pointer and identity). A bad value is a type_error."""
+        from ._validation_scheme import check_scheme
+        from .values import freeze
+
+        try:
+            key = (s.sid, freeze(value))
+        except (TypeError, DmplRuntimeError):
+            key = None
+        cached = self._variants.get(key) if key is not None else None
+        if cached is not None:
+            return cached
+        problems = SchemeProblems()
+        check_scheme(problems, value, f"{s.pointer}/scheme")
+        if problems.messages:
+            raise DmplRuntimeError("type_error", "the fork's scheme: " + problems.messages[0])
+        variant = copy.copy(s)
+        variant.scheme_expr = None
+        variant.model = None
+        variant.scheme = GREEDY
+        try:
+            self._apply_scheme(variant, value, expression=True)
+        except DmplError as e:
+            raise DmplRuntimeError("type_error", f"the fork's scheme: {e}") from e
+        if key is not None:
+            if len(self._variants) >= 256:  # computed schemes that keep changing: stay small
+                self._variants.clear()
+            self._variants[key] = variant
+        return variant
 
     # -- lookups -------------------------------------------------------------------------------
 

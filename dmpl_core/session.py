@@ -226,6 +226,7 @@ class Session(Machine):
                 {
                     "component": f.component,
                     "saved": None if f.saved is None else encode(f.saved),
+                    "saved_once": None if f.saved_once is None else sorted(f.saved_once),
                     "args": encode(f.args),
                     "stack": [[CURSOR_NAMES[c[0]], c[1].pointer, *c[2:]] for c in f.stack],
                     "in_pass": f.in_pass,
@@ -282,6 +283,9 @@ class Session(Machine):
             root = program.main if comp is None else program.components[comp]
             saved = None if fs["saved"] is None else decode(fs["saved"], stmt, BUILTINS)
             f = Frame(comp, root, saved, decode(fs["args"], stmt, BUILTINS))
+            # §10.5; a state saved before once-per-run has none (the run then keeps the set)
+            saved_once = fs.get("saved_once")
+            f.saved_once = None if saved_once is None else set(saved_once)
             f.stack = [[CURSOR_NAMES.index(c[0]), stmt(c[1]), *c[2:]] for c in fs["stack"]]
             f.in_pass = bool(fs["in_pass"])
             f.progress = bool(fs["progress"])

@@ -65,7 +65,7 @@ def test_schema_rejects_structurally_invalid_programs(case: dict[str, Any]) -> N
         {"@act": "`x`", "once": "yes"},
         {"@do": {"@act": "`x`"}},
         {"@act": "`x`", "val": 1},
-        {"@fork": [{"@act": "`x`"}], "scheme": {"depth": 0}},
+        {"@fork": [{"@act": "`x`"}], "scheme": {"depth": -1}},
         {"@fork": [{"@act": "`x`"}], "scheme": {"greedy": False}},
         {"@fork": [{"@act": "`x`"}], "scheme": {"mcts": {"iterations": 3}}},
         {"@def": ["", "`f`"], "val": 3},
