@@ -1,4 +1,4 @@
-"""Load policy files (JSON documents, or appendix A text) into the store on start."""
+"""Load policy files (JSON documents, appendix A text or DMS scripts) into the store on start."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
+from dmpl_core.dms import compile_dms_file
 from dmpl_core.errors import DmplError
 from dmpl_core.textsyntax import compile_text
 from server._core import validate
@@ -21,6 +22,11 @@ class LoadError(Exception):
 
 
 def read_document(path: Path) -> Any:
+    if path.suffix == ".dms":  # its run/use components come from NAME.dms beside it
+        try:
+            return compile_dms_file(path)
+        except DmplError as exc:
+            raise LoadError(str(exc)) from None
     text = path.read_text(encoding="utf-8")
     if path.suffix == ".dmpl":
         try:

@@ -1,4 +1,5 @@
-"""Reading a program file for the CLI: JSON, or the appendix A text syntax (``.dmpl``)."""
+"""Reading a program file for the CLI: JSON, the appendix A text syntax (``.dmpl``) or DMS
+(``.dms``, the W3C Dialogue Manager Script)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,10 @@ def read_document(path: str) -> Any:
         raise DmplError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as e:
         raise DmplError(f"{path}: cannot read it ({e})") from e
+    if p.suffix == ".dms":
+        from dmpl_core.dms import compile_dms_file
+
+        return compile_dms_file(p)
     if p.suffix == ".dmpl":
         from dmpl_core.textsyntax import compile_text
 
@@ -31,7 +36,7 @@ def _bundled(name: str) -> Path:
     """A bundled example by name (``cake_vendor``, ``gcd.dmpl``), for installs without a checkout."""
     from dmpl_core.examples import EXAMPLES_DIR, example_path
 
-    if name.endswith(".dmpl") and (EXAMPLES_DIR / name).is_file():
+    if name.endswith((".dmpl", ".dms")) and (EXAMPLES_DIR / name).is_file():
         return EXAMPLES_DIR / name
     return example_path(name)
 

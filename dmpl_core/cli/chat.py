@@ -23,7 +23,7 @@ HELP = """Type to talk. Commands:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("chat", help="chat with a policy (JSON or .dmpl) in the terminal")
+    p = subparsers.add_parser("chat", help="chat with a policy (JSON, .dmpl or .dms) in the terminal")
     p.add_argument("file", metavar="FILE")
     p.add_argument("--seed", type=int, default=0, help="random seed of the session (default 0)")
     p.set_defaults(func=run)

@@ -1,6 +1,9 @@
-"""``dmpl compile FILE.dmpl [-o FILE.json]``: appendix A text to a policy document.
+"""``dmpl compile FILE.dmpl|FILE.dms [-o FILE.json]``: appendix A text or a DMS script (the W3C
+Dialogue Manager Script; its ``run``/``use`` components are read from ``NAME.dms`` beside it) to a
+policy document.
 
-``--to-text`` goes the other way: a JSON document written back as text syntax.
+``--to-text`` goes the other way: a JSON document written back as text syntax; ``--to-dms``
+writes it back as DMS.
 """
 
 from __future__ import annotations
@@ -8,21 +11,27 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from dmpl_core.cli._load import report
+from dmpl_core.dms import DoesNotFit, compile_dms_file, format_dms
 from dmpl_core.errors import DmplError, TextSyntaxError
 from dmpl_core.textsyntax import compile_text, format_document
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``compile`` subcommand."""
-    p = subparsers.add_parser("compile", help="compile a .dmpl text file to a JSON document",
+    p = subparsers.add_parser("compile", help="compile a .dmpl or .dms file to a JSON document",
                               description=__doc__)
-    p.add_argument("file", help="the .dmpl text file (a .json document with --to-text)")
+    p.add_argument("file", help="the .dmpl or .dms file (a .json document with --to-text or "
+                   "--to-dms)")
     p.add_argument("-o", "--output", help="where to write the result (default: stdout)")
     p.add_argument("--to-text", action="store_true",
                    help="write a JSON policy document back as text syntax")
+    p.add_argument("--to-dms", action="store_true",
+                   help="write a JSON policy document back as DMS")
     p.set_defaults(func=run)
 
 
@@ -35,7 +44,16 @@ def run(args: argparse.Namespace) -> int:
         print(f"{path}: cannot read: {exc}", file=sys.stderr)
         return 1
     try:
-        out = _format(text, str(path)) if args.to_text else _compile(text, str(path))
+        if args.to_text or args.to_dms:
+            out = _format(text, str(path), format_dms if args.to_dms else format_document)
+        elif path.suffix == ".dms":
+            out = json.dumps(compile_dms_file(path), indent=2, ensure_ascii=False) + "\n"
+        else:
+            out = _compile(text, str(path))
+    except DoesNotFit as exc:
+        print(f"{path}#{exc.pointer}: this document does not fit DMS: {exc.reason}",
+              file=sys.stderr)
+        return 1
     except DmplError as exc:
         return report(exc, str(path), sys.stderr)
     if args.output:
@@ -54,9 +72,9 @@ def _compile(text: str, source: str) -> str:
     return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
 
 
-def _format(text: str, source: str) -> str:
+def _format(text: str, source: str, formatter: Callable[[Any], str]) -> str:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise TextSyntaxError(f"not JSON: {exc.msg}", exc.lineno, exc.colno, "", source) from None
-    return format_document(doc)
+    return formatter(doc)

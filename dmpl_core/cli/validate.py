@@ -11,7 +11,7 @@ from dmpl_core.validation import validate
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("validate", help="check a policy (JSON or .dmpl) for errors and warnings")
+    p = subparsers.add_parser("validate", help="check a policy (JSON, .dmpl or .dms) for errors and warnings")
     p.add_argument("file", metavar="FILE")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)
