@@ -311,7 +311,9 @@ class _Formatter:
         if (isinstance(name, str) and name in _STRENGTH and len(args) >= 2 and name != "in") or (
                 name == "in" and len(args) == 2):
             strength = _STRENGTH[name]
-            text = _wrap(sub[0], strength)
+            # "a || b && c" reads as (a || b) && c in DMS: mixed logic always gets parentheses.
+            first = 3 if strength <= 2 and sub[0][1] <= 2 and sub[0][1] != strength else strength
+            text = _wrap(sub[0], first)
             for s in sub[1:]:
                 # left-associative: a right operand of the same strength needs parentheses
                 text += f" {name} " + _wrap(s, strength + 1)
