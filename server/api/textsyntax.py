@@ -1,12 +1,16 @@
-"""The appendix A text syntax: compile text to a document, format a document as text."""
+"""The text syntaxes: compile text to a document, format a document as text.
+
+``syntax`` picks one: the dissertation's appendix A (the default) or DMS, the W3C Dialogue
+Manager Script (its components as ``component "name" { … }`` blocks in the one text)."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from fastapi import APIRouter, Depends
 from pydantic import BaseModel, ConfigDict, Field
 
+from dmpl_core.dms import DoesNotFit, compile_dms, format_dms
 from dmpl_core.errors import DmplError, TextSyntaxError, ValidationError
 from dmpl_core.textsyntax import compile_text, format_document
 from server._core import validate
@@ -17,16 +21,22 @@ from server.errors import ApiError
 router = APIRouter(prefix="/api", tags=["text syntax"], dependencies=[Depends(require_token)])
 
 
+Syntax = Literal["appendix-a", "dms"]
+_SYNTAX_HELP = "appendix-a (the dissertation's text syntax) or dms (the W3C Dialogue Manager Script)."
+
+
 class CompileBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
     text: str
     source: str = Field(default="<text>", max_length=500,
                         description="Named in error messages (e.g. the file name).")
+    syntax: Syntax = Field(default="appendix-a", description=_SYNTAX_HELP)
 
 
 class FormatBody(BaseModel):
     model_config = ConfigDict(extra="forbid")
     document: Any
+    syntax: Syntax = Field(default="appendix-a", description=_SYNTAX_HELP)
 
 
 @router.post("/compile")
@@ -37,6 +47,8 @@ def compile_(body: CompileBody, svc: Svc) -> dict[str, Any]:
         raise ApiError(413, f"text is {size} bytes, over the limit of "
                        f"{svc.settings.max_document_bytes}", code="too_large", pointer="/text")
     try:
+        if body.syntax == "dms":
+            return {"document": compile_dms(body.text, body.source)}
         return {"document": compile_text(body.text, body.source)}
     except TextSyntaxError as exc:
         message = exc.message + (f" near {exc.text!r}" if exc.text else "")
@@ -54,7 +66,12 @@ def format_(body: FormatBody, svc: Svc) -> dict[str, Any]:
     if not report["valid"]:
         raise ApiError(422, "invalid document", errors=report["errors"])
     try:
+        if body.syntax == "dms":
+            return {"text": format_dms(body.document)}
         return {"text": format_document(body.document)}
+    except DoesNotFit as exc:
+        raise ApiError(422, f"does not fit DMS: {exc.reason}", errors=[{
+            "pointer": exc.pointer, "message": exc.reason, "code": "not_dms"}]) from None
     except ValidationError as exc:
         raise ApiError(422, "no text form", errors=[i.to_json() for i in exc.issues]) from None
     except DmplError as exc:

@@ -73,3 +73,33 @@ async def test_sizes_and_auth(running: Any) -> None:
         assert r.status_code == 413
         r = await c.post("/api/compile", json={"text": TINY}, headers={"Authorization": ""})
         assert r.status_code == 401
+
+
+DMS = 'component "lib" {\n  pop 1\n}\n'
+GAME = 'act "Guess!"\ninput -> response {\n  response == "7" {\n    pop true\n  }\n}\n'
+
+
+async def test_dms_compiles_and_formats_back(client: httpx.AsyncClient) -> None:
+    r = await client.post("/api/compile", json={"text": GAME, "syntax": "dms"})
+    assert r.status_code == 200, r.text
+    document = r.json()["document"]
+    assert document["main"]["@do"][1]["await"] == ["input"]
+    r = await client.post("/api/format", json={"document": document, "syntax": "dms"})
+    assert r.status_code == 200, r.text
+    assert r.json()["text"] == GAME
+
+
+async def test_dms_errors_and_what_does_not_fit(client: httpx.AsyncClient) -> None:
+    r = await client.post("/api/compile", json={"text": "act (1\n", "syntax": "dms",
+                                                "source": "bot.dms"})
+    assert r.status_code == 422
+    (err,) = r.json()["errors"]
+    assert (err["line"], err["column"], err["code"]) == (2, 1, "text_syntax")
+    assert "expected ')'" in err["message"]
+    doc = {"dmpl": "1.0", "fluents": {"x": 1}, "main": {"@act": "x"}}
+    r = await client.post("/api/format", json={"document": doc, "syntax": "dms"})
+    assert r.status_code == 422
+    err = r.json()["errors"][0]
+    assert (err["code"], err["pointer"]) == ("not_dms", "/fluents")
+    r = await client.post("/api/compile", json={"text": "x", "syntax": "python"})
+    assert r.status_code == 422

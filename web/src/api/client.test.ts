@@ -58,6 +58,16 @@ describe("API client", () => {
     const err = await api.compileText("Action (x)\n", "a.dmpl").catch((e) => e);
     expect(err.issues[0]).toMatchObject({ line: 3, column: 5, message: "expected 'end'" });
   });
+  it("names the text syntax only when it is DMS", async () => {
+    const seen: { url?: string; init?: RequestInit } = {};
+    const api = new ApiClient({ fetch: fakeFetch(200, { document: {}, text: "" }, seen) });
+    await api.compileText('act "hi"', "a.dms", "dms");
+    expect(JSON.parse(seen.init!.body as string)).toEqual({ text: 'act "hi"', source: "a.dms", syntax: "dms" });
+    await api.compileText("Action\n");
+    expect(JSON.parse(seen.init!.body as string)).toEqual({ text: "Action\n" });
+    await api.formatDocument({ "@act": 1 }, "dms");
+    expect([seen.url, JSON.parse(seen.init!.body as string)]).toEqual(["/api/format", { document: { "@act": 1 }, syntax: "dms" }]);
+  });
   it("follows a synthesis job's event stream", async () => {
     const frames = ['data: {"id":"j","status":"running","progress":0.5,"best_costs":[3]}\n\n', ': keep-alive\n\n', 'data: {"id":"j","status":"done","progress":1,"best_costs":[3,2]}\n\n'];
     const seen: { url?: string; init?: RequestInit } = {};

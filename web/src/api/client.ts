@@ -18,6 +18,9 @@ import type {
 } from "./types";
 import { readSse } from "./sse";
 
+/** The text syntaxes the server compiles and formats: the dissertation's appendix A, or DMS. */
+export type TextSyntax = "appendix-a" | "dms";
+
 /** What a session runs: a stored policy version (the latest when omitted) or an unsaved document. */
 export type SessionTarget = { policyId: PolicySummary["id"]; version?: number } | { document: Json };
 
@@ -161,15 +164,19 @@ export class ApiClient {
   testTranscripts(policyId: PolicySummary["id"]): Promise<TranscriptJson[]> {
     return this.request("GET", `/api/policies/${policyId}/tests/transcripts`);
   }
-  /** Compile an appendix A text file to a document; a 422 carries errors by line and column. */
-  compileText(text: string, source?: string): Promise<{ document: Json }> {
+  /**
+   * Compile a text file (appendix A, or DMS, the W3C Dialogue Manager Script) to a document; a
+   * 422 carries errors by line and column.
+   */
+  compileText(text: string, source?: string, syntax: TextSyntax = "appendix-a"): Promise<{ document: Json }> {
     const body: Record<string, Json> = { text };
     if (source) body.source = source;
+    if (syntax !== "appendix-a") body.syntax = syntax;
     return this.request("POST", "/api/compile", body);
   }
-  /** The appendix A text of a document; a 422 when the document does not fit the text syntax. */
-  formatDocument(document: Json): Promise<{ text: string }> {
-    return this.request("POST", "/api/format", { document });
+  /** The document as text (appendix A or DMS); a 422 when the document does not fit that syntax. */
+  formatDocument(document: Json, syntax: TextSyntax = "appendix-a"): Promise<{ text: string }> {
+    return this.request("POST", "/api/format", syntax === "appendix-a" ? { document } : { document, syntax });
   }
   validate(document: Json, signal?: AbortSignal): Promise<ValidationReport> {
     return this.request("POST", "/api/validate", { document }, signal);

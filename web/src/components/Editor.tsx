@@ -20,9 +20,12 @@ import { Outline } from "./Outline";
 const GraphView = lazy(() => import("./GraphView"));
 // CodeMirror is most of the bundle: load it when the code view is first opened.
 const CodeView = lazy(() => import("./CodeView").then((m) => ({ default: m.CodeView })));
+const ScriptView = lazy(() => import("./ScriptView").then((m) => ({ default: m.ScriptView })));
 
 type View = "outline" | "code" | "graph" | "data" | "history";
 type Side = "step" | "chat";
+type CodeSyntax = "json" | "dms" | "appendix-a";
+const SYNTAXES: [CodeSyntax, string][] = [["json", "JSON"], ["dms", "DMS"], ["appendix-a", "Appendix A"]];
 const SIDES: [Side, string][] = [["step", "Step"], ["chat", "Try it"]];
 const VIEWS: [View, string][] = [
   ["outline", "Outline"],
@@ -39,6 +42,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   const [draft, dispatch] = useReducer(draftReducer, null, () => initDraft(null));
   const [view, setView] = useState<View>("outline");
   const [side, setSide] = useState<Side>("step");
+  const [syntax, setSyntax] = useState<CodeSyntax>("json");
   const [selected, setSelected] = useState<string | null>(null);
   const [collapsed, setCollapsed] = useState<ReadonlySet<string>>(new Set());
   const [notice, setNotice] = useState<{ kind: "ok" | "error"; text: string } | null>(null);
@@ -74,7 +78,7 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
   const rows = useMemo(() => hideCollapsed(allRows, collapsed), [allRows, collapsed]);
   const statementSet = useMemo(() => new Set(allRows.map((r) => r.pointer)), [allRows]);
   const sizeHint = useMemo(() => (policy ? JSON.stringify(policy.document).length : 0), [policy]);
-  const codeText = useMemo(() => (view === "code" ? draftText(draft) : ""), [view, draft]);
+  const codeText = useMemo(() => (view === "code" && syntax === "json" ? draftText(draft) : ""), [view, syntax, draft]);
   const validation = useValidation(api, doc, sizeHint, policy !== null && draft.syntaxError === null);
   const issues = useMemo<LocatedIssue[]>(() => {
     const r = validation.report;
@@ -222,9 +226,18 @@ export function Editor({ policyId, onAuthError }: { policyId: string; onAuthErro
               )
             )}
             {view === "code" && (
+              <TabList label="Written as" tabs={SYNTAXES} value={syntax} idPrefix="syntax"
+                onChange={(s) => (s === "json" || !draft.syntaxError) && setSyntax(s)} style={{ fontSize: "0.85rem" }} />
+            )}
+            {view === "code" && syntax === "json" && (
               <Suspense fallback={<p className="muted" style={{ padding: "1rem" }}>Opening the code view…</p>}>
                 <CodeView text={codeText} onText={(t) => dispatch({ type: "text", text: t })} issues={issues} syntaxError={draft.syntaxError}
                   selected={sel} onCursor={selectStatement} onApply={onApply} canApply={canApply} />
+              </Suspense>
+            )}
+            {view === "code" && syntax !== "json" && (
+              <Suspense fallback={<p className="muted" style={{ padding: "1rem" }}>Opening the code view…</p>}>
+                <ScriptView key={syntax} doc={doc} syntax={syntax} onDocument={(next) => edit(next, `#${syntax}`)} />
               </Suspense>
             )}
             {view === "graph" && (
