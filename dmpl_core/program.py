@@ -180,7 +180,9 @@ class Program:
         if document.get("preferences"):
             self._learn_from_preferences(document["preferences"])
         self.has_utility = bool(self.utility)
-        self.uses_random = self._uses_random(document)
+        # depth 0 and schemes computed at run time may pick at random too (§10.1)
+        self.uses_random = self._uses_random(document) or any(
+            s.kind == FORK and (s.scheme == RANDOM or s.scheme_expr is not None) for s in self.stmts)
         self._classifier: Any = None
 
     def _learn_from_preferences(self, preferences: list[Any]) -> None:

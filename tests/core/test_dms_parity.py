@@ -41,6 +41,23 @@ CONTINUES = {32: 31, 33: 31}
 INPUTS: dict[int, list[str]] = {1: ["7", "hello"], 2: ["0", "101", "500"],
                                 47: ["saturn", "jupiter", "pluto"], 48: ["Hello", "bye"],
                                 57: ["Rome", "Paris"]}
+# Examples that only set variables: run again with `act [names]` appended, so that what they
+# compute every pass is compared too.
+SHOWN: dict[int, list[str]] = {5: ["dog_name"], 6: ["dog_name"], 11: ["x"], 12: ["x"],
+                               13: ["x"], 16: ["current_thought"], 17: ["a_bunch_of_stuff"],
+                               18: ["student_grades"], 27: ["x", "y", "z"], 49: ["pi"],
+                               51: ["num_dishes"]}
+# How far a shown run agrees, and why it differs after (neither is in the tutorial's text):
+AGREE_FOR = {
+    # Past the preferred x = 10 the learned utility is flat here (a potential clamps beyond the
+    # situations the pairs name, §6.4), so the counter goes on up; the runtime's keeps falling,
+    # so it turns back at 11.
+    12: 6,
+    # Once x = 5 both neighbours are worth the same: the runtime breaks the tie at random
+    # (unseeded), this interpreter by document order (§6.3); up to 5 the choice is clear.
+    13: 2,
+}
+DIFFERS_AFTER = {12}  # deterministic on both sides, so it must differ after the agreed part
 _RANKINGS = {json.dumps({"lonzo": 2}), json.dumps({"zion": 1})}
 # Acts drawn at random (pick / depth 0) from these sets, unseeded on the reference's side.
 RANDOM: dict[int, set[str]] = {
@@ -55,6 +72,13 @@ def source(n: int) -> str:
     if n in CONTINUES:
         text = source(CONTINUES[n]) + "\n" + text
     return text
+
+
+def shown_source(n: int) -> str:
+    return source(n) + "\nact [" + ", ".join(SHOWN[n]) + "]\n"
+
+
+VARIANTS: list[tuple[int, str]] = [(n, "") for n in NUMBERS] + [(n, "shown") for n in SHOWN]
 
 
 def components(n: int) -> dict[str, str]:
@@ -88,8 +112,8 @@ def _reference_or_skip() -> Path:
 def reference(tmp_path_factory: pytest.TempPathFactory) -> list[dict[str, Any]]:
     """Every example through the W3C compiler and runtime, in one Node process."""
     ref = _reference_or_skip()
-    jobs = [{"source": source(n), "components": components(n), "ticks": TICKS,
-             "inputs": INPUTS.get(n, [])} for n in NUMBERS]
+    jobs = [{"source": shown_source(n) if v else source(n), "components": components(n),
+             "ticks": TICKS, "inputs": INPUTS.get(n, [])} for n, v in VARIANTS]
     path = tmp_path_factory.mktemp("w3c") / "jobs.json"
     path.write_text(json.dumps(jobs), encoding="utf-8")
     out = subprocess.run(["node", str(HERE / "w3c_tools.js"), str(ref), str(path)],
@@ -108,9 +132,12 @@ def test_the_copies_match_the_report() -> None:
 
 
 def _number_text(v: Any) -> Any:
-    """§10.6: the reference writes the number 1 as the text "1.0"; here it is "1"."""
+    """§10.6: the reference writes the number 1 as the text "1.0"; here it is "1". And its
+    numbers are JavaScript's, with no 2.0 apart from 2."""
     if isinstance(v, str) and re.fullmatch(r"-?\d+\.0", v):
         return v[:-2]
+    if isinstance(v, float) and v.is_integer():
+        return int(v)
     if isinstance(v, list):
         return [_number_text(x) for x in v]
     if isinstance(v, dict):
@@ -152,11 +179,13 @@ def reference_steps(trace: list[dict[str, Any]], inputs: list[str]) -> list[list
     return steps
 
 
-@pytest.mark.parametrize("n", NUMBERS)
-def test_parity_with_the_reference(n: int, reference: list[dict[str, Any]]) -> None:
-    ref = reference[n - 1]
+@pytest.mark.parametrize(("n", "variant"), VARIANTS,
+                         ids=[f"{n:02d}{'-' + v if v else ''}" for n, v in VARIANTS])
+def test_parity_with_the_reference(n: int, variant: str, reference: list[dict[str, Any]]) -> None:
+    ref = reference[VARIANTS.index((n, variant))]
     comps = components(n)
-    mine = compile_dms(source(n), f"{n:02d}.dms",
+    text = shown_source(n) if variant else source(n)
+    mine = compile_dms(text, f"{n:02d}.dms",
                        lambda name: (comps[name], name) if name in comps else None)
     if ref["compile_error"] is not None:
         # 03 is only a comment: the report's compiler needs at least one statement.
@@ -173,8 +202,13 @@ def test_parity_with_the_reference(n: int, reference: list[dict[str, Any]]) -> N
     for k, ((acts, never_waited), w3c) in enumerate(
             zip(here_mine, reference_steps(ref["trace"], inputs), strict=True)):
         ours, theirs_acts = _shown(n, acts), _shown(n, w3c)
-        where = f"example {n:02d}, step {k} ({'start' if k == 0 else repr(inputs[k - 1])})"
-        if never_waited:
+        where = f"example {n:02d}{' (' + variant + ')' if variant else ''}, step {k} ({'start' if k == 0 else repr(inputs[k - 1])})"
+        if variant and n in AGREE_FOR:
+            assert len(ours) >= AGREE_FOR[n] and len(theirs_acts) >= AGREE_FOR[n], where
+            assert ours[:AGREE_FOR[n]] == theirs_acts[:AGREE_FOR[n]], where
+            if n in DIFFERS_AFTER:
+                assert ours != theirs_acts, f"{where}: agrees all along now; drop AGREE_FOR[{n}]"
+        elif never_waited:
             shorter = min(len(ours), len(theirs_acts))
             assert shorter > 0 or (not ours and not theirs_acts), where
             assert ours[:shorter] == theirs_acts[:shorter], where
