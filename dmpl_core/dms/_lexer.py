@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
 from dmpl_core.errors import TextSyntaxError
 
 NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
-_NUMBER_RE = re.compile(r"[0-9]+(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?")
+_NUMBER_RE = re.compile(r"(?:[0-9]+(?:\.[0-9]+)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _STRING_RE = re.compile(r'"((?:[^"\\\n]|\\.)*)"')
 _SPACE_RE = re.compile(r"(?:\s+|//[^\n]*)+")
 # Longest first: "++" before "+", "->" before "-", "<=" before "<".
 _OPS = ("->", "++", "<=", ">=", "==", "!=", "||", "&&", "+", "-", "*", "/", "%", "<", ">", "!",
         "=", "(", ")", "[", "]", "{", "}", ",", ":", "#")
+_DIGITS = frozenset("0123456789")
+_NAME_START = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ_")
 _ESCAPES = {"n": "\n", "t": "\t", "r": "\r", "b": "\b", "f": "\f", '"': '"', "\\": "\\",
             "/": "/"}
 
@@ -29,6 +32,18 @@ class Token:
     column: int
     text: str
     spaced: bool
+
+
+def _number(lexeme: str, line: int, col: int, source: str) -> int | float:
+    try:
+        number: int | float = (float(lexeme) if any(c in lexeme for c in ".eE")
+                               else int(lexeme))
+    except ValueError:  # more digits than Python reads
+        number = math.inf
+    if (isinstance(number, float) and not math.isfinite(number)) or (
+            isinstance(number, int) and number.bit_length() > 4096):
+        raise TextSyntaxError("this number is too large", line, col, lexeme[:40], source)
+    return number
 
 
 def _unescape(body: str, line: int, col: int, source: str) -> str:
@@ -87,7 +102,7 @@ def tokenize(text: str, source: str = "<dms>") -> list[Token]:
             value = _unescape(m.group(1), line, col + 1, source)
             tokens.append(Token("STRING", value, line, col, m.group(0), spaced))
             pos = m.end()
-        elif ch.isdigit() or (ch == "." and text[pos + 1:pos + 2].isdigit()):
+        elif ch in _DIGITS or (ch == "." and text[pos + 1:pos + 2] in _DIGITS and pos + 1 < n):
             m = _NUMBER_RE.match(text, pos)
             if not m or (m.end() < n and (text[m.end()] == "." or text[m.end()].isalpha()
                                           or text[m.end()] == "_")):
@@ -96,10 +111,10 @@ def tokenize(text: str, source: str = "<dms>") -> list[Token]:
                     end += 1
                 raise TextSyntaxError("this is not a number", line, col, text[pos:end], source)
             lexeme = m.group(0)
-            number: int | float = float(lexeme) if any(c in lexeme for c in ".eE") else int(lexeme)
+            number = _number(lexeme, line, col, source)
             tokens.append(Token("NUMBER", number, line, col, lexeme, spaced))
             pos = m.end()
-        elif ch.isalpha() or ch == "_":
+        elif ch in _NAME_START:
             m = NAME_RE.match(text, pos)
             assert m
             tokens.append(Token("NAME", m.group(0), line, col, m.group(0), spaced))

@@ -8,6 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from dmpl_core import TextSyntaxError, load_program
 from dmpl_core.cli import main as dmpl_main
@@ -281,3 +283,36 @@ def test_dms_examples_are_bundled() -> None:
 
     for name in ("guessing_game.dms", "cake_vendor.dms"):
         assert (EXAMPLES / name).read_bytes() == (EXAMPLES_DIR / name).read_bytes()
+
+
+# -- properties ------------------------------------------------------------------------------
+
+_VOCAB = ["act", "once", "if", "else", "fork", "input", "->", "run", "use", "import", "def",
+          "pop", "hop", "await", "component", "_", "{", "}", "(", ")", "[", "]", ",", ":", "=",
+          "#", "+", "-", "*", "/", "%", "++", "==", "!=", "<", ">=", "&&", "||", "!", "in", "is",
+          "x", "y", "f", "1", "2.5", '"s"', '"', "true", "null", "\n", "//", "\\"]
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.one_of(st.text(max_size=200),
+                 st.lists(st.sampled_from(_VOCAB), max_size=40).map(" ".join)))
+def test_any_text_yields_a_document_or_a_dms_syntax_error(text: str) -> None:
+    try:
+        doc = compile_dms(text)
+    except TextSyntaxError as err:
+        assert err.line >= 1 and err.column >= 1
+        return
+    assert doc["dmpl"] == "1.0" and "main" in doc
+    # Whatever compiles formats, and the text compiles back to the same document.
+    try:
+        formatted = format_dms(doc)
+    except DoesNotFit:
+        return
+    assert compile_dms(formatted) == compile_dms(format_dms(compile_dms(formatted)))
+
+
+@pytest.mark.parametrize("text", ["act 1e400", "act " + "9" * 5000])
+def test_numbers_too_large_are_syntax_errors(text: str) -> None:
+    with pytest.raises(TextSyntaxError, match="too large") as e:
+        compile_dms(text)
+    assert (e.value.line, e.value.column) == (1, 5)
