@@ -74,10 +74,11 @@ class _Formatter:
         pad = _INDENT * level
         if not isinstance(s, dict):
             raise DoesNotFit(ptr, "not a statement")
-        for key in ("id", "note"):
-            if key in s:
-                raise DoesNotFit(f"{ptr}", f'DMS has no place for a statement\'s "{key}"')
+        if "id" in s:
+            raise DoesNotFit(f"{ptr}", 'DMS has no place for a statement\'s "id"')
         rest = dict(s)
+        if "note" in rest:
+            return _comment(rest.pop("note"), ptr, pad) + self.statement(rest, ptr, level)
         if "if" in rest:
             cond = self.expr(rest.pop("if"), f"{ptr}/if")
             return [f"{pad}if {cond} {{", *self.body(rest, ptr, level + 1), f"{pad}}}"]
@@ -144,8 +145,12 @@ class _Formatter:
             if "once" in b and b["once"] is not False:
                 raise DoesNotFit(f"{bp}/once", "DMS has no once branch (a spent branch is "
                                  "skipped; a once block inside a branch is not)")
-            rest = {k: v for k, v in b.items() if k not in ("if", "once")}
+            if "id" in b:
+                raise DoesNotFit(bp, 'DMS has no place for a statement\'s "id"')
+            rest = {k: v for k, v in b.items() if k not in ("if", "once", "note")}
             cond = "_" if "if" not in b else self.expr(b["if"], f"{bp}/if")
+            if "note" in b:
+                out += _comment(b["note"], bp, pad)
             out += [f"{pad}{cond} {{", *self.body(rest, bp, level + 1), f"{pad}}}"]
         return out
 
@@ -156,7 +161,10 @@ class _Formatter:
             head = self.scheme(s["scheme"], f"{ptr}/scheme") + "\n" + pad
         branches = s["@fork"]
         if not head and _if_chain(branches):
-            return self.if_chain(branches, f"{ptr}/@fork", level)
+            try:
+                return self.if_chain(branches, f"{ptr}/@fork", level)
+            except _NoChain:
+                pass
         body = self.branches(branches, f"{ptr}/@fork", level + 1)
         return [f"{pad}{head}fork {{", *body, f"{pad}}}"]
 
@@ -166,6 +174,8 @@ class _Formatter:
         out: list[str] = []
         for i, b in enumerate(branches):
             rest = {k: v for k, v in b.items() if k != "if"}
+            if "note" in b or "id" in b:  # an else-if line has no place for a comment
+                raise _NoChain
             if "if" in b:
                 cond = self.expr(b["if"], f"{ptr}/{i}/if")
                 out.append(f"{pad}{'} else ' if i else ''}if {cond} {{")
@@ -327,11 +337,23 @@ class _Formatter:
             return f"exists({sub[0][0]})", _ATOM
         if name == "get" and len(args) == 2 and sub[1][1] == _ATOM and not isinstance(args[1], dict):
             return f"{sub[1][0]}[{sub[0][0]}]", _ATOM
-        if isinstance(name, str):
+        if name == "input":  # the operator; a keyword only before "->"
+            callee = "input"
+        elif isinstance(name, str):
             callee = self.symbol(name, f"{ptr}/0")
         else:
             callee = _wrap(self._expr(name, f"{ptr}/0"), _ATOM)
         return f"{callee}(" + ", ".join(s for s, _ in sub) + ")", _ATOM
+
+
+class _NoChain(Exception):
+    """A fork that looked like if / else if / else but has a branch note: written as fork."""
+
+
+def _comment(note: Any, ptr: str, pad: str) -> list[str]:
+    if not isinstance(note, str):
+        raise DoesNotFit(f"{ptr}/note", "a note is text")
+    return [f"{pad}//" + (f" {line}" if line else "") for line in note.split("\n")]
 
 
 def _if_chain(branches: Any) -> bool:

@@ -24,7 +24,8 @@ _ESCAPES = {"n": "\n", "t": "\t", "r": "\r", "b": "\b", "f": "\f", '"': '"', "\\
 @dataclass(frozen=True)
 class Token:
     """One token. ``spaced``: whitespace (or a comment) comes right before it, which matters
-    for ``f(x)`` (a call) against ``f (x)``, as in the W3C grammar."""
+    for ``f(x)`` (a call) against ``f (x)``, as in the W3C grammar. ``note``: the comment lines
+    on their own lines right before it (the statement it starts keeps them as its ``note``)."""
 
     kind: str  # NAME | NUMBER | STRING | OP | EOF
     value: object
@@ -32,6 +33,7 @@ class Token:
     column: int
     text: str
     spaced: bool
+    note: str | None = None
 
 
 def _number(lexeme: str, line: int, col: int, source: str) -> int | float:
@@ -72,6 +74,30 @@ def _unescape(body: str, line: int, col: int, source: str) -> str:
     return "".join(out)
 
 
+def _own_line_comments(text: str, pos: int, chunk: str) -> str | None:
+    """The comments of ``chunk`` (the space before a token at ``pos + len(chunk)``) that stand
+    on their own lines, up to the token; a comment after code on its line is left out. Blank
+    lines between comments are kept as empty lines."""
+    lines = chunk.split("\n")
+    # the first piece continues the line of the code before it, unless this is the file's start
+    first_own = pos == 0 or text[pos - 1] == "\n"
+    out: list[str] = []
+    for i, piece in enumerate(lines[:-1] if len(lines) > 1 else []):
+        stripped = piece.strip()
+        if i == 0 and not first_own:
+            continue
+        if stripped.startswith("//"):
+            body = stripped[2:]
+            out.append(body[1:] if body.startswith(" ") else body)
+        elif out:
+            out.append("")
+    while out and out[-1] == "":
+        out.pop()
+    while out and out[0] == "":
+        out.pop(0)
+    return "\n".join(out) if out else None
+
+
 def tokenize(text: str, source: str = "<dms>") -> list[Token]:
     """Split DMS text into tokens; raises ``TextSyntaxError`` with line and column."""
     tokens: list[Token] = []
@@ -79,9 +105,11 @@ def tokenize(text: str, source: str = "<dms>") -> list[Token]:
     spaced = True
     n = len(text)
     while True:
+        note = None
         m = _SPACE_RE.match(text, pos)
         if m:
             chunk = m.group(0)
+            note = _own_line_comments(text, pos, chunk)
             newlines = chunk.count("\n")
             if newlines:
                 line += newlines
@@ -89,7 +117,7 @@ def tokenize(text: str, source: str = "<dms>") -> list[Token]:
             pos = m.end()
             spaced = True
         if pos >= n:
-            tokens.append(Token("EOF", None, line, pos - line_start + 1, "", spaced))
+            tokens.append(Token("EOF", None, line, pos - line_start + 1, "", spaced, note))
             return tokens
         col = pos - line_start + 1
         ch = text[pos]
@@ -100,7 +128,7 @@ def tokenize(text: str, source: str = "<dms>") -> list[Token]:
                 raise TextSyntaxError("this string has no closing quote on its line", line, col,
                                       text[pos:end if end >= 0 else n][:40], source)
             value = _unescape(m.group(1), line, col + 1, source)
-            tokens.append(Token("STRING", value, line, col, m.group(0), spaced))
+            tokens.append(Token("STRING", value, line, col, m.group(0), spaced, note))
             pos = m.end()
         elif ch in _DIGITS or (ch == "." and text[pos + 1:pos + 2] in _DIGITS and pos + 1 < n):
             m = _NUMBER_RE.match(text, pos)
@@ -112,17 +140,17 @@ def tokenize(text: str, source: str = "<dms>") -> list[Token]:
                 raise TextSyntaxError("this is not a number", line, col, text[pos:end], source)
             lexeme = m.group(0)
             number = _number(lexeme, line, col, source)
-            tokens.append(Token("NUMBER", number, line, col, lexeme, spaced))
+            tokens.append(Token("NUMBER", number, line, col, lexeme, spaced, note))
             pos = m.end()
         elif ch in _NAME_START:
             m = NAME_RE.match(text, pos)
             assert m
-            tokens.append(Token("NAME", m.group(0), line, col, m.group(0), spaced))
+            tokens.append(Token("NAME", m.group(0), line, col, m.group(0), spaced, note))
             pos = m.end()
         else:
             op = next((o for o in _OPS if text.startswith(o, pos)), None)
             if op is None:
                 raise TextSyntaxError(f"unexpected character {ch!r}", line, col, ch, source)
-            tokens.append(Token("OP", op, line, col, op, spaced))
+            tokens.append(Token("OP", op, line, col, op, spaced, note))
             pos += len(op)
         spaced = False

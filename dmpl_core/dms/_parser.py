@@ -119,6 +119,15 @@ class Parser:
         return out
 
     def statement(self) -> Any:
+        """One statement; the comment lines right above it become its ``note`` (an extension:
+        the W3C compiler drops comments; a note is ignored at run time, so both behave alike)."""
+        note = self.tok.note
+        stmt = self._statement()
+        if note is not None and isinstance(stmt, dict):
+            stmt["note"] = note
+        return stmt
+
+    def _statement(self) -> Any:
         t = self.tok
         if self.at("#"):
             return self.decorated()
@@ -191,14 +200,18 @@ class Parser:
             if self.at_word("if"):
                 raise self.fail("conditions do not need an 'if': write the condition alone, "
                                 "as in x > 1 { … }")
+            note = self.tok.note
             if self.at_word("_"):
                 self.advance()
-                branches.append({"@do": self.block()})
-                continue
-            cond = self.expression()
-            if not self.at("{"):
-                raise self.fail("expected '{' after this branch's condition")
-            branches.append({"@do": self.block(), "if": cond})
+                branch: dict[str, Any] = {"@do": self.block()}
+            else:
+                cond = self.expression()
+                if not self.at("{"):
+                    raise self.fail("expected '{' after this branch's condition")
+                branch = {"@do": self.block(), "if": cond}
+            if note is not None:
+                branch["note"] = note
+            branches.append(branch)
         self.advance()
         self.depth -= 1
         return branches

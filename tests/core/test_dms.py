@@ -159,7 +159,17 @@ ROUND_TRIPS = [
     "  pop _args[0]\n}",
     "def f(a) {\n  pop a[0] - (1 - 2)\n}\nx = (a || b) && !c\nd = {key: f([1]), \"two words\": "
     "null}",
+    'await input() {\n  if input("yes") {\n    act "ok"\n  }\n}',
+    '// Greets.\n//\n// Twice.\nact "hi"\nfork {\n  // the first\n  x > 1 {\n    act 1\n  }\n'
+    '  _ {\n    // inner\n    act 2\n  }\n}',
 ]
+
+
+def test_comments_on_their_own_lines_are_notes() -> None:
+    doc = compile_dms('// says hi\nact "hi" // not this one\nfork {\n  // yes\n  x { act 1 }\n}')
+    assert doc["main"]["@do"][0] == {"@act": "`hi`", "note": "says hi"}
+    assert doc["main"]["@do"][1]["@fork"][0]["note"] == "yes"
+    assert "note" not in doc["main"]["@do"][1]  # the trailing comment belongs to no statement
 
 
 @pytest.mark.parametrize("text", ROUND_TRIPS)
@@ -194,6 +204,7 @@ def test_floats_that_look_whole_stay_floats() -> None:
 @pytest.mark.parametrize(("doc", "pointer"), [
     ({"dmpl": "1.0", "main": {"@act": 1}, "utility": []}, "/utility"),
     ({"@act": 1, "id": "x"}, ""),
+    ({"@act": 1, "note": 3}, "/note"),
     ({"@do": [{"@act": ["//", 4, 2]}]}, "/@do/0/@act/0"),
     ({"@fork": [{"once": True, "@act": 1}]}, "/@fork/0/once"),
     ({"@act": {"k": 1}}, "/@act"),
