@@ -494,6 +494,8 @@ def _plan_trace(
     if continuing is not None:
         entry["recorded"] = continuing.index
         entry["continuing"] = continuing.to_json()
+    if not s.idle:
+        entry["idle"] = False  # §10.1: this fork runs its best branch even when none improves
     entry["reason"] = explain(entry, m.program)
     return entry
 

@@ -174,3 +174,15 @@ def test_once_in_main_stays_per_session() -> None:
                                       {"await": ["input"], "@act": lit("ok")}]}))
     assert s.start().acts == ["hi"]
     assert s.input(text="a").acts == ["ok"]
+
+
+def test_the_plan_trace_says_when_idle_false_ran_a_branch_that_improves_nothing() -> None:
+    from dmpl_core.limits import Limits
+
+    doc = {"@do": [{"once": True, "@set": lit("x"), "val": 0}, {"@fork": [
+        {"@do": [{"@act": lit("worse")}, {"@set": lit("x"), "val": ["-", "x", 1]}]}],
+        "scheme": {"depth": 1, "model": [[{"x": 0}, {"x": -5}]], "idle": False}}]}
+    turn = Session(load_program(doc), limits=Limits(max_acts=1)).start()
+    plan = next(t for t in turn.trace if t["type"] == "plan")
+    assert plan["idle"] is False and plan["chosen"] == 0
+    assert "runs its best one anyway (idle: false)" in plan["reason"]
