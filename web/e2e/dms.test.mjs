@@ -31,6 +31,7 @@ describe("the code view as DMS", () => {
     await script().getByText("input -> response {").waitFor();
     const text = await script().innerText();
     assert.match(text, /act "Guess the number!"/);
+    assert.match(text, /^\/\/ The DMS tutorial's guessing game/);  // the file's comment, kept as a note
     assert.match(text, /to_num\(response\) > secret_number \{/);
     await shot(page, "30-code-view-dms");
   });
@@ -57,7 +58,11 @@ describe("the code view as DMS", () => {
     await page.keyboard.press("Home");
     await page.keyboard.type("if ");
     const status = page.getByRole("status").filter({ hasText: "column" });
-    await status.getByText(/Line 7, column 3: conditions do not need an 'if'/).waitFor();
+    await status.getByText(/column 3: conditions do not need an 'if'/).waitFor();
+    const lines = await page.locator(".cm-line").allInnerTexts();
+    const at = lines.findIndex((l) => l.includes("if to_num(response) > secret_number {")) + 1;
+    assert.ok(at > 0);
+    assert.match(await status.innerText(), new RegExp(`^Line ${at}, column 3: `));
     await page.locator(".cm-lint-marker-error").first().waitFor();
     await shot(page, "31-code-view-dms-error");
     await page.getByTestId("validity").getByText("No problems").waitFor();
@@ -78,6 +83,17 @@ describe("the code view as DMS", () => {
     assert.match(await alert.innerText(), /fluents/);
     await page.getByRole("tab", { name: "Appendix A" }).click();
     await page.getByLabel("Policy as appendix A").getByText("Initialize").first().waitFor();
+  });
+
+  test("a DMS script imports as a policy from the list", async () => {
+    await page.goto(`${server.url}/#/`);
+    await page.getByRole("heading", { name: "Policies", exact: true }).waitFor();
+    await page.getByLabel("(or a DMS script)").setInputFiles(path.join(repoDir, "examples", "cake_vendor.dms"));
+    await page.getByRole("heading", { name: "cake_vendor" }).waitFor();
+    await page.getByTestId("validity").getByText("No problems").waitFor();
+    await page.getByRole("tab", { name: "Try it" }).click();
+    await page.getByRole("button", { name: "Start conversation" }).click();
+    await page.getByText("What kind of cake would you like: sponge, cheesecake or layer cake?").waitFor();
   });
 
   test("no script errors on the page", () => {

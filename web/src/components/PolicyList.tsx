@@ -70,7 +70,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
     }
     let compiled: { document: Json };
     try {
-      compiled = await api.compileText(text, file.name);
+      compiled = await api.compileText(text, file.name, /\.dms$/i.test(file.name) ? "dms" : "appendix-a");
     } catch (e) {
       if (e instanceof ApiError && e.status === 422 && e.issues.length) {
         setError(`${file.name} has ${e.issues.length === 1 ? "a mistake" : `${e.issues.length} mistakes`}; nothing was imported.`);
@@ -131,7 +131,7 @@ export function PolicyList({ onAuthError }: { onAuthError: () => void }) {
           <button className="primary" type="submit">Create</button>
           <span className="muted small">or</span>
           <button type="button" onClick={() => fileRef.current?.click()}>Import a file…</button>
-          <input ref={fileRef} type="file" accept=".json,.dmpl,.txt" className="sr-only" aria-label="Import a JSON document or an appendix A text file"
+          <input ref={fileRef} type="file" accept=".json,.dmpl,.dms,.txt" className="sr-only" aria-label="Import a JSON document or an appendix A text file (or a DMS script)"
             onChange={(e) => { const f = e.target.files?.[0]; if (f) void onImport(f); e.target.value = ""; }} />
           <span className="muted small">a JSON document or an appendix A text file</span>
         </form>
