@@ -75,7 +75,8 @@ def explain(entry: dict[str, Any], program: Program) -> str:
     else:
         why = "it comes first in the document (tie-break)"
     value = win.get("value")
-    if entry.get("idle") is False and (not isinstance(value, int | float) or value <= 0):
+    if (entry.get("idle") is False and entry.get("continuing") is None
+            and (not isinstance(value, int | float) or value <= 0)):
         why += ("; no branch improves the situation, but this fork runs its best one anyway "
                 "(idle: false)")
     return f"Chose {_describe_branch(win, program)} because {why}: {considered}."
