@@ -75,7 +75,7 @@ def explain(entry: dict[str, Any], program: Program) -> str:
     else:
         why = "it comes first in the document (tie-break)"
     value = win.get("value")
-    if (entry.get("idle") is False and entry.get("continuing") is None
+    if (entry.get("idle") is False and entry.get("type") == "plan"
             and (not isinstance(value, int | float) or value <= 0)):
         why += ("; no branch improves the situation, but this fork runs its best one anyway "
                 "(idle: false)")
