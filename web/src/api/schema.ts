@@ -530,6 +530,13 @@ export interface components {
              * @default <text>
              */
             source?: string;
+            /**
+             * Syntax
+             * @description appendix-a (the dissertation's text syntax) or dms (the W3C Dialogue Manager Script).
+             * @default appendix-a
+             * @enum {string}
+             */
+            syntax?: "appendix-a" | "dms";
         };
         /** Compiled */
         Compiled: {
@@ -601,6 +608,13 @@ export interface components {
         FormatBody: {
             /** Document */
             document: unknown;
+            /**
+             * Syntax
+             * @description appendix-a (the dissertation's text syntax) or dms (the W3C Dialogue Manager Script).
+             * @default appendix-a
+             * @enum {string}
+             */
+            syntax?: "appendix-a" | "dms";
         };
         /** Formatted */
         Formatted: {
