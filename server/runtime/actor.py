@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import asyncio
 import logging
-import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import TYPE_CHECKING
 
+from server.runtime._inbox import Flag, Inbox
 from server.runtime._store import SessionEnded, SessionGone, insert_input
 from server.runtime._turn import Fresh, Loaded, TurnResult, TurnWork
 
@@ -49,9 +49,9 @@ class Actor:
         self.manager = manager
         self.session_id = session_id
         self.cache = cache
-        self.queue: asyncio.Queue[int | Arrival] = asyncio.Queue()
+        self.queue: Inbox[int | Arrival] = Inbox()
         self.waiters: dict[int, asyncio.Future[TurnResult]] = {}
-        self.new_input = threading.Event()
+        self.new_input = Flag()
         self.busy = False
         self.closed = False
         self._arrival = asyncio.Lock()
