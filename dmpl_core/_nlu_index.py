@@ -11,6 +11,7 @@ rows, which is many times faster per call than ``TfidfVectorizer.transform`` on 
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 import unicodedata
@@ -73,11 +74,9 @@ class _Fitted:
         first: dict[str, int] = {}  # term → order of first appearance in the examples
         counted: list[dict[int, int]] = []
         for text in texts:
-            counts: dict[int, int] = {}
-            for term in analyze(text):
-                k = first.setdefault(term, len(first))
-                counts[k] = counts.get(k, 0) + 1
-            counted.append(counts)
+            # (a Counter keeps the terms in order of first appearance, and counts in C)
+            counted.append({first.setdefault(term, len(first)): n
+                            for term, n in Counter(analyze(text)).items()})
         if not first:
             raise ValueError("no example has a term")
         terms = sorted(first)
@@ -85,9 +84,10 @@ class _Fitted:
         for col, term in enumerate(terms):
             column[first[term]] = col
         self.vocabulary = {term: col for col, term in enumerate(terms)}
-        df = np.zeros(len(terms), dtype=np.float64)
-        for counts in counted:
-            df[column[list(counts)]] += 1.0
+        order = [sorted(counts) for counts in counted]  # a row's terms, as scikit-learn stores them
+        flat_ids = np.asarray([k for o in order for k in o], dtype=np.int64)
+        df = np.zeros(len(terms), dtype=np.float64)  # examples with the term (exact counts)
+        df[column] = np.bincount(flat_ids, minlength=len(terms))
         n = len(texts)
         # idf = ln((1 + n) / (1 + df)) + 1, as scikit-learn computes it
         df += 1.0
@@ -96,20 +96,32 @@ class _Fitted:
         np.log(idf, out=idf)
         idf += 1.0
         self.idf = idf
-        self.rows: list[tuple[IntArray, FloatArray]] = []
-        for counts in counted:
-            order = sorted(counts)  # by first appearance, as scikit-learn stores a row
-            cols = column[order]
-            data = np.asarray([counts[k] for k in order], dtype=np.float64)
-            np.log(data, data)  # sublinear tf: 1 + ln(tf)
-            data += 1.0
-            data *= idf[cols]
+        # All rows at once, flat (row after row, each in first-appearance order, as
+        # scikit-learn stores them): the elementwise steps are the same operations on the
+        # same values, done in one call each instead of one per example.
+        lengths = [len(o) for o in order]
+        cols = column[flat_ids]
+        data = np.fromiter((c[k] for c, o in zip(counted, order, strict=True) for k in o),
+                           dtype=np.float64, count=len(flat_ids))
+        np.log(data, data)  # sublinear tf: 1 + ln(tf)
+        data += 1.0
+        data *= idf[cols]
+        # Each row's squares summed in order, as scikit-learn's l2 norm does; rows of zero
+        # norm are left as they are.
+        divisors: list[float] = []
+        flat = data.tolist()
+        at = 0
+        for n_row in lengths:
             norm_sq = 0.0
-            for v in data.tolist():  # the same sequential sum as scikit-learn's l2 norm
+            for v in flat[at:at + n_row]:
                 norm_sq += v * v
-            if norm_sq != 0.0:
-                data /= math.sqrt(norm_sq)
-            self.rows.append((cols, data))
+            divisors.append(math.sqrt(norm_sq) if norm_sq != 0.0 else 1.0)
+            at += n_row
+        data /= np.repeat(np.asarray(divisors, dtype=np.float64), lengths)
+        ends = list(itertools.accumulate(lengths))
+        self.rows: list[tuple[IntArray, FloatArray]] = [
+            (cols[end - n_row:end], data[end - n_row:end])
+            for n_row, end in zip(lengths, ends, strict=True)]
 
 
 class _Channel:
@@ -172,8 +184,10 @@ def _with_centroids(rows: list[tuple[IntArray, FloatArray]], owners: IntArray,
     """The example rows followed by each label's unit-length mean example: the sum of its
     examples' rows (in example order), times the reciprocal of its norm."""
     sums = np.zeros((n_labels, n_cols), dtype=np.float64)
-    for (cols, data), label in zip(rows, owners.tolist(), strict=True):
-        sums[label, cols] += data
+    if rows:  # (``add.at`` adds in index order: each sum in example order)
+        label_of = np.repeat(owners, [len(c) for c, _ in rows])
+        np.add.at(sums, (label_of, np.concatenate([c for c, _ in rows])),
+                  np.concatenate([d for _, d in rows]))
     out = list(rows)
     for label in range(n_labels):
         cols = np.flatnonzero(sums[label])
