@@ -8,6 +8,12 @@ It first prints the readability figures (``bench/readability.py``): rules, state
 rule and the largest rule of the learned weather and cake-vendor policies, beside the
 hand-written cake vendor.
 
+Then the leave-one-task-out summary on the STAR folders (``loto``): for each task, the
+setting of ``LOTO_GRID`` (the gain a user label needs to be read before the history) with the
+best mean accuracy on the *other* tasks, and that choice's score on the held-out task: what a
+setting chosen without the task would score on it (seed 0, the executor of ``_model.py``,
+which predicts exactly what the interpreter does). ``--skip-loto`` skips it.
+
 Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` (default 3) makes
 every figure of ours the mean over seeds 0..K-1, and the star-dev mean line the headline:
 the search is seeded, and a single seed can be a lucky draw.
@@ -26,6 +32,7 @@ import readability  # (bench/ is the script's folder)
 
 from dmpl_core import load_program
 from dmpl_core.synthesis import (
+    ModelReplayer,
     NGramModel,
     NGramReplayer,
     Options,
@@ -72,12 +79,46 @@ def task(name: str, train: list[Transcript], test: list[Transcript], seeds: int 
     return acc, aln, base["accuracy"], base["alignment"]
 
 
+LOTO_GRID: tuple[int | None, ...] = (None, 0, 1, 2)
+"""``synthesize(said_gain=…)`` settings the leave-one-task-out summary chooses among."""
+
+
+def loto(star: Path) -> tuple[float, float]:
+    """Print and return the leave-one-task-out (accuracy, alignment) over the STAR tasks."""
+    scores: dict[str, dict[int | None, tuple[float, float]]] = {}
+    for d in sorted(p for p in star.iterdir() if p.is_dir()):
+        train, test = load_transcripts([d / "train"]), load_transcripts([d / "test"])
+        for setting in LOTO_GRID:
+            s = synthesize(train, seed=0, said_gain=setting)
+            nlu = load_program(s.document).classifier
+            got = evaluate(ModelReplayer(s.graph, s.rules, nlu=nlu), test)["summary"]
+            scores.setdefault(d.name, {})[setting] = (got["accuracy"], got["alignment"])
+    held: list[tuple[float, float]] = []
+    for name, row in scores.items():
+        others = [o for o in scores if o != name]
+
+        def elsewhere(setting: int | None, others: list[str] = others) -> float:
+            return sum(scores[o][setting][0] for o in others) / len(others)
+
+        best = max(LOTO_GRID, key=lambda g: (round(elsewhere(g), 9), -LOTO_GRID.index(g)))
+        held.append(row[best])
+        grid = " ".join(f"{g}:{row[g][0]:.3f}" for g in LOTO_GRID)
+        print(f"loto {name:16s} chosen said_gain={best} -> acc {row[best][0]:.3f} "
+              f"aln {row[best][1]:+.3f}   (per setting: {grid})", flush=True)
+    acc = sum(a for a, _ in held) / len(held)
+    aln = sum(b for _, b in held) / len(held)
+    print(f"loto {'mean':16s} acc {acc:.3f} aln {aln:+.3f} (each task scored by the setting the "
+          f"other tasks chose)")
+    return acc, aln
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("cake", type=Path)
     ap.add_argument("star", type=Path)
     ap.add_argument("--quick", action="store_true", help="skip the scaling runs")
     ap.add_argument("--seeds", type=int, default=3, help="average ours over seeds 0..K-1")
+    ap.add_argument("--skip-loto", action="store_true", help="skip the leave-one-task-out summary")
     args = ap.parse_args()
     readability.report(args.cake, args.star)
     task("cake-vendor", load_transcripts([args.cake / "train"]), load_transcripts([args.cake / "test"]),
@@ -90,6 +131,8 @@ def main() -> None:
     mean = [sum(r[i] for r in rows) / len(rows) for i in range(4)]
     print(f"{'star-dev mean':16s} ours acc {mean[0]:.3f} aln {mean[1]:+.3f} | "
           f"4-gram acc {mean[2]:.3f} aln {mean[3]:+.3f}  (ours: mean over seeds 0..{args.seeds - 1})")
+    if not args.skip_loto:
+        loto(args.star)
     if args.quick:
         return
     sizes, times = [], []

@@ -11,9 +11,13 @@ user turn, or no input (a continuation). The layers, most specific first:
    them (below). A user turn that the NLU reads as nothing (no label) is a context of its
    own, (``last_act``, unread), counted on the turns the leave-one-out NLU could not read,
    with the same check and at least two such turns after ``last_act``;
+   then the user turn's label alone, for the labels that leave-one-out shows predict
+   better than the history where layer 1 has nothing (``_said_gains``, gain >= 1):
+   "thanks, that's all" means goodbye after whatever act it follows;
 2. (``prev_act``, ``last_act``, kind of input);
 3. (``last_act``, kind of input);
-4. the user turn's label alone: where the history seen in training has nothing to say;
+4. the user turn's label alone (the other labels): where the history seen in training has
+   nothing to say;
 5. kind of input alone (never for a continuation: a policy would babble).
 
 ``synthesize`` puts the searched rules between layers 4 and 5 (see ``layered``).
@@ -34,6 +38,10 @@ from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, UNREAD, USE
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph, ParseGraph
 
 GAP = -1  # the context after an unlabelled system turn: unknown
+SAID_GAIN = 1
+"""Leave-one-out gain a label needs to speak before the history (``_said_gains``): it
+overrides what the history says, so it must win, not tie (0 and 2 were measured; see
+docs/synthesis.md)."""
 Prev = int | None  # a pattern index, None at the start, GAP when unknown
 
 
@@ -147,6 +155,8 @@ class _Checks:
     label_gain: Counter[object]
     unread_gain: Counter[object]
     unread_turns: Counter[Prev]  # one turn is not a majority: at least two
+    said_gain: Counter[object]  # label alone against the history, where layer 1 is silent
+    said_needs: int | None  # the gain a label needs to come first (None: never)
 
     def keeps_label(self, key: object) -> bool:
         """``key``: a (``last_act``, label) context."""
@@ -155,15 +165,61 @@ class _Checks:
     def keeps_unread(self, last: Prev) -> bool:
         return self.unread_gain[(last, UNREAD)] >= 0 and self.unread_turns[last] >= 2
 
+    def keeps_said(self, label: object) -> bool:
+        """Whether the label alone speaks before the history (it must win, not tie)."""
+        return self.said_needs is not None and self.said_gain[label] >= self.said_needs
 
-def _checks(seen: list[list[Context]], labelled: list[list[Context]]) -> _Checks:
+
+def _checks(seen: list[list[Context]], labelled: list[list[Context]],
+            said_gain: int | None = SAID_GAIN) -> _Checks:
     """``seen``: the steps with the labels the NLU gives; ``labelled``: the same steps with
     the labels it is trained on."""
+    label_gain = gains(labelled, _label_key, _two_key, seen)
     return _Checks(
-        gains(labelled, _label_key, _two_key, seen),
+        label_gain,
         gains(seen, _unread_key, _two_key),
         Counter(c.last for rows in seen for c in rows if _unread_key(c) is not None),
+        _said_gains(seen, labelled, label_gain) if said_gain is not None else Counter(),
+        said_gain,
     )
+
+
+def _said_gains(seen: list[list[Context]], labelled: list[list[Context]],
+                label_gain: Counter[object]) -> Counter[object]:
+    """Leave one transcript out, per label: on the held-out user turns that layer 1 does
+    not answer (no kept (``last_act``, reading) context in the other transcripts), how many
+    more next patterns the reading's label-alone majority predicts than the history's
+    ((``prev_act``, ``last_act``, kind), else (``last_act``, kind)). Turns whose history is
+    new are not counted: there the label alone speaks anyway (layer 4)."""
+    everything = [c for rows in labelled for c in rows]
+    keys = (_label_key, _said_key, _three_key, _hist_two_key)
+    totals = [_tally(everything, key) for key in keys]
+    out: Counter[object] = Counter()
+    for k, held in enumerate(seen):
+        own = [_tally(labelled[k], key) for key in keys]
+
+        def guess(i: int, c: Context, own: list[dict[object, Counter[int]]] = own) -> int | None:
+            at = keys[i](c)
+            return None if at is None else _majority(totals[i].get(at), own[i].get(at))
+
+        for c in held:
+            if c.label is None or c.kind != USER:
+                continue
+            lk = _label_key(c)
+            if lk is not None and label_gain[lk] >= 0 and guess(0, c) is not None:
+                continue
+            said = guess(1, c)
+            back = guess(2, c)
+            if back is None:
+                back = guess(3, c)
+            if said is None or back is None:
+                continue
+            out[c.label] += (said == c.pattern) - (back == c.pattern)
+    return out
+
+
+def _hist_two_key(c: Context) -> object:
+    return None if c.last == GAP else (c.last, c.kind)
 
 
 def _three_key(c: Context) -> object:
@@ -178,7 +234,8 @@ def _kind_key(c: Context) -> object:
     return None if c.kind == NONE else c.kind
 
 
-def loo_hits(seen: list[list[Context]], labelled: list[list[Context]]) -> int:
+def loo_hits(seen: list[list[Context]], labelled: list[list[Context]],
+             said_gain: int | None = SAID_GAIN) -> int:
     """Leave one transcript out: how many held-out act steps the context back-off predicts.
 
     ``seen`` are the steps with the labels the NLU gives the held-out text, ``labelled`` the
@@ -189,7 +246,7 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]]) -> int:
     each only when the list keeps it (the same leave-one-out checks as ``context_layers``);
     then (``prev_act``, ``last_act``, kind), (``last_act``, kind), the label alone, the kind
     alone. This is how the policy's NLU threshold is chosen: it decides the readings."""
-    checks = _checks(seen, labelled)
+    checks = _checks(seen, labelled, said_gain)
 
     def kept_label(c: Context) -> object:
         key = _label_key(c)
@@ -199,8 +256,11 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]]) -> int:
         key = _unread_key(c)
         return key if key is not None and checks.keeps_unread(c.last) else None
 
+    def kept_said(c: Context) -> object:
+        return c.label if c.kind == USER and checks.keeps_said(c.label) else None
+
     fine_label = (kept_label, labelled)
-    layers = [fine_label, (kept_unread, seen), (_three_key, labelled),
+    layers = [fine_label, (kept_unread, seen), (kept_said, labelled), (_three_key, labelled),
               (lambda c: None if c.last == GAP else _two_key(c), labelled),
               (_said_key, labelled), (_kind_key, labelled)]
     totals = [_tally([c for rows in src for c in rows], key) for key, src in layers]
@@ -219,8 +279,8 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]]) -> int:
     return hits
 
 
-def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None
-                   ) -> tuple[list[Rule], list[Rule]]:
+def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
+                   said_gain: int | None = SAID_GAIN) -> tuple[list[Rule], list[Rule]]:
     """The context decision list in priority order, as (layers 1-4, layer 5).
 
     ``graph``'s user labels are those the policy's NLU will give (for STAR: each
@@ -234,7 +294,7 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None
     if [[c.pattern for c in rows] for rows in per] != [[c.pattern for c in rows]
                                                         for rows in per_labelled]:
         raise ValueError("the labelled graph must have the same act steps")
-    checks = _checks(per, per_labelled)
+    checks = _checks(per, per_labelled, said_gain)
     by_unread: Counter[tuple[Prev, int]] = Counter()
     for c in (c for rows in per for c in rows):
         if _unread_key(c) is not None:
@@ -269,22 +329,27 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None
     for (last, pid), n in by_unread.items():
         if checks.keeps_unread(last):
             add(0, n, pid, {_at(last), UNREAD})
-    for (prev, last, kind, pid), n in by_three.items():
-        add(1 if kind.startswith("in:") else 2, n, pid, {_prev(prev), _at(last), kind})
-    for (last, kind, pid), n in by_two.items():
-        add(3 if kind.startswith("in:") else 4, n, pid, {_at(last), kind})
     for (label, pid), n in by_said.items():
-        add(5, n, pid, {f"in:{label}"})
+        if checks.keeps_said(label):
+            add(1, n, pid, {f"in:{label}"})
+    for (prev, last, kind, pid), n in by_three.items():
+        add(2 if kind.startswith("in:") else 3, n, pid, {_prev(prev), _at(last), kind})
+    for (last, kind, pid), n in by_two.items():
+        add(4 if kind.startswith("in:") else 5, n, pid, {_at(last), kind})
+    for (label, pid), n in by_said.items():
+        if not checks.keeps_said(label):
+            add(6, n, pid, {f"in:{label}"})
     for (kind, pid), n in by_kind.items():
-        add(6 if kind.startswith("in:") else 7, n, pid, {kind})
+        add(7 if kind.startswith("in:") else 8, n, pid, {kind})
     ranked.sort(key=lambda x: x[0])
-    upper = [r for key, r in ranked if key[0] <= 5]
-    return upper, [r for key, r in ranked if key[0] > 5 and r not in upper]
+    upper = [r for key, r in ranked if key[0] <= 6]
+    return upper, [r for key, r in ranked if key[0] > 6 and r not in upper]
 
 
-def context_rules(graph: AndOrGraph, labelled: AndOrGraph | None = None) -> list[Rule]:
+def context_rules(graph: AndOrGraph, labelled: AndOrGraph | None = None,
+                  said_gain: int | None = SAID_GAIN) -> list[Rule]:
     """The context decision list, in priority order (``context_layers``, all five)."""
-    upper, lower = context_layers(graph, labelled)
+    upper, lower = context_layers(graph, labelled, said_gain)
     return [*upper, *lower]
 
 

@@ -9,7 +9,13 @@ from typing import Any
 
 from dmpl_core.errors import DmplError, TranscriptError, TranscriptProblem
 from dmpl_core.nlu import DEFAULT_THRESHOLD, ExampleClassifier
-from dmpl_core.synthesis._backoff import context_layers, context_steps, layered, loo_hits
+from dmpl_core.synthesis._backoff import (
+    SAID_GAIN,
+    context_layers,
+    context_steps,
+    layered,
+    loo_hits,
+)
 from dmpl_core.synthesis._model import Compiled, Rule, run
 from dmpl_core.synthesis._utterances import typical_texts
 from dmpl_core.synthesis.alignment import nw_score
@@ -141,7 +147,8 @@ def _cross_labelled(transcripts: Sequence[Transcript],
     return _relabelled(transcripts, per, _readings(per), threshold)
 
 
-def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph
+def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
+                      said_gain: int | None = SAID_GAIN
                       ) -> tuple[float, list[Transcript], dict[str, int]]:
     """The classifier threshold for the policy, chosen on the training transcripts alone.
 
@@ -161,7 +168,8 @@ def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph
     hits: dict[str, int] = {}
     for threshold in THRESHOLDS:
         relabelled = _relabelled(transcripts, per, readings, threshold)
-        n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)), per_labelled)
+        n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)), per_labelled,
+                     said_gain)
         hits[f"{threshold:g}"] = n
         key = (-n, abs(threshold - DEFAULT_THRESHOLD), threshold)
         if best is None or key < best:
@@ -199,6 +207,7 @@ def synthesize(
     on_plan: Callable[[int], None] | None = None,
     base: dict[str, Any] | None = None,
     nlu_threshold: float | None = None,
+    said_gain: int | None = SAID_GAIN,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
@@ -207,6 +216,8 @@ def synthesize(
     With a ``base`` policy, its locked statements are kept (``locked.py``); an invalid base
     or a bad lock is a ``ValidationError``. The document's classifier threshold is
     ``nlu_threshold`` when given, else chosen on the transcripts (``_choose_threshold``).
+    ``said_gain`` is the leave-one-out gain a user label needs to be read before the
+    history (``_backoff._said_gains``; ``None``: never, the list as it was before).
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
@@ -224,7 +235,8 @@ def synthesize(
     threshold_hits: dict[str, int] = {}
     if pseudo_intents:
         if nlu_threshold is None:
-            threshold, relabelled, threshold_hits = _choose_threshold(transcripts, labelled)
+            threshold, relabelled, threshold_hits = _choose_threshold(transcripts, labelled,
+                                                                      said_gain)
         else:
             relabelled = _cross_labelled(transcripts, nlu_threshold)
         graph = build_graph(relabelled, pseudo_intents=False)
@@ -240,7 +252,7 @@ def synthesize(
     events = graph.events
     searched = _group_by_topic(graph, result.rules)
     # the label layers count the labels the NLU is trained on, which the executor must know
-    context = context_layers(graph, labelled)
+    context = context_layers(graph, labelled, said_gain)
     graph = replace(graph, nlu_labels=labelled.labels())
     # situations grouped for the reader: the same choices in every state (``grouped``)
     rules = grouped(layered(context, searched))

@@ -153,3 +153,23 @@ def test_the_document_tests_an_unread_input_as_the_executor_does() -> None:
                      test)
     assert real == model
     assert real["summary"]["accuracy"] == 1.0
+
+
+def test_a_label_that_beats_the_history_leave_one_out_speaks_before_it() -> None:
+    # "bye" follows a different act in each transcript, and each time the goodbye follows it.
+    # Held out, t1's (b, bye) and t3's (a, bye) are unseen in the others, whose history says
+    # c and b (wrong) where the label alone says goodbye (right): gain 2 (t2's (c, bye) has no
+    # history elsewhere and is not counted), so the label alone comes before the history.
+    train = [_t("t1", "U:hi", "greet", "U:q", "a", "U:q", "b", "U:bye", "goodbye"),
+             _t("t2", "U:hi", "greet", "U:q", "a", "U:q", "b", "U:q", "c", "U:bye", "goodbye"),
+             _t("t3", "U:hi", "greet", "U:q", "a", "U:bye", "goodbye")]
+    g = build_graph(train, pseudo_intents=False)
+    rules = context_rules(g)
+    said = [r for r in rules if r.must == frozenset({"in:bye"})]
+    history = [r for r in rules if r.must == frozenset({"at:0", "input:user"})]
+    assert said and history and rules.index(said[0]) < rules.index(history[0])
+    rep = ModelReplayer(g, rules)
+    # after the greeting "bye" was never said in training: the label decides, not the
+    # history's "after greet, a user turn → a"; other labels still follow the history
+    assert rep.free_run(_t("n", "U:hi", "U:bye")) == ["greet", "goodbye"]
+    assert rep.free_run(_t("m", "U:hi", "U:q")) == ["greet", "a"]
