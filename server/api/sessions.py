@@ -22,9 +22,10 @@ from server.deps import (
     Bearer,
     Services,
     Svc,
+    client_of,
     has_token,
-    rate_limited,
     require_token,
+    spend,
     too_many,
     unauthorized,
 )
@@ -265,9 +266,10 @@ def check_live_cap(svc: Services, policy_id: int) -> None:
                        min(60.0, svc.settings.idle_unload_seconds))
 
 
-@router.post("", status_code=201, dependencies=[rate_limited("session_starts")],
-             response_model=SessionStarted, responses=errors(401, 404, 413, 422, 429))
-async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer) -> Response:
+@router.post("", status_code=201, response_model=SessionStarted,
+             responses=errors(401, 404, 413, 422, 429))
+async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer,
+                         request: Request) -> Response:
     """Start a session. Without the token only on a ``public`` policy (the chat widget)."""
     token = has_token(svc, credentials)
     draft = "document" in body.model_fields_set
@@ -284,6 +286,9 @@ async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer) -> 
             raise
         if not public and not token:
             raise unauthorized()
+    # Spent once the caller may start here (a visitor of a public policy included), so that a
+    # refused caller spends nothing.
+    spend(svc, "session_starts", client_of(request))
     if draft:
         await svc.runtime.io(check_document, svc, body.document)
     elif policy_id is not None:

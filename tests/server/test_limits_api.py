@@ -67,8 +67,11 @@ async def test_session_starts_are_limited_per_client_and_turns_are_not(running: 
             r = await client.post(HOOK, params={"policy": pid},
                                   json={"sender": "a", "message": f"m{i}"}, headers=NO_AUTH)
             assert r.status_code == 200, r.text
-        # A caller without the token is refused before it spends anything.
-        r = await client.post("/api/sessions", json={"policy_id": pid}, headers=NO_AUTH)
+        # A visitor of the public policy is limited like anyone; a caller without the token
+        # is refused a private policy before it spends anything.
+        _refused(await client.post("/api/sessions", json={"policy_id": pid}, headers=NO_AUTH))
+        private = await make_policy(client, ECHO, name="private")
+        r = await client.post("/api/sessions", json={"policy_id": private}, headers=NO_AUTH)
         assert r.status_code == 401
         assert len((await client.get("/api/sessions")).json()) == 3
 
