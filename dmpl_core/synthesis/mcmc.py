@@ -66,8 +66,19 @@ class _Problem:
         self.graph = graph
         self.opts = opts
         self.c = Compiled(graph)
-        self.inputs = [[str(v) for k, v in g.steps if k == "input"] for g in graph.graphs]
-        self.observed = [_tokens(graph, g.steps) for g in graph.graphs]
+        # Sufficient statistics: transcripts with the same inputs and observed acts get the
+        # same score from every program, so each distinct pair is scored once and counted
+        # with its multiplicity (exactly the sum over transcripts, at a fraction of the cost
+        # on a large log, where most conversations take a few common paths).
+        distinct: dict[tuple[tuple[str, ...], tuple[str, ...]], int] = {}
+        for g in graph.graphs:
+            key = (tuple(str(v) for k, v in g.steps if k == "input"),
+                   tuple(_tokens(graph, g.steps)))
+            distinct[key] = distinct.get(key, 0) + 1
+        self.inputs = [list(i) for i, _ in distinct]
+        self.observed = [list(o) for _, o in distinct]
+        self.counts = list(distinct.values())
+        self.total = len(graph.graphs)
         self.must_pool, self.mustnot_pool = self._pools()
 
     def _pools(self) -> tuple[dict[int, list[str]], dict[int, list[str]]]:
@@ -100,6 +111,7 @@ class _Problem:
         return must, mustnot
 
     def scores(self, rules: Sequence[Rule]) -> list[int]:
+        """The alignment score of each *distinct* (inputs, observed) pair (``counts``)."""
         compiled = [(r.pattern, self.c.mask(r.must), self.c.mask(r.mustnot)) for r in rules]
         out = []
         for inputs, obs in zip(self.inputs, self.observed, strict=True):
@@ -112,13 +124,14 @@ class _Problem:
         """(log weight, energy) of a program."""
         scores = self.scores(rules)
         o = self.opts
-        energy = -sum(scores) + o.literal_cost * sum(r.size() for r in rules) + o.rule_cost * len(rules)
+        total = sum(s * n for s, n in zip(scores, self.counts, strict=True))
+        energy = -total + o.literal_cost * sum(r.size() for r in rules) + o.rule_cost * len(rules)
         mass = 0
-        for s, obs in zip(scores, self.observed, strict=True):
+        for s, obs, n in zip(scores, self.observed, self.counts, strict=True):
             quality = s / len(obs) if obs else 1.0  # in [-2, 1] unless the policy babbles
             cost_bin = min(o.bins - 1, max(0, int((1.0 - quality) / 3.0 * o.bins)))
-            mass += cost_bin < o.bins - o.epsilon  # mass of the histogram beyond ε (good side)
-        share = (mass + 0.5) / (len(scores) + 0.5)
+            mass += n * (cost_bin < o.bins - o.epsilon)  # histogram mass beyond ε (good side)
+        share = (mass + 0.5) / (self.total + 0.5)
         return math.log(share) - energy / o.temperature, energy
 
 

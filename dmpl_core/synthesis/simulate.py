@@ -165,9 +165,15 @@ def _choose(probe: _Probe, spoken: list[str], said: list[str], rng: random.Rando
         other = _sibling(said[-1], said, spoken, rng)
         if other is not None:
             return other
-    fresh = [k for k in spoken if k not in said]
-    order = rng.sample(fresh, len(fresh)) + rng.sample(said, len(said))
-    tried = order[: noise.probes]
+    # what a user has not answered yet: another value of something said is a change of
+    # mind, which ``change`` decides, not progress
+    parents = {k.rsplit(".", 1)[0] for k in said}
+    fresh = [k for k in spoken if k not in said and k.rsplit(".", 1)[0] not in parents]
+    # a user says goodbye (an intent holding ``bye``) only when nothing else moves the policy
+    opening = [k for k in fresh if not _CLOSING.search(k)]
+    closing = [k for k in fresh if _CLOSING.search(k)]
+    order = rng.sample(opening, len(opening)) + rng.sample(said, len(said))
+    tried = order[: noise.probes] + closing
     if roll > 1.0 - noise.skip:
         for k in tried:
             if not probe.understood(k):

@@ -47,10 +47,11 @@ def _warnings(transcripts: Sequence[Transcript]) -> list[str]:
 
 
 def _auto_iterations(graph: AndOrGraph) -> int:
+    # the search scores each distinct parse graph once (``mcmc._Problem``): so does the budget
     cells = 0
-    for g in graph.graphs:
-        n = sum(len(graph.patterns[int(v)].acts) for k, v in g.steps if k == "act")
-        cells += n * n + 10 * len(g.steps)
+    for steps in {tuple(g.steps) for g in graph.graphs}:
+        n = sum(len(graph.patterns[int(v)].acts) for k, v in steps if k == "act")
+        cells += n * n + 10 * len(steps)
     return int(max(100, min(1500, WORK_BUDGET / max(1, cells) / 10)))
 
 
@@ -80,6 +81,9 @@ def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
 THRESHOLDS: tuple[float, ...] = (0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
 """The classifier thresholds synthesis chooses from (``_choose_threshold``)."""
 
+FOLDS = 20
+"""Cross-reading folds (``_readings``): up to this many transcripts, leave one out."""
+
 Rows = list[list[tuple[int, str, str]]]  # per transcript: (turn index, pseudo-intent, text)
 Readings = list[list[tuple[str | None, float]]]  # per row: the nearest intent and its score
 
@@ -102,17 +106,24 @@ def _readings(per: Rows) -> Readings:
     """Each unlabelled turn read by an NLU trained on the *other* transcripts' pseudo-intents
     (leave one out), as (nearest intent, score) before any threshold: a classifier with
     threshold 0 gives its nearest intent whenever anything is similar, and the score says
-    which thresholds would keep it."""
-    out: Readings = []
-    for k, rows_k in enumerate(per):
+    which thresholds would keep it.
+
+    Past ``FOLDS`` transcripts, "the others" are the other folds (transcript *k* is in fold
+    ``k % FOLDS``): one classifier per fold instead of one per transcript, so the cost grows
+    linearly with the log rather than with its square, and each reading still comes from
+    an NLU that never saw the transcript."""
+    folds = min(len(per), FOLDS)
+    out: Readings = [[] for _ in per]
+    for f in range(folds):
         examples: dict[str, list[str]] = {}
         for j, rows in enumerate(per):
-            if j != k:
+            if j % folds != f:
                 for _, label, text in rows:
                     examples.setdefault(label, []).append(text)
         nlu = ExampleClassifier(examples, threshold=0.0) if examples else None
-        out.append([nlu.classify(text) if nlu is not None else (None, 0.0)
-                    for _, _, text in rows_k])
+        for k in range(f, len(per), folds):
+            out[k] = [nlu.classify(text) if nlu is not None else (None, 0.0)
+                      for _, _, text in per[k]]
     return out
 
 
@@ -259,6 +270,9 @@ def synthesize(
         "cost": result.cost,
         "history": [list(h) for h in result.history],
         "patterns": len(graph.patterns),
+        "transcripts": len(graph.graphs),
+        # the search scores each distinct path once, weighted by how often it occurs
+        "distinct_paths": len({tuple(g.steps) for g in graph.graphs}),
         "rules": len(rules),
         "train_alignment": {g.transcript: s for g, s in zip(graph.graphs, scores, strict=True)},
         "seconds": time.perf_counter() - started,

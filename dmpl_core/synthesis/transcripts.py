@@ -7,7 +7,8 @@ Bad input is collected over the whole set and raised as one ``TranscriptError``
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Sequence
+import os
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -222,12 +223,16 @@ def _parse_one(data: bytes, name: str, problems: _Problems) -> list[Transcript]:
     return _parse_json(text, name, stem, problems)
 
 
-def load_files(files: Sequence[tuple[str, bytes]]) -> list[Transcript]:
+def load_files(files: Iterable[tuple[str, bytes]]) -> list[Transcript]:
     """Import ``(name, content)`` pairs all-or-nothing: every problem of every file is
-    reported together, and duplicate transcript ids are an error."""
+    reported together, and duplicate transcript ids are an error. ``files`` may be a
+    generator: each content is parsed and dropped before the next is read, so a large
+    log never has all its bytes in memory at once."""
     problems = _Problems()
     out: list[Transcript] = []
+    count = 0
     for name, data in files:
+        count += 1
         out.extend(_parse_one(data, name, problems))
     seen: dict[str, str] = {}
     for t in out:
@@ -236,7 +241,7 @@ def load_files(files: Sequence[tuple[str, bytes]]) -> list[Transcript]:
                          pointer="/id")
         else:
             seen[t.id] = t.source
-    if not files:
+    if not count:
         problems.add("<input>", "no transcript files given")
     elif not out and not problems.items:
         problems.add("<input>", "no transcripts found")
@@ -266,12 +271,19 @@ def load_transcripts(paths: Iterable[str | Path]) -> list[Transcript]:
     files = _expand(paths, problems)
     if problems.items:
         raise TranscriptError(problems.items)
-    contents: list[tuple[str, bytes]] = []
-    for f in files:
-        try:
-            contents.append((str(f), f.read_bytes()))
-        except OSError as exc:
-            problems.add(str(f), f"cannot read: {exc.strerror}")
+    unreadable = [f for f in files if not os.access(f, os.R_OK)]
+    for f in unreadable:
+        problems.add(str(f), "cannot read: Permission denied")
     if problems.items:
         raise TranscriptError(problems.items)
-    return load_files(contents)
+
+    def contents() -> Iterator[tuple[str, bytes]]:
+        for f in files:  # one file's bytes at a time (``load_files``)
+            try:
+                data = f.read_bytes()
+            except OSError as exc:
+                raise TranscriptError([TranscriptProblem(str(f), f"cannot read: {exc.strerror}")]
+                                      ) from exc
+            yield str(f), data
+
+    return load_files(contents())

@@ -1,0 +1,90 @@
+"""Synthesis at the scale of a conversation log: wall time, peak memory, rules and held-out
+quality for 100, 1 000 (and, with ``--big``, 10 000) simulated transcripts.
+
+    python bench/synthesis_scale.py STAR_TASK_DIR [--sizes 100 1000] [--big] [--workdir DIR]
+
+The users are ``dmpl simulate``'s, talking to a policy learned from the STAR task's
+transcripts (all of them: the richer the policy, the more varied the log). Each size is
+synthesized (``dmpl synth --seed 0``) in a fresh child process, so that its peak resident
+memory (``getrusage``) is its own; the held-out quality is the teacher-forced accuracy and
+alignment of the learned policy on 200 other simulated conversations (another seed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from dmpl_core import load_program
+from dmpl_core.synthesis import PolicyReplayer, evaluate, load_transcripts, synthesize
+from dmpl_core.synthesis.simulate import simulate
+
+HELD_OUT = 200
+
+
+def _write(program: object, n: int, seed: int, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", encoding="utf-8") as out:
+        for t in simulate(program, n, seed=seed):
+            out.write(json.dumps(t.to_json(), ensure_ascii=False) + "\n")
+
+
+def _child(data: Path, policy: Path) -> None:
+    """Synthesize in this process and print its figures as one JSON line."""
+    t0 = time.perf_counter()
+    result = synthesize(load_transcripts([data]), seed=0)
+    seconds = time.perf_counter() - t0
+    policy.write_text(json.dumps(result.document), encoding="utf-8")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+    print(json.dumps({"seconds": seconds, "peak_mib": peak, "rules": result.report["rules"],
+                      "distinct": result.report.get("distinct_paths")}))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("star_task", type=Path, nargs="?")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[100, 1000])
+    ap.add_argument("--big", action="store_true", help="add 10 000 transcripts")
+    ap.add_argument("--workdir", type=Path, default=None)
+    ap.add_argument("--child", nargs=2, type=Path, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        _child(*args.child)
+        return
+    if args.star_task is None:
+        ap.error("give a STAR task folder (train and test transcripts)")
+    work = args.workdir or Path(tempfile.mkdtemp(prefix="dmpl-scale-"))
+    learned = synthesize(load_transcripts([args.star_task]), seed=0).document
+    program = load_program(learned)
+    held_out = work / "held-out" / "simulated.jsonl"
+    if not held_out.exists():
+        _write(program, HELD_OUT, 1_000_003, held_out)
+    test = load_transcripts([held_out])
+    sizes = list(args.sizes) + ([10_000] if args.big else [])
+    print(f"{'transcripts':>11} {'simulate':>9} {'synth':>8} {'peak MiB':>9} {'rules':>6} "
+          f"{'paths':>6} {'held-out acc':>12} {'aln':>7}")
+    for n in sizes:
+        data = work / f"n{n}" / "simulated.jsonl"
+        t0 = time.perf_counter()
+        if not data.exists():
+            _write(program, n, 7, data)
+        made = time.perf_counter() - t0
+        policy = work / f"n{n}" / "policy.json"
+        out = subprocess.run([sys.executable, __file__, "--child", str(data), str(policy)],
+                             check=True, capture_output=True, text=True)
+        fig = json.loads(out.stdout.strip().splitlines()[-1])
+        summary = evaluate(PolicyReplayer(load_program(json.loads(policy.read_text()))),
+                           test)["summary"]
+        print(f"{n:>11} {made:>8.1f}s {fig['seconds']:>7.1f}s {fig['peak_mib']:>9.0f} "
+              f"{fig['rules']:>6} {fig['distinct'] or '-':>6} {summary['accuracy']:>12.3f} "
+              f"{summary['alignment']:>+7.3f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
