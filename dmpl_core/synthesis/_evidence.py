@@ -15,6 +15,9 @@ from dataclasses import dataclass, field
 from dmpl_core.synthesis._model import NONE, Compiled, Rule
 from dmpl_core.synthesis.andor import AndOrGraph
 
+MAX_SOURCES = 8
+"""Transcripts a note names (the rest are counted): a note stays one line on a large log."""
+
 
 @dataclass
 class Evidence:
@@ -24,6 +27,8 @@ class Evidence:
     applicable: int = 0
     held: int = 0
     sources: list[str] = field(default_factory=list)
+    transcripts: int = 0
+    """How many transcripts it held in; only the first ``MAX_SOURCES`` are ``sources``."""
 
 
 def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> list[Evidence]:
@@ -31,6 +36,7 @@ def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> l
     ``compiled``'s: graphs built from the same transcripts share them)."""
     masks = [(compiled.mask(r.must), compiled.mask(r.mustnot)) for r in rules]
     out = [Evidence() for _ in rules]
+    seen: list[set[str]] = [set() for _ in rules]
     none_bit = compiled.bit[NONE]
     for g in walked.graphs:
         state, vis = compiled.initial, 0
@@ -42,12 +48,15 @@ def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> l
             pid = int(value)
             s = state | (vis if vis else none_bit)
             vis = 0
-            for (must, mustnot), rule, ev in zip(masks, rules, out, strict=True):
+            for k, ((must, mustnot), rule, ev) in enumerate(zip(masks, rules, out, strict=True)):
                 if s & must == must and not s & mustnot:
                     ev.applicable += 1
                     if rule.pattern == pid:
                         ev.held += 1
-                        if g.transcript not in ev.sources:
-                            ev.sources.append(g.transcript)
+                        if g.transcript not in seen[k]:
+                            seen[k].add(g.transcript)
+                            ev.transcripts += 1
+                            if len(ev.sources) < MAX_SOURCES:
+                                ev.sources.append(g.transcript)
             state = compiled.fire(state, pid)
     return out

@@ -214,6 +214,8 @@ def _evidence_words(ev: Evidence) -> str:
     if not ev.applicable:
         return "never applied in training: a fallback"
     where = ", ".join(ev.sources) if ev.sources else "no transcript"
+    if ev.transcripts > len(ev.sources):
+        where += f" and {ev.transcripts - len(ev.sources)} more"
     return f"held {ev.held} of {ev.applicable} times in training ({where})"
 
 

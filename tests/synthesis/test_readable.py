@@ -75,7 +75,8 @@ def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
         assert m or note.endswith("never applied in training: a fallback"), note
         if m:
             assert int(m[1]) <= int(m[2])
-            assert set(m[3].split(", ")) <= ids or m[3] == "no transcript"
+            named = re.sub(r" and \d+ more$", "", m[3])
+            assert set(named.split(", ")) <= ids or named == "no transcript"
     # an event is the backend's, never the user's
     events = [n for n in notes if "query_success" in n]
     assert events and all("when the backend reports query_success" in n for n in events)

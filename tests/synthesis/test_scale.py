@@ -1,0 +1,74 @@
+"""Synthesis on a (small) log: the search's sufficient statistics are exact, notes stay
+short, and a streamed set of files learns what the same transcripts in memory learn."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from dmpl_core import load_program
+from dmpl_core.cli._load import read_document
+from dmpl_core.synthesis import Options, load_files, load_transcripts, synthesize
+from dmpl_core.synthesis._model import Compiled
+from dmpl_core.synthesis.alignment import nw_score
+from dmpl_core.synthesis.andor import build_graph
+from dmpl_core.synthesis.emit import rules_of
+from dmpl_core.synthesis.mcmc import _Problem, _tokens, initial_rules
+from dmpl_core.synthesis.simulate import simulate
+
+FAST = Options(iterations=40, chains=2)
+
+
+@pytest.fixture(scope="module")
+def log() -> list:
+    return list(simulate(load_program(read_document("cake_vendor")), 40, seed=11))
+
+
+def test_distinct_paths_weigh_exactly_as_every_transcript(log: list) -> None:
+    doubled = log + [t.__class__(f"{t.id}-again", t.turns, t.meta, t.source) for t in log]
+    graph = build_graph(doubled)
+    prob = _Problem(graph, Options())
+    assert sum(prob.counts) == len(doubled) and len(prob.counts) <= len(log)
+    rules = initial_rules(graph)
+    # the weighted energy is the plain sum over all transcripts
+    c = Compiled(graph)
+    from dmpl_core.synthesis._model import run_groups
+    from dmpl_core.synthesis.mcmc import _steps
+    compiled = [(r.pattern, c.mask(r.must), c.mask(r.mustnot)) for r in rules]
+    plain = 0
+    for g in graph.graphs:
+        inputs = [str(v) for k, v in g.steps if k == "input"]
+        groups = run_groups(c, compiled, inputs)
+        syn = _tokens(graph, [s for k, grp in enumerate(groups) for s in _steps(k, grp)])
+        plain += nw_score(syn, _tokens(graph, g.steps))
+    _, energy = prob.weigh(rules)
+    o = prob.opts
+    penalty = o.literal_cost * sum(r.size() for r in rules) + o.rule_cost * len(rules)
+    assert energy == pytest.approx(-plain + penalty)
+
+
+def test_notes_name_a_few_transcripts_and_count_the_rest(log: list) -> None:
+    result = synthesize(log, seed=0, options=FAST)
+    assert result.report["transcripts"] == len(log)
+    assert 0 < result.report["distinct_paths"] <= len(log)
+    notes = [b["note"] for b in rules_of(result.document)]
+    counted = [re.search(r"\(([^)]*) and (\d+) more\)$", n) for n in notes]
+    assert any(counted)
+    for m in filter(None, counted):
+        assert len(m[1].split(", ")) == 8 and int(m[2]) > 0
+
+
+def test_streamed_files_learn_what_the_list_learns(log: list, tmp_path: Path) -> None:
+    for t in log:
+        (tmp_path / f"{t.id}.json").write_text(json.dumps(t.to_json()), encoding="utf-8")
+    streamed = load_transcripts([tmp_path])
+    assert [t.to_json() for t in streamed] == [t.to_json() for t in log]
+    # a generator of (name, bytes) is read one file at a time
+    lazy = load_files((p.name, p.read_bytes()) for p in sorted(tmp_path.glob("*.json")))
+    assert len(lazy) == len(log)
+    a = synthesize(streamed, seed=3, options=FAST).document
+    b = synthesize(log, seed=3, options=FAST).document
+    assert a == b
