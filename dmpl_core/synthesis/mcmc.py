@@ -16,6 +16,7 @@ import math
 import random
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 from dmpl_core.synthesis._model import (
     ANY,
@@ -245,47 +246,74 @@ def search(
     progress: Progress | None = None,
     should_stop: Callable[[], bool] | None = None,
 ) -> Result:
-    """Run ``chains`` Plan-MCMC chains from the merged parse graphs (one after the
-    other, seeds derived from ``seed``); returns the best program any chain saw."""
+    """Run ``chains`` Plan-MCMC chains from the merged parse graphs (seeds derived from
+    ``seed``); returns the best program any chain saw.
+
+    The chains are independent: with more than one worker (``_parallel.executor``: the
+    machine's cores, or a configured cluster) they run at the same time, in slices of
+    ``progress_every`` iterations so that progress is reported and a stop is honoured
+    between slices. The result is the same as one after the other: each chain's state,
+    its random generator included, travels with its slices."""
+    from dmpl_core.synthesis._parallel import executor
+
     opts = options or Options()
     iterations = opts.iterations if opts.iterations is not None else DEFAULT_ITERATIONS
     opts = replace(opts, iterations=iterations)
+    chains = max(1, opts.chains)
+    states = [_start(graph, opts, seed * 7919 + c) for c in range(chains)]
     prob = _Problem(graph, opts)
-    best: Result | None = None
-    done = 0
-    for chain in range(max(1, opts.chains)):
-        floor = best.cost if best is not None else math.inf
+    pool = executor(chains, len(prob.counts) * iterations * chains) if chains > 1 else None
+    if pool is None:
+        done = 0
+        for k, st in enumerate(states):
+            floor = min((x.best_e for x in states[:k]), default=math.inf)
 
-        def relay(it: int, cost: float, rate: float, base: int = done, low: float = floor) -> None:
-            if progress is not None:
-                progress(base + it, min(cost, low), rate)
+            def relay(it: int, cost: float, rate: float, base: int = done,
+                      low: float = floor) -> None:
+                if progress is not None:
+                    progress(base + it, min(cost, low), rate)
 
-        res = _chain(prob, initial_rules(graph), random.Random(seed * 7919 + chain), opts, relay, should_stop)
-        done += res.iterations
-        if best is None or res.cost < best.cost:
-            best = Result(res.rules, res.cost, best.history if best else [], 0, 0)
-        best.history.extend((done - res.iterations + i, c, a) for i, c, a in res.history)
-        best.accepted += res.accepted
-        best.iterations = done
-        if res.iterations < iterations:
-            break  # stopped
-    assert best is not None
-    return best
+            _advance(prob, st, iterations, opts, relay, should_stop)
+            done += st.result.iterations
+            if st.result.iterations < iterations:
+                states = states[: k + 1]
+                break  # stopped
+    else:
+        with pool as running:
+            _run_parallel(running, graph, opts, states, progress, should_stop)
+    return _merge(states, iterations)
 
 
-def _chain(
-    prob: _Problem,
-    current: list[Rule],
-    rng: random.Random,
-    opts: Options,
-    progress: Progress,
-    should_stop: Callable[[], bool] | None,
-) -> Result:
-    cur_w, cur_e = prob.weigh(current)
-    best, best_e = current, cur_e
-    result = Result(best, best_e)
-    assert opts.iterations is not None  # search() sized it
-    for it in range(1, opts.iterations + 1):
+@dataclass
+class _Chain:
+    """One chain's whole state between slices (picklable: it travels to workers)."""
+
+    current: list[Rule]
+    cur_w: float
+    cur_e: float
+    best: list[Rule]
+    best_e: float
+    rng: tuple[object, ...]
+    result: Result
+
+
+def _start(graph: AndOrGraph, opts: Options, seed: int) -> _Chain:
+    rules = initial_rules(graph)
+    return _Chain(rules, math.nan, math.nan, rules, math.nan,
+                  random.Random(seed).getstate(), Result(rules, math.nan))
+
+
+def _advance(prob: _Problem, st: _Chain, until: int, opts: Options, progress: Progress,
+             should_stop: Callable[[], bool] | None) -> None:
+    """Run ``st`` on to iteration ``until`` (or until stopped)."""
+    rng = random.Random()
+    rng.setstate(st.rng)
+    result = st.result
+    if math.isnan(st.cur_e):
+        st.cur_w, st.cur_e = prob.weigh(st.current)
+        st.best, st.best_e = st.current, st.cur_e
+    current, cur_w, cur_e, best, best_e = st.current, st.cur_w, st.cur_e, st.best, st.best_e
+    for it in range(result.iterations + 1, until + 1):
         if should_stop is not None and should_stop():
             break
         proposals = []
@@ -303,9 +331,56 @@ def _chain(
                 if e < best_e:
                     best, best_e = cand, e
         result.iterations = it
+        assert opts.iterations is not None  # search() sized it
         if it % opts.progress_every == 0 or it == opts.iterations:
             point = (it, best_e, result.accepted / it)
             result.history.append(point)
             progress(*point)
+    st.current, st.cur_w, st.cur_e, st.best, st.best_e = current, cur_w, cur_e, best, best_e
+    st.rng = rng.getstate()
     result.rules, result.cost = best, best_e
-    return result
+
+
+def _slice(graph: AndOrGraph, opts: Options, st: _Chain, until: int) -> _Chain:
+    """One slice of one chain, as a worker runs it (module level: it must pickle)."""
+    _advance(_Problem(graph, opts), st, until, opts, lambda *_: None, None)
+    return st
+
+
+def _run_parallel(pool: Any, graph: AndOrGraph, opts: Options, states: list[_Chain],
+                  progress: Progress | None, should_stop: Callable[[], bool] | None) -> None:
+    assert opts.iterations is not None
+    step = max(1, opts.progress_every)
+    while True:
+        if should_stop is not None and should_stop():
+            return
+        live = [k for k, st in enumerate(states) if st.result.iterations < opts.iterations]
+        if not live:
+            return
+        futures = {k: pool.submit(_slice, graph, opts, states[k],
+                                  min(opts.iterations, states[k].result.iterations + step))
+                   for k in live}
+        for k, fut in futures.items():
+            states[k] = fut.result()
+        if progress is not None:
+            done = sum(st.result.iterations for st in states)
+            best = min(st.best_e for st in states)
+            accepted = sum(st.result.accepted for st in states)
+            progress(done, best, accepted / max(1, done))
+
+
+def _merge(states: list[_Chain], iterations: int) -> Result:
+    """The best program over the chains (the first on a tie, as one after the other), with
+    the chains' histories laid end to end."""
+    best: Result | None = None
+    done = 0
+    for st in states:
+        res = st.result
+        if best is None or res.cost < best.cost:
+            best = Result(res.rules, res.cost, best.history if best else [], 0, 0)
+        best.history.extend((done + i, c, a) for i, c, a in res.history)
+        done += res.iterations
+        best.accepted += res.accepted
+        best.iterations = done
+    assert best is not None
+    return best

@@ -72,3 +72,24 @@ def test_streamed_files_learn_what_the_list_learns(log: list, tmp_path: Path) ->
     a = synthesize(streamed, seed=3, options=FAST).document
     b = synthesize(log, seed=3, options=FAST).document
     assert a == b
+
+
+def test_chains_on_two_processes_give_the_same_policy(log: list, monkeypatch: pytest.MonkeyPatch
+                                                      ) -> None:
+    from dmpl_core.synthesis import _parallel
+
+    opts = Options(iterations=60, chains=3, progress_every=20)
+    monkeypatch.setenv(_parallel.WORKERS_ENV, "1")
+    here = synthesize(log, seed=5, options=opts)
+    monkeypatch.setenv(_parallel.WORKERS_ENV, "2")
+    monkeypatch.setattr(_parallel, "PARALLEL_WORK", 0)
+    seen: list[int] = []
+    there = synthesize(log, seed=5, options=opts, progress=lambda it, c, r: seen.append(it))
+    assert there.document == here.document
+    assert there.report["cost"] == here.report["cost"]
+    assert there.report["iterations"] == here.report["iterations"] == 180
+    assert seen == [60, 120, 180]  # a report per slice of every chain
+    # a stop is honoured between slices
+    calls = iter(range(1000))
+    stopped = synthesize(log, seed=5, options=opts, should_stop=lambda: next(calls) >= 1)
+    assert stopped.report["iterations"] < 180
