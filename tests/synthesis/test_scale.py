@@ -93,3 +93,46 @@ def test_chains_on_two_processes_give_the_same_policy(log: list, monkeypatch: py
     calls = iter(range(1000))
     stopped = synthesize(log, seed=5, options=opts, should_stop=lambda: next(calls) >= 1)
     assert stopped.report["iterations"] < 180
+
+
+def test_chains_on_a_two_worker_dask_cluster(log: list, monkeypatch: pytest.MonkeyPatch) -> None:
+    distributed = pytest.importorskip("distributed")  # the 'cluster' extra, part of dev
+    from dmpl_core.synthesis import _parallel
+
+    opts = Options(iterations=40, chains=2, progress_every=20)
+    monkeypatch.setenv(_parallel.WORKERS_ENV, "1")
+    here = synthesize(log, seed=2, options=opts)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        monkeypatch.setenv(_parallel.CLUSTER_ENV, cluster.scheduler_address)
+        seen: list[int] = []
+        there = synthesize(log, seed=2, options=opts, progress=lambda it, c, r: seen.append(it))
+        with distributed.Client(cluster) as client:
+            # the scheduler ran the chains' slices (at least one task per chain and slice)
+            prefixes = client.run_on_scheduler(
+                lambda dask_scheduler: {k: sum(p.state_counts.values())
+                                        for k, p in dask_scheduler.task_prefixes.items()})
+            ran = client.run(lambda: True)
+    assert len(ran) == 2
+    assert prefixes.get("slice", 0) >= 4, prefixes
+    assert there.document == here.document and seen == [40, 80]
+
+
+def test_a_configured_cluster_without_dask_is_a_clear_error(monkeypatch: pytest.MonkeyPatch
+                                                            ) -> None:
+    import builtins
+
+    from dmpl_core.errors import DmplError
+    from dmpl_core.synthesis import _parallel
+
+    real = builtins.__import__
+
+    def no_dask(name: str, *a: object, **k: object) -> object:
+        if name == "distributed":
+            raise ImportError("no module named distributed")
+        return real(name, *a, **k)  # type: ignore[arg-type]
+
+    monkeypatch.setenv(_parallel.CLUSTER_ENV, "tcp://127.0.0.1:1")
+    monkeypatch.setattr(builtins, "__import__", no_dask)
+    with pytest.raises(DmplError, match="cluster' extra"), _parallel.executor(2):
+        pass
