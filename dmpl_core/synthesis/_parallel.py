@@ -3,8 +3,9 @@ cluster.
 
 - ``DMPL_SYNTH_CLUSTER=tcp://host:port``: a running Dask scheduler (the optional
   ``cluster`` extra installs ``dask[distributed]``); its workers run the chains' slices.
-- otherwise ``DMPL_SYNTH_WORKERS`` processes (default: every core), when the search is
-  worth the start-up of the processes (``PARALLEL_WORK``);
+- otherwise ``DMPL_SYNTH_WORKERS`` processes (default: every core; in a multiprocessing
+  child such as the server's job worker, only when the variable is set), when the search
+  is worth the start-up of the processes (``PARALLEL_WORK``);
 - otherwise (one core, ``DMPL_SYNTH_WORKERS=1``, a daemonic process that may not have
   children, or a small search) the chains run one after the other here.
 
@@ -73,6 +74,11 @@ def executor(chains: int, work: int = PARALLEL_WORK) -> Any:
     address = os.environ.get(CLUSTER_ENV, "").strip()
     if address:
         return _cluster(address)
+    # In a process that is itself a multiprocessing child (the server's job worker) cores
+    # are used only when DMPL_SYNTH_WORKERS says so: the server sizes its own pool, and
+    # a pool of a pool is not what an operator expects by default.
+    if multiprocessing.parent_process() is not None and not os.environ.get(WORKERS_ENV):
+        return None
     n = min(chains, workers())
     if n <= 1 or work < PARALLEL_WORK or multiprocessing.current_process().daemon:
         return None
