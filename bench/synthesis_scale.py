@@ -6,7 +6,7 @@ quality for 100, 1 000 (and, with ``--big``, 10 000) simulated transcripts.
 The users are ``dmpl simulate``'s, talking to a policy learned from the STAR task's
 transcripts (all of them: the richer the policy, the more varied the log). Each size is
 synthesized (``dmpl synth --seed 0``) in a fresh child process, so that its peak resident
-memory (``getrusage``) is its own; the held-out quality is the teacher-forced accuracy and
+memory (``getrusage``: the process, plus the largest of the chains' worker processes) is its own; the held-out quality is the teacher-forced accuracy and
 alignment of the learned policy on 200 other simulated conversations (another seed).
 """
 
@@ -41,7 +41,9 @@ def _child(data: Path, policy: Path) -> None:
     result = synthesize(load_transcripts([data]), seed=0)
     seconds = time.perf_counter() - t0
     policy.write_text(json.dumps(result.document), encoding="utf-8")
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+    # KiB on Linux; the chains' worker processes (if any) count as well, the largest of them
+    peak = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+            + resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
     print(json.dumps({"seconds": seconds, "peak_mib": peak, "rules": result.report["rules"],
                       "distinct": result.report.get("distinct_paths")}))
 
