@@ -112,19 +112,34 @@ def _readings(per: Rows) -> Readings:
     ``k % FOLDS``): one classifier per fold instead of one per transcript, so the cost grows
     linearly with the log rather than with its square, and each reading still comes from
     an NLU that never saw the transcript."""
+    from dmpl_core.synthesis._parallel import executor
+
     folds = min(len(per), FOLDS)
     out: Readings = [[] for _ in per]
-    for f in range(folds):
-        examples: dict[str, list[str]] = {}
-        for j, rows in enumerate(per):
-            if j % folds != f:
-                for _, label, text in rows:
-                    examples.setdefault(label, []).append(text)
-        nlu = ExampleClassifier(examples, threshold=0.0) if examples else None
-        for k in range(f, len(per), folds):
-            out[k] = [nlu.classify(text) if nlu is not None else (None, 0.0)
-                      for _, _, text in per[k]]
+    # the folds are independent: on the machine's cores (or a cluster) when it pays
+    pool = executor(folds, 10 * sum(len(rows) for rows in per) * folds) if folds > 1 else None
+    if pool is None:
+        parts = [_read_fold(per, folds, f) for f in range(folds)]
+    else:
+        with pool as running:
+            parts = list(running.map(_read_fold, *zip(*[(per, folds, f) for f in range(folds)],
+                                                        strict=True)))
+    for f, part in enumerate(parts):
+        for k, reading in zip(range(f, len(per), folds), part, strict=True):
+            out[k] = reading
     return out
+
+
+def _read_fold(per: Rows, folds: int, f: int) -> Readings:
+    """The readings of fold ``f``'s transcripts by an NLU trained on the other folds."""
+    examples: dict[str, list[str]] = {}
+    for j, rows in enumerate(per):
+        if j % folds != f:
+            for _, label, text in rows:
+                examples.setdefault(label, []).append(text)
+    nlu = ExampleClassifier(examples, threshold=0.0) if examples else None
+    return [[nlu.classify(text) if nlu is not None else (None, 0.0) for _, _, text in per[k]]
+            for k in range(f, len(per), folds)]
 
 
 def _relabelled(transcripts: Sequence[Transcript], per: Rows, readings: Readings,

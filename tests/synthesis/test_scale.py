@@ -136,3 +136,19 @@ def test_a_configured_cluster_without_dask_is_a_clear_error(monkeypatch: pytest.
     monkeypatch.setattr(builtins, "__import__", no_dask)
     with pytest.raises(DmplError, match="cluster' extra"), _parallel.executor(2):
         pass
+
+
+def test_cross_reading_folds_on_two_processes_read_the_same(log: list,
+                                                           monkeypatch: pytest.MonkeyPatch
+                                                           ) -> None:
+    from dmpl_core.synthesis import _parallel
+    from dmpl_core.synthesis.synthesize import FOLDS, _readings, _unlabelled_rows
+
+    per = _unlabelled_rows(log)
+    assert len(per) > FOLDS  # folds, not leave one out
+    monkeypatch.setenv(_parallel.WORKERS_ENV, "1")
+    here = _readings(per)
+    monkeypatch.setenv(_parallel.WORKERS_ENV, "2")
+    monkeypatch.setattr(_parallel, "PARALLEL_WORK", 0)
+    assert _readings(per) == here
+    assert sum(len(r) for r in here) == sum(len(r) for r in per) > 0
