@@ -12,7 +12,7 @@ import pytest
 from dmpl_core import load_program
 from dmpl_core.cli import simulate as simulate_cmd
 from dmpl_core.cli._load import read_document
-from dmpl_core.synthesis import load_transcripts, synthesize
+from dmpl_core.synthesis import Options, load_transcripts, synthesize
 from dmpl_core.synthesis.simulate import Noise, input_names, simulate, simulate_one
 
 STAR = Path(__file__).resolve().parents[2] / ".." / "shared" / "datasets" / "star-dev"
@@ -73,7 +73,7 @@ def test_cli_writes_loadable_transcripts_and_synthesis_learns(tmp_path: Path) ->
     assert len(files) == 6
     ts = load_transcripts([tmp_path / "s"])
     assert [t.id for t in ts] == [f"sim-5-{i:06d}" for i in range(6)]
-    result = synthesize(ts, seed=0)
+    result = synthesize(ts, seed=0, options=Options(iterations=30, chains=1))
     assert result.report["rules"] > 0
     args = parser.parse_args(["simulate", "cake_vendor", "-n", "3", "-o", str(tmp_path / "j"),
                               "--jsonl", "--quiet"])
@@ -93,7 +93,7 @@ def test_cli_rejects_bad_counts(tmp_path: Path, capsys: pytest.CaptureFixture[st
 @pytest.mark.skipif(not STAR.is_dir(), reason="the STAR dev subset is not present")
 def test_a_policy_learned_from_star_talks_with_events() -> None:
     train = load_transcripts([STAR / "weather" / "train"])
-    learned = load_program(synthesize(train, seed=0).document)
+    learned = load_program(synthesize(train, seed=0, options=Options(iterations=60)).document)
     ts = list(simulate(learned, 5, seed=0))
     kinds = {x.speaker for t in ts for x in t.turns}
     assert {"system", "user"} <= kinds
