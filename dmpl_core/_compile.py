@@ -27,6 +27,12 @@ class _FoldContext:
     def apply(self, op: Any, args: list[Any]) -> Any:
         raise DmplError("not constant")
 
+    def charge(self, n: int) -> None:
+        """Folded constants are at most _FOLD_LIMIT long: nothing to count."""
+
+    def work(self, n: int) -> None:
+        """As ``charge``."""
+
     def rand_below(self, n: int) -> int:
         raise DmplError("not constant")
 
@@ -59,19 +65,25 @@ def _constant(v: Any) -> Compiled:
     return Compiled(lambda m: v, True, v)
 
 
-def compile_expr(node: Any) -> Compiled:
+def compile_expr(node: Any, pointer: str = "") -> Compiled:
+    """``pointer`` is where ``node`` sits in the document: a failing call names it (``at``)."""
     t = type(node)
     if t is str:
         return _compile_string(node)
     if node is None or t is bool or t is int or t is float:
         return _constant(node)
     if t is dict:
-        return _compile_dict(node)
+        return _compile_dict(node, pointer)
     if t is list:
         if not node:
             raise DmplError("empty call")
-        return _compile_call(node)
+        return _compile_call(node, pointer)
     raise DmplError(f"not a JSON value: {node!r}")
+
+
+def _locate(e: DmplRuntimeError, pointer: str) -> None:
+    if e.at is None:
+        e.at = pointer
 
 
 def _compile_string(s: str) -> Compiled:
@@ -97,13 +109,14 @@ def _compile_string(s: str) -> Compiled:
     return Compiled(symbol)
 
 
-def _compile_dict(node: dict[str, Any]) -> Compiled:
+def _compile_dict(node: dict[str, Any], pointer: str) -> Compiled:
     items: list[tuple[bool, str, Compiled, Compiled]] = []
     for k, v in node.items():
+        here = f"{pointer}/{_escape(k)}"
         if is_literal(k):
-            items.append((True, k[1:-1], _constant(k[1:-1]), compile_expr(v)))
+            items.append((True, k[1:-1], _constant(k[1:-1]), compile_expr(v, here)))
         else:
-            items.append((False, k, _compile_string(k), compile_expr(v)))
+            items.append((False, k, _compile_string(k), compile_expr(v, here)))
     if all(lit and val.is_const for lit, _, _, val in items):
         return _constant({key: val.const for _, key, _, val in items})
     parts = [(lit, key, kf.fn, val.fn) for lit, key, kf, val in items]
@@ -128,12 +141,16 @@ def _static_op(head: Any) -> BuiltinOp | None:
     return None
 
 
-def _compile_call(node: list[Any]) -> Compiled:
+def _escape(token: str) -> str:
+    return token.replace("~", "~0").replace("/", "~1")
+
+
+def _compile_call(node: list[Any], pointer: str) -> Compiled:
     head = node[0]
-    args = [compile_expr(a) for a in node[1:]]
+    args = [compile_expr(a, f"{pointer}/{i}") for i, a in enumerate(node[1:], 1)]
     op = _static_op(head)
     if op is None:
-        return _compile_dynamic_call(head, args)
+        return _compile_dynamic_call(head, args, pointer)
     n = len(args)
     try:
         check_arity(op, n)
@@ -141,7 +158,9 @@ def _compile_call(node: list[Any]) -> Compiled:
         err = e
 
         def bad_arity(m: Machine) -> Any:
-            raise DmplRuntimeError(err.code, err.message)
+            e = DmplRuntimeError(err.code, err.message)
+            e.at = pointer
+            raise e
 
         return Compiled(bad_arity)
     if op.name == "&&":
@@ -158,65 +177,119 @@ def _compile_call(node: list[Any]) -> Compiled:
         else:
             if type(v) not in (list, str, dict) or len(v) <= _FOLD_LIMIT:
                 return _constant(v)
+    return Compiled(_call(op, [a.fn for a in args], pointer))
+
+
+def _call(op: BuiltinOp, fs: list[Expr], pointer: str) -> Expr:
+    """The closure of one call; an error inside it is located at ``pointer`` (a try costs nothing
+    until something raises, so the hot path pays no more than before)."""
     fn = op.fn
+    n = len(fs)
     if n == 2:
         fast = _FAST_BINARY.get(op.name)
         if fast is not None:
-            return Compiled(fast(fn, args[0].fn, args[1].fn))
+            return fast(fn, fs[0], fs[1], pointer)
     if n == 0:
-        return Compiled(lambda m: fn(m, []))
+
+        def call0(m: Machine) -> Any:
+            try:
+                return fn(m, [])
+            except DmplRuntimeError as e:
+                _locate(e, pointer)
+                raise
+
+        return call0
     if n == 1:
-        a0 = args[0].fn
-        return Compiled(lambda m: fn(m, [a0(m)]))
+        a0 = fs[0]
+
+        def call1(m: Machine) -> Any:
+            try:
+                return fn(m, [a0(m)])
+            except DmplRuntimeError as e:
+                _locate(e, pointer)
+                raise
+
+        return call1
     if n == 2:
-        a0, a1 = args[0].fn, args[1].fn
-        return Compiled(lambda m: fn(m, [a0(m), a1(m)]))
+        b0, b1 = fs
+
+        def call2(m: Machine) -> Any:
+            try:
+                return fn(m, [b0(m), b1(m)])
+            except DmplRuntimeError as e:
+                _locate(e, pointer)
+                raise
+
+        return call2
     if n == 3:
-        a0, a1, a2 = args[0].fn, args[1].fn, args[2].fn
-        return Compiled(lambda m: fn(m, [a0(m), a1(m), a2(m)]))
-    fs = [a.fn for a in args]
-    return Compiled(lambda m: fn(m, [f(m) for f in fs]))
+        c0, c1, c2 = fs
+
+        def call3(m: Machine) -> Any:
+            try:
+                return fn(m, [c0(m), c1(m), c2(m)])
+            except DmplRuntimeError as e:
+                _locate(e, pointer)
+                raise
+
+        return call3
+
+    def calln(m: Machine) -> Any:
+        try:
+            return fn(m, [f(m) for f in fs])
+        except DmplRuntimeError as e:
+            _locate(e, pointer)
+            raise
+
+    return calln
 
 
 _INT_LIMIT = 1 << MAX_INT_BITS
 
 
-def _fast_arith(py_op: Callable[[Any, Any], Any]) -> Callable[[Any, Expr, Expr], Expr]:
+def _fast_arith(py_op: Callable[[Any, Any], Any]) -> Callable[[Any, Expr, Expr, str], Expr]:
     """Integer arithmetic without the general path; anything unusual falls back to it."""
 
-    def make(fn: Any, a0: Expr, a1: Expr) -> Expr:
+    def make(fn: Any, a0: Expr, a1: Expr, pointer: str) -> Expr:
         def arith(m: Machine) -> Any:
-            x = a0(m)
-            y = a1(m)
-            if type(x) is int and type(y) is int:
-                r = py_op(x, y)
-                if -_INT_LIMIT < r < _INT_LIMIT:
-                    return r
-            return fn(m, [x, y])
+            try:
+                x = a0(m)
+                y = a1(m)
+                if type(x) is int and type(y) is int:
+                    r = py_op(x, y)
+                    if -_INT_LIMIT < r < _INT_LIMIT:
+                        return r
+                return fn(m, [x, y])
+            except DmplRuntimeError as e:
+                _locate(e, pointer)
+                raise
 
         return arith
 
     return make
 
 
-def _fast_compare(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Expr, Expr], Expr]:
+def _fast_compare(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Expr, Expr, str], Expr]:
     """Comparisons of two ints or two strings without the general path."""
 
-    def make(fn: Any, a0: Expr, a1: Expr) -> Expr:
+    def make(fn: Any, a0: Expr, a1: Expr, pointer: str) -> Expr:
         def compare(m: Machine) -> Any:
-            x = a0(m)
-            y = a1(m)
-            t = type(x)
-            if (t is int or t is str) and type(y) is t:
-                return py_op(x, y)
-            return fn(m, [x, y])
+            try:
+                x = a0(m)
+                y = a1(m)
+                t = type(x)
+                if (t is int or t is str) and type(y) is t:
+                    return py_op(x, y)
+                return fn(m, [x, y])
+            except DmplRuntimeError as e:
+                _locate(e, pointer)
+                raise
 
         return compare
 
     return make
 
 
-_FAST_BINARY: dict[str, Callable[[Any, Expr, Expr], Expr]] = {
+_FAST_BINARY: dict[str, Callable[[Any, Expr, Expr, str], Expr]] = {
     "+": _fast_arith(operator.add),
     "-": _fast_arith(operator.sub),
     "*": _fast_arith(operator.mul),
@@ -229,7 +302,7 @@ _FAST_BINARY: dict[str, Callable[[Any, Expr, Expr], Expr]] = {
 }
 
 
-def _compile_dynamic_call(head: Any, args: list[Compiled]) -> Compiled:
+def _compile_dynamic_call(head: Any, args: list[Compiled], pointer: str) -> Compiled:
     head_fn: Expr
     if type(head) is str:
         name = head[1:-1] if is_literal(head) else head
@@ -244,6 +317,14 @@ def _compile_dynamic_call(head: Any, args: list[Compiled]) -> Compiled:
 
         head_fn = lookup
     else:
-        head_fn = compile_expr(head).fn
+        head_fn = compile_expr(head, f"{pointer}/0").fn
     fs = [a.fn for a in args]
-    return Compiled(lambda m: m.apply(head_fn(m), [f(m) for f in fs]))
+
+    def dynamic(m: Machine) -> Any:
+        try:
+            return m.apply(head_fn(m), [f(m) for f in fs])
+        except DmplRuntimeError as e:
+            _locate(e, pointer)
+            raise
+
+    return Compiled(dynamic)

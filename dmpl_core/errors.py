@@ -44,6 +44,8 @@ class DmplRuntimeError(DmplError):
         self.code = code
         self.message = message
         self.pointer = pointer
+        # The JSON Pointer of the innermost operator call that failed, inside the statement.
+        self.at: str | None = None
         super().__init__(f"{code}: {message}" + (f" (at {pointer})" if pointer is not None else ""))
 
 

@@ -16,6 +16,9 @@ class Limits:
     max_sim_steps: int = 1_000_000
     max_collection: int = 100_000
     max_depth: int = 200
+    # Elements and characters that operators may build in one turn (each simulated path of a
+    # planning decision counts on from the real turn's figure): bounds a turn's memory.
+    max_alloc: int = 2_000_000
 
     @classmethod
     def from_json(cls, data: dict[str, Any] | None) -> Limits:

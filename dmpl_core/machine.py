@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from ._metered import deep_equal, written_size
 from .errors import DmplRuntimeError
 from .limits import Limits
 from .nlu import normalize_text
@@ -35,7 +36,7 @@ from .program import (
     Stmt,
     UtilityRule,
 )
-from .values import BuiltinOp, Closure, contains_operator, describe, equal, truthy
+from .values import BuiltinOp, Closure, describe, equal, truthy
 
 # Operator bodies recurse in Python; max_depth (default 200) is the language's own limit.
 sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
@@ -47,6 +48,8 @@ UNKNOWN_INPUT: dict[str, Any] = {"text": None, "intent": None, "entities": {}}
 _MISSING = object()
 _RESERVED = frozenset(BUILTINS) | READ_ONLY_SYMBOLS
 NEG_INF = -math.inf
+# The allocation and work meters look at the clock once per this many units (§2.8, §4.3).
+METER_POLL = 1 << 16
 
 
 class Frame:
@@ -141,6 +144,7 @@ class Machine:
         self.cur: Stmt | None = None
         self.steps = 0
         self.turn_acts = 0
+        self.reset_meters()
         self.hot: dict[Stmt, int] = {}
         self.deadline = math.inf
         self.should_stop: Callable[[], bool] | None = None
@@ -167,6 +171,43 @@ class Machine:
         self.sim_best_vars: dict[str, Any] | None = None  # the situation of the best pass end
         self.sim_pop_vars: dict[str, Any] | None = None
         self.sim_acts: list[Any] = []
+
+    # -- the meters (§2.8): what operators build and scan, paid for per result ------------------
+
+    def reset_meters(self) -> None:
+        self.alloc = 0
+        self.alloc_poll = min(self.limits.max_alloc, METER_POLL)
+        self.worked = 0
+        self.work_poll = METER_POLL
+
+    def charge(self, n: int) -> None:
+        """``n`` more elements or characters built this turn, against ``max_alloc``."""
+        a = self.alloc + n
+        self.alloc = a
+        if a > self.alloc_poll:
+            self._alloc_poll(a)
+
+    def _alloc_poll(self, a: int) -> None:
+        limit = self.limits.max_alloc
+        if a > limit:
+            raise DmplRuntimeError(
+                "limit_error",
+                f"this turn built more than max_alloc = {limit:g} elements and characters",
+            )
+        self._poll_clock()
+        self.alloc_poll = min(limit, a + METER_POLL)
+
+    def work(self, n: int) -> None:
+        """``n`` more elements scanned (compared, searched, folded): only the clock bounds it."""
+        w = self.worked + n
+        self.worked = w
+        if w > self.work_poll:
+            self._poll_clock()
+            self.work_poll = w + METER_POLL
+
+    def _poll_clock(self) -> None:
+        if time.perf_counter() > self.deadline:
+            raise BudgetSpent("max_ms")
 
     # -- the context operators see ----------------------------------------------------------------
 
@@ -202,6 +243,8 @@ class Machine:
         if inp is UNKNOWN_INPUT:
             return False
         intent = inp.get("intent")
+        if type(x) is str and len(x) > 64:
+            self.work(len(x))  # normalising reads the whole string
         if (intent is not None and equal(x, intent)) or (
             type(x) is str and self.input_norm is not None and normalize_text(x) == self.input_norm
         ):
@@ -372,7 +415,7 @@ class Machine:
 
     def _act(self, s: Stmt) -> None:
         payload = s.expr(self)
-        if contains_operator(payload):
+        if written_size(payload, self.charge):  # the event is written out: pay for it in full
             raise DmplRuntimeError("type_error", "an act cannot carry an operator")
         self.frames[-1].progress = True
         if self.sim:
@@ -397,8 +440,13 @@ class Machine:
             name = self._check_name(name)
         env = self.vars
         old = env.get(name, _MISSING)
-        if old is value or (old is not _MISSING and equal(old, value)):
-            return  # not a change (§4.2): keep the old value, closures included
+        if old is value:
+            return
+        if old is not _MISSING:
+            t = type(value)
+            same = deep_equal(old, value, self.work) if t is list or t is dict else equal(old, value)
+            if same:
+                return  # not a change (§4.2): keep the old value, closures included
         env[name] = value
         self.frames[-1].progress = True
 
@@ -630,6 +678,8 @@ class Machine:
             self._sim_finish("error")
             return
         event = {"type": "error", "code": e.code, "pointer": pointer, "message": e.message}
+        if e.at is not None and e.at != pointer:
+            event["at"] = e.at  # the operator call inside the statement
         stmt = self.program.by_pointer.get(pointer)
         if stmt is not None and stmt.ident != pointer:
             event["id"] = stmt.ident  # §1.2: the statement's own identity, when it has one

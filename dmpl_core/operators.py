@@ -1,4 +1,9 @@
-"""The built-in operator table (§2.6): exact types, exact errors."""
+"""The built-in operator table (§2.6): exact types, exact errors.
+
+Every operator pays for what it builds (``m.charge``: elements and characters, against the turn's
+``max_alloc``) and for what it scans (``m.work``), once per call and before the loop, so its cost
+stays proportional to what it paid: the meters then stop any program in bounded time and memory.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +11,9 @@ import math
 from collections.abc import Callable
 from typing import Any, Protocol
 
+from ._metered import deep_equal, written_size
 from .errors import DmplRuntimeError
-from .values import BuiltinOp, Closure, check_number, describe, equal, to_str, truthy
+from .values import BuiltinOp, Closure, check_number, describe, to_str, truthy
 
 
 class Context(Protocol):
@@ -17,6 +23,8 @@ class Context(Protocol):
     max_collection: int
 
     def apply(self, op: Any, args: list[Any]) -> Any: ...
+    def charge(self, n: int) -> None: ...
+    def work(self, n: int) -> None: ...
     def rand_below(self, n: int) -> int: ...
     def input_matches(self, with_arg: bool, x: Any) -> bool: ...
     def return_matches(self, with_arg: bool, x: Any) -> bool: ...
@@ -60,11 +68,28 @@ def _checked(m: Context, v: Any) -> Any:
             raise DmplRuntimeError("limit_error", "the number is too large")
     elif t is float:
         check_number(v)
-    elif (t is list or t is str) and len(v) > m.max_collection:
-        raise DmplRuntimeError(
-            "limit_error", f"a {'list' if t is list else 'string'} longer than {m.max_collection}"
-        )
+    elif t is list or t is str:
+        n = len(v)
+        if n > m.max_collection:
+            raise DmplRuntimeError(
+                "limit_error", f"a {'list' if t is list else 'string'} longer than {m.max_collection}"
+            )
+        m.charge(n)
     return v
+
+
+def _bounded_text(m: Context, v: Any) -> None:
+    """Refuse to write out a list or dictionary whose text could not be a string at all."""
+    left = m.max_collection
+
+    def count(n: int) -> None:
+        nonlocal left
+        left -= n
+        if left < 0:
+            raise DmplRuntimeError("limit_error", f"to_str: a string longer than {m.max_collection}")
+
+    if written_size(v, count):
+        raise _type_error("to_str", "cannot show an operator")
 
 
 def register(name: str, arity: tuple[int, int | None]) -> Callable[[OpFn], OpFn]:
@@ -87,7 +112,10 @@ def check_arity(op: BuiltinOp, n: int) -> None:
 
 @register("to_str", (1, 1))
 def _to_str(m: Context, a: list[Any]) -> Any:
-    return _checked(m, to_str(a[0]))
+    v = a[0]
+    if type(v) is list or type(v) is dict:
+        _bounded_text(m, v)
+    return _checked(m, to_str(v))
 
 
 @register("+", (1, None))
@@ -150,6 +178,7 @@ def _to_num(m: Context, a: list[Any]) -> Any:
     s = a[0]
     if type(s) is not str:
         raise _type_error("to_num", f"expected a string, got {describe(s)}")
+    m.work(len(s))
     text = s.strip()
     try:
         return int(text)
@@ -196,8 +225,10 @@ def _make_list(m: Context, a: list[Any]) -> Any:
 @register("++", (1, None))
 def _concat(m: Context, a: list[Any]) -> Any:
     if all(type(x) is list for x in a):
-        if sum(len(x) for x in a) > m.max_collection:
+        n = sum(len(x) for x in a)
+        if n > m.max_collection:
             raise DmplRuntimeError("limit_error", f"a list longer than {m.max_collection}")
+        m.charge(n)
         out: list[Any] = []
         for x in a:
             out.extend(x)
@@ -211,6 +242,7 @@ def _range_list(m: Context, start: int, stop: int, step: int) -> list[int]:
     r = range(start, stop, step)
     if len(r) > m.max_collection:
         raise DmplRuntimeError("limit_error", f"a range of {len(r)} elements (limit {m.max_collection})")
+    m.charge(len(r))
     return list(r)
 
 
@@ -232,13 +264,16 @@ def _enum_from_to(m: Context, a: list[Any]) -> Any:
 def _map(m: Context, a: list[Any]) -> Any:
     op = a[0]
     lists = [_list("map", x) for x in a[1:]]
+    m.charge(min(len(x) for x in lists))  # the result, paid before any element is built
     return [m.apply(op, list(xs)) for xs in zip(*lists, strict=False)]
 
 
 @register("foldl", (3, 3))
 def _foldl(m: Context, a: list[Any]) -> Any:
     op, acc = a[0], a[1]
-    for x in _list("foldl", a[2]):
+    items = _list("foldl", a[2])
+    m.work(len(items))
+    for x in items:
         acc = m.apply(op, [acc, x])
     return acc
 
@@ -253,17 +288,23 @@ def _sort_key_kind(op: str, items: list[Any]) -> None:
 def _sort(m: Context, a: list[Any]) -> Any:
     items = _list("sort", a[0])
     _sort_key_kind("sort", items)
+    m.charge(len(items))
+    if items and type(items[0]) is str:  # comparing strings reads them
+        m.work(sum(len(x) for x in items))
     return sorted(items)
 
 
 @register("reverse", (1, 1))
 def _reverse(m: Context, a: list[Any]) -> Any:
-    return list(reversed(_list("reverse", a[0])))
+    items = _list("reverse", a[0])
+    m.charge(len(items))
+    return items[::-1]
 
 
 @register("shuffle", (1, 1))
 def _shuffle(m: Context, a: list[Any]) -> Any:
     items = list(_list("shuffle", a[0]))
+    m.charge(len(items))
     for i in range(len(items) - 1, 0, -1):  # Fisher–Yates over the session RNG (§9.1)
         j = m.rand_below(i + 1)
         items[i], items[j] = items[j], items[i]
@@ -281,10 +322,12 @@ def _in(m: Context, a: list[Any]) -> Any:
     x, c = a
     t = type(c)
     if t is list:
-        return any(equal(x, y) for y in c)
+        m.work(len(c))
+        return any(deep_equal(x, y, m.work) for y in c)
     if t is str:
         if type(x) is not str:
             raise _type_error("in", f"a substring must be a string, got {describe(x)}")
+        m.work(len(c))
         return x in c
     if t is dict:
         return type(x) is str and x in c
@@ -308,24 +351,25 @@ def _get(m: Context, a: list[Any]) -> Any:
     raise _type_error("get", f"expected a list or dictionary, got {describe(c)}")
 
 
-def _merge_patch(target: Any, patch: Any) -> Any:
+def _merge_patch(m: Context, target: Any, patch: Any) -> Any:
     if type(patch) is not dict:
         return patch
     out = dict(target) if type(target) is dict else {}
+    m.charge(len(out) + len(patch))
     for k, v in patch.items():
         if v is None:
             out.pop(k, None)
         else:
-            out[k] = _merge_patch(out.get(k), v)
+            out[k] = _merge_patch(m, out.get(k), v)
     return out
 
 
 @register("patch", (2, 2))
 def _patch(m: Context, a: list[Any]) -> Any:
-    return _merge_patch(a[0], a[1])
+    return _merge_patch(m, a[0], a[1])
 
 
-def _edit(d: Any, v: Any, keys: list[Any]) -> Any:
+def _edit(m: Context, d: Any, v: Any, keys: list[Any]) -> Any:
     k = keys[0]
     rest = keys[1:]
     if type(d) is list:
@@ -333,14 +377,16 @@ def _edit(d: Any, v: Any, keys: list[Any]) -> Any:
             k = int(k)
         if type(k) is not int or not 0 <= k < len(d):
             raise _type_error("edit", f"no element {k!r} in a list of {len(d)}")
+        m.charge(len(d))
         out_l = list(d)
-        out_l[k] = _edit(d[k], v, rest) if rest else v
+        out_l[k] = _edit(m, d[k], v, rest) if rest else v
         return out_l
     if d is None or type(d) is dict:
         if type(k) is not str:
             raise _type_error("edit", f"a dictionary key must be a string, got {describe(k)}")
         out_d = dict(d) if d is not None else {}
-        out_d[k] = _edit(out_d.get(k), v, rest) if rest else v
+        m.charge(len(out_d) + 1)
+        out_d[k] = _edit(m, out_d.get(k), v, rest) if rest else v
         return out_d
     raise _type_error("edit", f"cannot edit inside {describe(d)}")
 
@@ -349,13 +395,15 @@ def _edit(d: Any, v: Any, keys: list[Any]) -> Any:
 def _edit_op(m: Context, a: list[Any]) -> Any:
     if type(a[0]) not in (list, dict):
         raise _type_error("edit", f"expected a list or dictionary, got {describe(a[0])}")
-    return _edit(a[0], a[1], a[2:])
+    return _edit(m, a[0], a[1], a[2:])
 
 
 @register("from_list", (1, 1))
 def _from_list(m: Context, a: list[Any]) -> Any:
     out: dict[str, Any] = {}
-    for pair in _list("from_list", a[0]):
+    pairs = _list("from_list", a[0])
+    m.charge(len(pairs))
+    for pair in pairs:
         if type(pair) is not list or len(pair) != 2 or type(pair[0]) is not str:
             raise _type_error("from_list", "expected a list of [key, value] pairs with string keys")
         out[pair[0]] = pair[1]
@@ -367,12 +415,12 @@ def _from_list(m: Context, a: list[Any]) -> Any:
 
 @register("==", (2, 2))
 def _eq(m: Context, a: list[Any]) -> Any:
-    return equal(a[0], a[1])
+    return deep_equal(a[0], a[1], m.work)
 
 
 @register("!=", (2, 2))
 def _ne(m: Context, a: list[Any]) -> Any:
-    return not equal(a[0], a[1])
+    return not deep_equal(a[0], a[1], m.work)
 
 
 def _ordered(op: str, x: Any, y: Any) -> None:

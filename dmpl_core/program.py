@@ -84,8 +84,10 @@ class UtilityRule:
     def __init__(self, pointer: str, source: dict[str, Any]) -> None:
         self.pointer = pointer
         self.label = _rule_label(source)
-        self.cond: Expr | None = compile_expr(source["if"]).fn if "if" in source else None
-        self.reward: Expr | None = compile_expr(source["reward"]).fn if "reward" in source else None
+        self.cond: Expr | None = compile_expr(source["if"], f"{pointer}/if").fn if "if" in source else None
+        self.reward: Expr | None = (
+            compile_expr(source["reward"], f"{pointer}/reward").fn if "reward" in source else None
+        )
         self.fluent: str | None = source.get("fluent")
         self.points: list[tuple[float, float]] = [
             (float(x), float(u)) for x, u in source.get("points", [])
@@ -201,20 +203,20 @@ class Program:
         if s.ident != pointer:
             self.by_pointer.setdefault(s.ident, s)
         if "if" in src:
-            s.if_ = compile_expr(src["if"]).fn
+            s.if_ = compile_expr(src["if"], f"{pointer}/if").fn
         if "await" in src:
-            s.await_ = compile_expr(src["await"]).fn
+            s.await_ = compile_expr(src["await"], f"{pointer}/await").fn
         effect = next(k for k in EFFECTS if k in src)
         s.kind = EFFECTS.index(effect)
         value = src[effect]
         here = f"{pointer}/{effect}"
         if s.kind in (ACT, POP):
-            s.expr = compile_expr(value).fn
+            s.expr = compile_expr(value, here).fn
         elif s.kind == SET:
-            s.expr = compile_expr(value).fn
+            s.expr = compile_expr(value, here).fn
             if isinstance(value, str) and is_literal(value):
                 s.set_name = value[1:-1]
-            s.val = compile_expr(src["val"]).fn
+            s.val = compile_expr(src["val"], f"{pointer}/val").fn
         elif s.kind == DEF:
             s.expr = compile_expr(value).fn
             s.body = self._stmt(src["val"], f"{pointer}/val")
@@ -224,9 +226,9 @@ class Program:
             if isinstance(value, str) and is_literal(value):
                 s.component = value[1:-1]
             if s.kind == RUN and "args" in src:
-                s.args = compile_expr(src["args"]).fn
+                s.args = compile_expr(src["args"], f"{pointer}/args").fn
             if s.kind == USE and "import" in src:
-                s.imports = compile_expr(src["import"]).fn
+                s.imports = compile_expr(src["import"], f"{pointer}/import").fn
         elif s.kind == HOP:
             s.hop = int(value)
         elif s.kind in (DO, FORK):

@@ -148,6 +148,7 @@ class Session(Machine):
         if not keep_counters:
             self.steps = 0
             self.turn_acts = 0
+            self.reset_meters()
             self.hot = {}
             self.turn_started = time.perf_counter()
         started = getattr(self, "turn_started", time.perf_counter())

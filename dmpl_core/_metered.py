@@ -1,0 +1,72 @@
+"""Walks over values whose cost is counted (§2.8): a value may share one list many times over, so
+its written-out size can be far larger than anything an operator built; every walk here pays for
+each container it opens before it opens it, and the meter stops it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from .values import BuiltinOp, Closure, closures_equal, equal
+
+Meter = Callable[[int], None]
+
+
+def deep_equal(a: Any, b: Any, work: Meter) -> bool:
+    """``values.equal`` with every list and dictionary compared paid for through ``work``."""
+    ta = type(a)
+    if ta is not type(b) or (ta is not list and ta is not dict):
+        return equal(a, b)
+    if a is b:
+        return True
+    if len(a) != len(b):
+        return False
+    work(len(a))
+    if ta is list:
+        for x, y in zip(a, b, strict=True):
+            tx = type(x)
+            if tx is list or tx is dict:
+                if not deep_equal(x, y, work):
+                    return False
+            elif not equal(x, y):
+                return False
+        return True
+    if a.keys() != b.keys():
+        return False
+    for k, v in a.items():
+        w = b[k]
+        tv = type(v)
+        if tv is list or tv is dict:
+            if not deep_equal(v, w, work):
+                return False
+        elif tv is Closure and type(w) is Closure:
+            if not closures_equal(v, w):
+                return False
+        elif not equal(v, w):
+            return False
+    return True
+
+
+def written_size(v: Any, charge: Meter) -> bool:
+    """Pay for every element of ``v`` as it would be written out; True if it holds an operator."""
+    has_op = False
+    todo = [v]
+    while todo:
+        x = todo.pop()
+        t = type(x)
+        if t is list:
+            charge(len(x) + 1)
+            todo.extend(x)
+        elif t is dict:
+            charge(len(x) + 1)
+            for k, y in x.items():
+                charge(len(k))
+                todo.append(y)
+        elif t is str:
+            charge(len(x))
+        elif t is BuiltinOp or t is Closure:
+            has_op = True
+    return has_op
+
+
+__all__ = ["Meter", "deep_equal", "written_size"]
