@@ -47,9 +47,13 @@ def deep_equal(a: Any, b: Any, work: Meter) -> bool:
     return True
 
 
-def written_size(v: Any, charge: Meter) -> bool:
-    """Pay for every element of ``v`` as it would be written out; True if it holds an operator."""
+def written_size(v: Any, charge: Meter, closures: bool = False) -> bool:
+    """Pay for every element of ``v`` as it would be written out; True if it holds an operator.
+
+    With ``closures`` the captured bindings of each closure are paid for too (once per closure:
+    a closure's bindings hold the closure itself), as a session state writes them."""
     has_op = False
+    seen: set[int] = set()
     todo = [v]
     while todo:
         x = todo.pop()
@@ -64,7 +68,13 @@ def written_size(v: Any, charge: Meter) -> bool:
                 todo.append(y)
         elif t is str:
             charge(len(x))
-        elif t is BuiltinOp or t is Closure:
+        elif t is Closure:
+            has_op = True
+            if closures and id(x) not in seen:
+                seen.add(id(x))
+                charge(len(x.params) + 1)
+                todo.append(x.env)
+        elif t is BuiltinOp:
             has_op = True
     return has_op
 

@@ -8,6 +8,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ._metered import written_size
 from .errors import DmplError, DmplRuntimeError
 from .limits import Limits
 from .machine import (
@@ -30,6 +31,10 @@ from .program import Program
 from .values import decode, encode, public_json
 
 STATE_FORMAT = "dmpl-session/1"
+
+
+class _TooLarge(Exception):
+    pass
 
 
 class SessionEnded(DmplError):
@@ -214,6 +219,26 @@ class Session(Machine):
         return None
 
     # -- persistence (§9.2) -----------------------------------------------------------------
+
+    def state_fits(self, limit: int) -> bool:
+        """Whether the state could be written out in ``limit`` characters: a walk that stops as
+        soon as it passes (a value shared many times over is written in full each time, so this
+        is checked before ``to_state`` expands it)."""
+        left = limit
+
+        def count(n: int) -> None:
+            nonlocal left
+            left -= n
+            if left < 0:
+                raise _TooLarge
+
+        values = [self.vars, self.inp, self.ret_value, self.result, sorted(self.once)]
+        values += [[f.saved, f.args] for f in self.frames]
+        try:
+            written_size(values, count, closures=True)
+        except _TooLarge:
+            return False
+        return True
 
     def to_state(self) -> dict[str, Any]:
         """The whole session state as plain JSON."""

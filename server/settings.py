@@ -25,6 +25,11 @@ class Settings(BaseSettings):
     )
     max_body_bytes: int = 2_000_000
     max_document_bytes: int = 1_000_000
+    max_state_bytes: int = Field(
+        default=1_048_576, ge=1024,
+        description="A session's persisted state (JSON characters); a turn whose state would "
+        "pass it ends with a state_too_large error and the session keeps its previous state.",
+    )
     inputs_per_second: float = 20.0
     input_burst: int = 40
     idle_unload_seconds: float = 300.0

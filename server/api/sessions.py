@@ -16,6 +16,7 @@ from server.db import sessions as reads
 from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
 from server.runtime._start import PolicyMissing
+from server.runtime._state_cap import StateTooLarge
 from server.runtime._store import SessionEnded, SessionGone
 from server.runtime._turn import TurnResult
 from server.runtime.actor import ActorClosed
@@ -104,6 +105,8 @@ async def create_session(body: SessionCreate, svc: Svc) -> dict[str, Any]:
                                           draft=body.document if draft else None)
     except PolicyMissing as exc:
         raise ApiError(404, exc.what, code="not_found", pointer="/policy_id") from None
+    except StateTooLarge as exc:
+        raise ApiError(422, exc.entry["message"], code="state_too_large") from None
     return {**started.row, "events": started.events}
 
 

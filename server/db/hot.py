@@ -34,6 +34,11 @@ Conn = Connection | Cursors
 _encode = json.JSONEncoder(separators=(",", ":")).encode  # one encoder, not one per call
 
 
+def dumps_state(value: Any) -> str:
+    """A session state as the JSON text stored in its row."""
+    return _dumps(value)
+
+
 def _dumps(value: Any) -> str:
     """Compact JSON text. Encoding the state was ≈ 6% of a short turn with ``json``;
     orjson takes a tenth of that. It refuses integers past 64 bits, which DMPL values
@@ -169,7 +174,8 @@ class HotSql:
     def insert_session(self, conn: Conn, row: Params) -> None:
         """A new session row (``turns`` 1, nothing acknowledged) from ``row``'s values."""
         self._cursor(conn).execute(self._insert_session, {
-            **row, "state": _dumps(row["state"]), "now": self.now()})
+            **row, "state": row["state"] if isinstance(row["state"], str) else _dumps(row["state"]),
+            "now": self.now()})
 
     def state(self, conn: Conn, sid: str) -> Any:
         cur = self._cursor(conn)
@@ -206,11 +212,12 @@ class HotSql:
 
     def update_session(self, conn: Conn, sid: str, *, last_event: int, last_act: int,
                        settled: int, status: str, turns: int, state: Any) -> None:
-        """The row after a turn; ``state`` ``None`` keeps the stored state."""
+        """The row after a turn; ``state`` ``None`` keeps the stored state (a ``str`` is
+        already its JSON text)."""
         self._cursor(conn).execute(self._update_session, {
             "sid": sid, "last_event": last_event, "now": self.now(), "last_act": last_act,
             "settled": settled, "status": status, "turns": turns,
-            "state": None if state is None else _dumps(state),
+            "state": state if state is None or isinstance(state, str) else _dumps(state),
         })
 
     def mark_done(self, conn: Conn, input_id: int, outcome: str,

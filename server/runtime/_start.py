@@ -16,6 +16,7 @@ from server.db import documents
 from server.db import policies as repo
 from server.db.engine import Database
 from server.db.inline import InlineConnection
+from server.runtime._state_cap import DEFAULT_MAX_STATE_BYTES, StateTooLarge, state_text
 from server.runtime._store import Entry, number_entries
 from server.runtime._turn import RESPONSE_TYPES, Loaded, core_error, turn_entries
 
@@ -78,6 +79,7 @@ class StartWork:
     ack_mode: bool = False
     sender: str | None = None
     draft: Any = None
+    max_state_bytes: int = DEFAULT_MAX_STATE_BYTES
 
     _program: Any = None
     _number: int | None = None
@@ -141,10 +143,13 @@ class StartWork:
         status = str(session.status)
         acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
         last_act = max(acts, default=0)
+        state, too_large = state_text(session, self.max_state_bytes)
+        if too_large is not None:
+            raise StateTooLarge(too_large)
         row: dict[str, Any] = {
             "id": secrets.token_urlsafe(18), "policy_id": self.policy_id,
             "version": self._number, "document_hash": draft_hash, "seed": self.seed,
-            "state": session.to_state(), "status": status, "sender": self.sender,
+            "state": state, "status": status, "sender": self.sender,
             "ack_mode": self.ack_mode, "settled_seq": 0 if self.ack_mode else last_act,
             "last_act_seq": last_act, "last_event": len(entries),
         }

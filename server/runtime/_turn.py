@@ -31,6 +31,7 @@ from server.db import documents
 from server.db.engine import Database
 from server.db.hot import Conn, HotSql
 from server.db.inline import InlineConnection
+from server.runtime._state_cap import DEFAULT_MAX_STATE_BYTES, state_text
 from server.runtime._store import (
     Entry,
     SessionEnded,
@@ -144,6 +145,7 @@ class TurnWork:
     recovered: set[int] = field(default_factory=set)
     slice_ms: float = 20.0
     arrival: Fresh | None = None  # an input to store with its turn (``target`` is 0)
+    max_state_bytes: int = DEFAULT_MAX_STATE_BYTES
 
     result: TurnResult | None = None
     stored = False  # the input has its id (``target``): later arrivals may be stored
@@ -334,7 +336,15 @@ class TurnWork:
         """Write the turn; in ``begun``'s transaction when given."""
         assert self._input is not None and self.cache is not None
         hot = self.db.hot
-        outcome = "rejected" if self._rejected else outcome
+        state: str | None = None
+        oversized = False
+        if not self._rejected:
+            state, too_large = state_text(self.cache.session, self.max_state_bytes)
+            if too_large is not None:  # the turn is not kept: its input is answered so
+                oversized = self._rejected = True
+                self._entries = [e for e in self._entries if e["type"] in ("recovered", "input")]
+                self._entries.append(too_large)
+        outcome = "not_kept" if oversized else "rejected" if self._rejected else outcome
         closing: Entry = {"type": "turn", "input_id": self._input.id,
                           "status": self._turn_status, "outcome": outcome}
         entries = [*self._entries, closing]
@@ -358,12 +368,11 @@ class TurnWork:
             cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
             acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
             turns = self.cache.turns
-            state = None
-            if outcome != "rejected":
-                session = self.cache.session
-                status = str(session.status)
+            if not self._rejected:
+                status = str(self.cache.session.status)
                 turns += 1
-                state = session.to_state()
+            elif oversized:
+                closing["status"] = status
             last_act = max(last_act, *acts) if acts else last_act
             settled = max(settled, *cancelled) if cancelled else settled
             if not ack_mode and status != "running":
@@ -378,6 +387,8 @@ class TurnWork:
                 announce_log(s, self.session_id, rows[-1]["id"])
             s.commit()
             self.cache.turns = turns
+            if oversized:
+                self.cache = None  # memory is ahead of the kept state: reload it next turn
         except BaseException:
             self.cache = None  # memory may be ahead of the database now
             s.rollback()

@@ -193,7 +193,8 @@ class Actor:
 
     def _work(self, target: int) -> TurnWork:
         return TurnWork(self.manager.db, self.manager.programs, self.session_id, target,
-                        self.cache, self.manager.recovering, self.manager.settings.slice_ms)
+                        self.cache, self.manager.recovering, self.manager.settings.slice_ms,
+                        max_state_bytes=self.manager.settings.max_state_bytes)
 
     def _failed(self, target: int, exc: BaseException) -> None:
         if isinstance(exc, SessionGone):

@@ -107,7 +107,7 @@ class SessionManager:
         ack_mode: bool = False, sender: str | None = None, draft: Any = None,
     ) -> Started:
         work = StartWork(self.db, self.programs, policy_id, version, seed, ack_mode, sender,
-                         draft)
+                         draft, self.settings.max_state_bytes)
         started = self._start_inline(work)
         if started is None:
             started = await self.call(work.finish)
