@@ -9,18 +9,18 @@ The server stores them; replaying is the studio's business, through the session 
 
 from __future__ import annotations
 
-import math
 from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Path, Response
 from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy.orm import Session
 
+from server import stored_json
 from server.api.sessions import InputBody
 from server.api.transcripts_of_tests import transcripts_of
 from server.db import policy_tests as repo
 from server.db.models import Policy, PolicyTest
-from server.deps import Svc, require_token
+from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
 
 router = APIRouter(prefix="/api/policies/{policy_id}/tests", tags=["policy tests"],
@@ -59,6 +59,9 @@ class PolicyTestPublic(BaseModel):
                                                     "\"acts\": [...]}]")
     created_at: str
     updated_at: str
+    problem: str | None = Field(
+        default=None, description="Set when the stored row cannot be read (written before the "
+        "limits were checked): why, with a pointer; start and steps are then empty.")
 
 
 class TranscriptTurn(BaseModel):
@@ -75,32 +78,16 @@ class TranscriptOfTest(BaseModel):
     turns: list[TranscriptTurn]
 
 
-def _non_finite(value: Any, pointer: str) -> str | None:
-    """The pointer of the first NaN or infinity in ``value`` (JSON has neither)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return pointer
-    if isinstance(value, list):
-        items: Any = enumerate(value)
-    elif isinstance(value, dict):
-        items = value.items()
-    else:
-        return None
-    for key, item in items:
-        found = _non_finite(item, f"{pointer}/{str(key).replace('~', '~0').replace('/', '~1')}")
-        if found is not None:
-            return found
-    return None
-
-
-def _conversation(body: PolicyTestCreate) -> dict[str, Any]:
-    """The stored form of the body's conversation; 422 for a number JSON cannot hold."""
+def _conversation(body: PolicyTestCreate, svc: Services) -> dict[str, Any]:
+    """The stored form of the body's conversation; 422 for what JSON or a document could not
+    hold (too deep, NaN), 413 past the document size limit: nothing stored can break a read."""
     steps = [{"input": step.input.model_dump(exclude_none=True), "acts": step.acts}
              for step in body.steps]
-    bad = _non_finite(body.start, "/start") or _non_finite(steps, "/steps")
-    if bad is not None:
-        raise ApiError(422, "NaN and infinities are not JSON numbers", code="invalid",
-                       pointer=bad)
-    return {"start": body.start, "steps": steps}
+    conversation = {"start": body.start, "steps": steps}
+    stored_json.check(body.start, "/start", svc.settings.max_document_bytes)
+    stored_json.check(steps, "/steps", svc.settings.max_document_bytes)
+    stored_json.check(conversation, "", svc.settings.max_document_bytes)
+    return conversation
 
 
 def _policy(s: Session, policy_id: int) -> Policy:
@@ -139,14 +126,16 @@ def tests_as_transcripts(policy_id: PolicyId, svc: Svc) -> list[dict[str, Any]]:
     answered it. Tests with no turns are left out; no tests is ``[]``."""
     with svc.db.read() as s:
         policy = _policy(s, policy_id)
-        tests = [(t.id, t.name, t.seed, t.conversation) for t in repo.of_policy(s, policy_id)]
+        # A row that cannot be read is left out here (it is flagged in GET …/tests).
+        tests = [(t.id, t.name, t.seed, t.conversation) for t in repo.of_policy(s, policy_id)
+                 if repo.unreadable(t) is None]
         name = policy.name
     return [t.to_json() for t in transcripts_of(policy_id, name, tests)]
 
 
 @router.post("", status_code=201, response_model=PolicyTestPublic)
 def create_test(policy_id: PolicyId, body: PolicyTestCreate, svc: Svc) -> dict[str, Any]:
-    conversation = _conversation(body)
+    conversation = _conversation(body, svc)
     with svc.db.write() as s, s.begin():
         _policy(s, policy_id)
         if repo.by_name(s, policy_id, body.name) is not None:
@@ -163,7 +152,7 @@ def get_test(policy_id: PolicyId, test_id: TestId, svc: Svc) -> dict[str, Any]:
 @router.put("/{test_id}", response_model=PolicyTestPublic)
 def replace_test(policy_id: PolicyId, test_id: TestId, body: PolicyTestUpdate,
                  svc: Svc) -> dict[str, Any]:
-    conversation = _conversation(body)
+    conversation = _conversation(body, svc)
     with svc.db.write() as s, s.begin():
         test = _test(s, policy_id, test_id)
         other = repo.by_name(s, policy_id, body.name)

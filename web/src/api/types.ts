@@ -56,6 +56,8 @@ export interface PolicyTest extends PolicyTestBody {
   policy_id: number;
   created_at: string;
   updated_at: string;
+  /** Set when the stored row cannot be read (start and steps are then empty): why. */
+  problem?: string | null;
 }
 
 /** A transcript in the JSON form: what `dmpl evaluate` and "Learn from transcripts" read. */
