@@ -7,9 +7,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from .errors import DmplRuntimeError
 from .values import BuiltinOp, Closure, closures_equal, equal
 
 Meter = Callable[[int], None]
+# Values written out (acts, to_str, the session state) nest at most this deep, as documents do.
+MAX_VALUE_DEPTH = 100
 
 
 def deep_equal(a: Any, b: Any, work: Meter) -> bool:
@@ -50,22 +53,28 @@ def deep_equal(a: Any, b: Any, work: Meter) -> bool:
 def written_size(v: Any, charge: Meter, closures: bool = False) -> bool:
     """Pay for every element of ``v`` as it would be written out; True if it holds an operator.
 
-    With ``closures`` the captured bindings of each closure are paid for too (once per closure:
-    a closure's bindings hold the closure itself), as a session state writes them."""
+    A value nested more than ``MAX_VALUE_DEPTH`` levels is a ``limit_error``: a reader of the
+    written JSON (the service's serialiser, a browser) could not take it back. With
+    ``closures`` the captured bindings of each closure are paid for too (once per closure: a
+    closure's bindings hold the closure itself), as a session state writes them."""
     has_op = False
     seen: set[int] = set()
-    todo = [v]
+    todo: list[tuple[Any, int]] = [(v, 0)]
     while todo:
-        x = todo.pop()
+        x, depth = todo.pop()
         t = type(x)
-        if t is list:
+        if t is list or t is dict:
+            if depth >= MAX_VALUE_DEPTH:
+                raise DmplRuntimeError(
+                    "limit_error", f"a value nested more than {MAX_VALUE_DEPTH} levels deep"
+                )
             charge(len(x) + 1)
-            todo.extend(x)
-        elif t is dict:
-            charge(len(x) + 1)
-            for k, y in x.items():
-                charge(len(k))
-                todo.append(y)
+            if t is list:
+                todo.extend((y, depth + 1) for y in x)
+            else:
+                for k, y in x.items():
+                    charge(len(k))
+                    todo.append((y, depth + 1))
         elif t is str:
             charge(len(x))
         elif t is Closure:
@@ -73,10 +82,10 @@ def written_size(v: Any, charge: Meter, closures: bool = False) -> bool:
             if closures and id(x) not in seen:
                 seen.add(id(x))
                 charge(len(x.params) + 1)
-                todo.append(x.env)
+                todo.append((x.env, depth))
         elif t is BuiltinOp:
             has_op = True
     return has_op
 
 
-__all__ = ["Meter", "deep_equal", "written_size"]
+__all__ = ["MAX_VALUE_DEPTH", "Meter", "deep_equal", "written_size"]

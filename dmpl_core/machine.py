@@ -678,7 +678,7 @@ class Machine:
             self._sim_finish("error")
             return
         event = {"type": "error", "code": e.code, "pointer": pointer, "message": e.message}
-        if e.at is not None and e.at != pointer:
+        if e.at and e.at != pointer:
             event["at"] = e.at  # the operator call inside the statement
         stmt = self.program.by_pointer.get(pointer)
         if stmt is not None and stmt.ident != pointer:

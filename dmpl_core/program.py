@@ -218,10 +218,10 @@ class Program:
                 s.set_name = value[1:-1]
             s.val = compile_expr(src["val"], f"{pointer}/val").fn
         elif s.kind == DEF:
-            s.expr = compile_expr(value).fn
+            s.expr = compile_expr(value, here).fn
             s.body = self._stmt(src["val"], f"{pointer}/val")
         elif s.kind in (RUN, USE):
-            target: Compiled = compile_expr(value)
+            target: Compiled = compile_expr(value, here)
             s.expr = target.fn
             if isinstance(value, str) and is_literal(value):
                 s.component = value[1:-1]

@@ -220,10 +220,11 @@ class Session(Machine):
 
     # -- persistence (§9.2) -----------------------------------------------------------------
 
-    def state_fits(self, limit: int) -> bool:
-        """Whether the state could be written out in ``limit`` characters: a walk that stops as
-        soon as it passes (a value shared many times over is written in full each time, so this
-        is checked before ``to_state`` expands it)."""
+    def state_problem(self, limit: int) -> str | None:
+        """Why the state could not be written out in ``limit`` characters, or ``None``: a walk
+        that stops as soon as it passes (a value shared many times over is written in full each
+        time, so this is checked before ``to_state`` expands it), or at a value nested more
+        than 100 levels deep (§2.8)."""
         left = limit
 
         def count(n: int) -> None:
@@ -237,8 +238,10 @@ class Session(Machine):
         try:
             written_size(values, count, closures=True)
         except _TooLarge:
-            return False
-        return True
+            return f"it would pass {limit} characters of JSON"
+        except DmplRuntimeError as e:
+            return f"it holds {e.message}"
+        return None
 
     def to_state(self) -> dict[str, Any]:
         """The whole session state as plain JSON."""

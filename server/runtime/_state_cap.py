@@ -23,12 +23,14 @@ def state_text(session: Any, cap: int) -> tuple[str | None, Entry | None]:
 
     The walk of ``state_fits`` stops at the cap, so a state that would be huge written out (a
     list shared many times over) is never expanded in memory."""
-    if session.state_fits(cap):
+    why = session.state_problem(cap)
+    if why is None:
         text = dumps_state(session.to_state())
         if len(text) <= cap:
             return text, None
+        why = f"it would pass {cap} characters of JSON"
     return None, {
         "type": "error", "code": "state_too_large", "pointer": None,
-        "message": f"this turn's session state would pass max_state_bytes = {cap} characters "
-        "of JSON; the turn was not kept and the session is as it was before it",
+        "message": f"this turn's session state cannot be kept: {why} (max_state_bytes = {cap}); "
+        "the turn was not kept and the session is as it was before it",
     }

@@ -97,3 +97,22 @@ def test_every_runtime_error_names_the_failing_call() -> None:
 def test_max_alloc_is_a_limit_like_the_others() -> None:
     assert Limits.from_json({"max_alloc": 10}).max_alloc == 10
     assert Limits().to_json()["max_alloc"] == 2_000_000
+
+
+_WRAP = {"@def": ["", "`wrap`", "`v`", "`k`"], "val": {"@do": [
+    {"if": ["<=", "k", 0], "@pop": "v"}, {"@pop": ["wrap", ["", "v"], ["-", "k", 1]]}]}}
+
+
+def test_a_value_nested_past_100_levels_is_not_written_out() -> None:
+    # 150 levels of lists: buildable, but no act, to_str or stored state may carry it
+    doc = _doc(_WRAP, {"@set": "`x`", "val": ["wrap", "`a`", 150]}, {"@act": "x"},
+               {"@act": ["to_str", "x"]})
+    s = session(doc)
+    turn = s.start()
+    errors = [e for e in turn.events if e["type"] == "error"]
+    assert [(e["code"], e["pointer"]) for e in errors] == [("limit_error", "/main/@do/2")]
+    assert "100 levels" in errors[0]["message"]
+    assert s.state_problem(10**9) == "it holds a value nested more than 100 levels deep"
+    shallow = session(_doc(_WRAP, {"@set": "`x`", "val": ["wrap", "`a`", 90]}, {"@act": ["to_str", "x"]}))
+    assert errors_of(shallow.start().events) == [] and shallow.state_problem(10**9) is None
+    assert shallow.state_problem(50) == "it would pass 50 characters of JSON"

@@ -40,7 +40,7 @@ async def test_a_turn_past_the_cap_ends_with_an_error_and_keeps_the_state(runnin
         assert acts(body["events"]) == []  # the turn was not kept: nor were its acts
         errors = [e for e in body["events"] if e["type"] == "error"]
         assert [e["code"] for e in errors] == ["state_too_large"]
-        assert "max_state_bytes = 20000" in errors[0]["message"]
+        assert "max_state_bytes = 20000" in errors[0]["message"] and "20000 characters" in errors[0]["message"]
         after = (await client.get(f"/api/sessions/{sid}")).json()
         assert after["variables"] == before["variables"] and "big" not in after["variables"]
         assert (after["status"], after["turns"], after["path"]) == (
@@ -76,3 +76,30 @@ async def test_the_default_cap_lets_ordinary_sessions_run(running: Running) -> N
         s = await make_session(client, pid)
         r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "grow"})
         assert acts(r.json()["events"]) == ["grown"]
+
+
+async def test_a_state_nested_past_100_levels_is_not_kept(running: Running) -> None:
+    # Programs are validated to 100 levels, but operators can build deeper values at run time:
+    # once stored, such a state broke every read of the session (pydantic's serialiser).
+    nester = {"dmpl": "1.0", "main": {"@do": [
+        {"@def": ["", "`wrap`", "`v`", "`k`"], "val": {"@do": [
+            {"if": ["<=", "k", 0], "@pop": "v"}, {"@pop": ["wrap", ["", "v"], ["-", "k", 1]]}]}},
+        {"once": True, "@act": "`ready`"},
+        {"await": ["input"], "@fork": [
+            {"if": ["input", "`deep`"], "@do": [
+                *[{"@set": "`x`", "val": ["wrap", "x", 150]} for _ in range(3)],
+                {"@act": "`built`"}]},
+            {"@act": "`kept`"},
+        ]},
+    ]}}
+    async with running() as (_app, client):
+        pid = await make_policy(client, nester)
+        s = await make_session(client, pid)
+        r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "deep"})
+        assert r.status_code == 200
+        assert [e["code"] for e in r.json()["events"] if e["type"] == "error"] == ["state_too_large"]
+        info = await client.get(f"/api/sessions/{s['id']}")
+        assert info.status_code == 200 and "x" not in info.json()["variables"]
+        assert (await client.get(f"/api/sessions/{s['id']}/events")).status_code == 200
+        r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "other"})
+        assert acts(r.json()["events"]) == ["kept"]
