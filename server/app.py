@@ -55,8 +55,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             await run_in_threadpool(load_files, db, settings.load)
         programs = ProgramCache()
         runtime = SessionManager(settings, db, programs)
-        jobs = JobRunner(db, settings.synthesis_workers)
+        jobs = JobRunner(db, settings.synthesis_workers, settings.synthesis_max_attempts)
         await run_in_threadpool(jobs.open)
+        jobs.resume()
         app.state.services = Services(
             settings=settings, db=db, tokens=tokens, programs=programs,
             limiter=RateLimiter(settings.inputs_per_second, settings.input_burst),

@@ -42,6 +42,13 @@ class Settings(BaseSettings):
     turn_workers: int = 2
     io_workers: int = 4
     synthesis_workers: int = Field(default=1, description="Worker processes for synthesis jobs.")
+    synthesis_max_attempts: int = Field(
+        default=3, ge=1, description="Runs a synthesis job gets when its worker dies (the "
+        "server stopped, or the process was killed) before it is marked failed.")
+    max_transcript_bytes: int = Field(
+        default=2_000_000, ge=1, description="A transcript upload's files together; more → 413.")
+    max_transcript_turns: int = Field(
+        default=20_000, ge=1, description="Turns in one transcript upload; more → 422.")
     web_dir: str | None = Field(default=None, description="Built studio served at / when set.")
     print_token: bool = True
     load: list[str] = Field(

@@ -92,6 +92,13 @@ def _check_sets(svc: Services, body: SynthesisBody) -> None:
             if t is None:
                 raise ApiError(404, f"no transcript set with id {set_id}", code="not_found",
                                pointer=f"/{field}")
+            data = t.transcripts
+            if not isinstance(data, list) or not all(
+                    isinstance(tr, dict) and isinstance(tr.get("turns", []), list)
+                    and all(isinstance(x, dict) for x in tr.get("turns", [])) for tr in data):
+                raise ApiError(422, f"transcript set {set_id} cannot be read (stored before its "
+                               "checks existed); upload it again", code="bad_set",
+                               pointer=f"/{field}")
             if not t.transcripts:
                 raise ApiError(422, f"transcript set {set_id} is empty", code="empty_set",
                                pointer=f"/{field}")

@@ -4,6 +4,8 @@
 (JSON, JSON Lines or TSV; mixed is fine) and an optional ``name``, or JSON
 ``{"name", "transcripts": [...]}``. All or nothing: any problem in any file is a 422
 listing every problem with its file, line or pointer, and nothing is stored.
+An upload is at most ``max_transcript_bytes`` (413) and ``max_transcript_turns`` (422);
+a set is stored with a document's limits on its JSON (``server.stored_json``).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from starlette.datastructures import UploadFile
 
 from dmpl_core.errors import TranscriptError
 from dmpl_core.synthesis import Transcript, load_files
+from server import stored_json
 from server.db.models import TranscriptSet, iso
 from server.deps import Svc, require_token
 from server.errors import ApiError, not_found
@@ -27,13 +30,55 @@ router = APIRouter(prefix="/api/transcripts", tags=["transcripts"],
 MAX_NAME = 200
 
 
+def _unreadable(t: TranscriptSet) -> str | None:
+    """Why a stored set cannot be served (a row from before the checks), or ``None``."""
+    data = t.transcripts
+    if not isinstance(data, list) or not all(
+            isinstance(x, dict) and isinstance(x.get("turns", []), list) for x in data):
+        return "the stored set is not a list of transcripts"
+    found = stored_json.problem(data)
+    return None if found is None else f"the stored set at {found[0] or '/'}: {found[1]}"
+
+
 def _json(t: TranscriptSet, full: bool) -> dict[str, Any]:
-    out: dict[str, Any] = {"id": t.id, "name": t.name, "count": len(t.transcripts),
-                           "turns": sum(len(x.get("turns", [])) for x in t.transcripts),
+    why = _unreadable(t)
+    data: list[Any] = t.transcripts if why is None else []
+    out: dict[str, Any] = {"id": t.id, "name": t.name, "count": len(data),
+                           "turns": sum(len(x.get("turns", [])) for x in data),
                            "created_at": iso(t.created_at)}
+    if why is not None:
+        out["problem"] = why
     if full:
-        out["transcripts"] = t.transcripts
+        out["transcripts"] = data
     return out
+
+
+def _check_upload(svc: Svc, files: list[tuple[str, bytes]]) -> None:
+    size = sum(len(content) for _name, content in files)
+    limit = svc.settings.max_transcript_bytes
+    if size > limit:
+        raise ApiError(413, f"the transcript files are {size} bytes together, over the limit "
+                       f"of {limit} (max_transcript_bytes)", code="too_large", pointer="/files")
+
+
+def _check_parsed(svc: Svc, transcripts: list[Transcript]) -> list[dict[str, Any]]:
+    """The set as it is stored; 422 past the turn limit or a document's JSON limits."""
+    limit = svc.settings.max_transcript_turns
+    turns = 0
+    for t in transcripts:
+        turns += len(t.turns)
+        if turns > limit:
+            raise ApiError(422, f"more than {limit} turns in this upload (transcript {t.id!r} "
+                           f"passes it; max_transcript_turns): split it into smaller sets",
+                           code="too_many_turns", pointer="/files")
+    data = [x.to_json() for x in transcripts]
+    found = stored_json.problem(data)
+    if found is not None:
+        where, reason = found
+        i = int(where.split("/")[1])  # /<index>/...: say which transcript
+        raise ApiError(422, f"transcript {transcripts[i].id!r}: {reason} (as a document may be)",
+                       code="invalid", pointer="/transcripts" + where)
+    return data
 
 
 def _problems(exc: TranscriptError) -> ApiError:
@@ -77,11 +122,12 @@ async def _files_of(request: Request) -> tuple[str | None, list[tuple[str, bytes
 
 
 def _store(svc: Svc, name: str, transcripts: list[Transcript]) -> dict[str, Any]:
+    data = _check_parsed(svc, transcripts)
     with svc.db.write() as s, s.begin():
         if s.scalars(select(TranscriptSet).where(TranscriptSet.name == name)).first():
             raise ApiError(409, f"a transcript set named {name!r} exists", code="conflict",
                            pointer="/name")
-        t = TranscriptSet(name=name, transcripts=[x.to_json() for x in transcripts])
+        t = TranscriptSet(name=name, transcripts=data)
         s.add(t)
         s.flush()
         return _json(t, False)
@@ -103,6 +149,7 @@ async def create(request: Request, svc: Svc) -> dict[str, Any]:
     if not files:
         raise ApiError(422, "no transcript files given (form field 'files')", code="invalid",
                        pointer="/files")
+    _check_upload(svc, files)
     if name is not None and not 1 <= len(name.strip()) <= MAX_NAME:
         raise ApiError(422, f"name must have 1 to {MAX_NAME} characters", code="invalid",
                        pointer="/name")

@@ -173,6 +173,8 @@ class SynthesisJob(Base):
     cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False,
                                                    server_default=false())
     owner: Mapped[int | None] = mapped_column(BigInteger, nullable=True)
+    # Runs begun: a job whose worker died goes back to the queue until MAX_ATTEMPTS.
+    attempts: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 

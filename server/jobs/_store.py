@@ -31,6 +31,7 @@ def job_json(j: SynthesisJob) -> dict[str, Any]:
         "test_set_id": j.params.get("test_set_id"),
         "seed": j.params.get("seed"),
         "options": j.params.get("options", {}),
+        "attempts": j.attempts or 0,
         "created_at": iso(j.created_at),
         "updated_at": iso(j.updated_at),
     }
@@ -61,14 +62,14 @@ def list_jobs(db: Database, limit: int) -> list[dict[str, Any]]:
 
 
 def set_status(s: Session, job_id: int, status: str, message: str, *,
-               when: str | tuple[str, ...], **values: Any) -> bool:
+               when: str | tuple[str, ...], owned_by: int | None = None, **values: Any) -> bool:
     """Move a job from ``when`` (a status or several) to ``status``; False when it was
-    in none of them."""
+    in none of them (or, with ``owned_by``, belongs to another server now)."""
     states = (when,) if isinstance(when, str) else when
-    done = s.execute(
-        update(JOBS).where(JOBS.c.id == job_id, JOBS.c.status.in_(states))
-        .values(status=status, message=message, updated_at=utcnow(), **values)
-    )
+    q = update(JOBS).where(JOBS.c.id == job_id, JOBS.c.status.in_(states))
+    if owned_by is not None:
+        q = q.where(JOBS.c.owner == owned_by)
+    done = s.execute(q.values(status=status, message=message, updated_at=utcnow(), **values))
     return bool(getattr(done, "rowcount", 0))
 
 
@@ -88,13 +89,57 @@ def cancel(db: Database, job_id: int) -> dict[str, Any]:
     return get(db, job_id)
 
 
-def interrupt(db: Database, owners: list[int] | None, message: str) -> int:
-    """Mark queued and running jobs of ``owners`` (every owner when None) interrupted."""
+def reclaim(db: Database, me: int, max_attempts: int, reason: str, *,
+            owners: list[int] | None = None, job_id: int | None = None) -> list[int]:
+    """Take over the active jobs of ``owners`` (every owner when None; only ``job_id`` when
+    given) for the server ``me``; the ids of those it should now run, oldest first.
+
+    A queued job stays queued. A running one lost its worker (``reason``): it is queued
+    again, from the start and with the same seed, unless it has had ``max_attempts`` runs
+    already, when it fails saying so; one whose cancel was asked is cancelled. On PostgreSQL
+    the rows are locked ``FOR UPDATE SKIP LOCKED``: when several live servers see the same
+    lost owner, each job goes to exactly one of them."""
     with db.write() as s, s.begin():
-        q = update(JOBS).where(JOBS.c.status.in_(ACTIVE))
+        q = select(JOBS.c.id, JOBS.c.status, JOBS.c.attempts, JOBS.c.cancel_requested).where(
+            JOBS.c.status.in_(ACTIVE))
         if owners is not None:
             q = q.where(JOBS.c.owner.in_(owners))
-        done = s.execute(q.values(status="interrupted", message=message, updated_at=utcnow()))
+        if job_id is not None:
+            q = q.where(JOBS.c.id == job_id)
+        if db.postgres:
+            q = q.with_for_update(skip_locked=True)
+        ids: list[int] = []
+        for jid, status, attempts, cancel in s.execute(q.order_by(JOBS.c.id)).all():
+            runs = int(attempts or 0)
+            where = update(JOBS).where(JOBS.c.id == jid)
+            if cancel:
+                s.execute(where.values(status="cancelled", owner=me, updated_at=utcnow(),
+                                       message=f"cancelled ({reason})"))
+            elif status == "running" and runs >= max_attempts:
+                s.execute(where.values(
+                    status="failed", owner=me, updated_at=utcnow(),
+                    message=f"failed after {runs} attempts: each time {reason} before the job "
+                    "finished; start it again to try once more"))
+            else:
+                values: dict[str, Any] = {"owner": me, "status": "queued",
+                                          "updated_at": utcnow()}
+                if status == "running":
+                    values.update(progress=0.0, best_costs=[], message=(
+                        f"queued again: {reason} (attempt {runs + 1} of {max_attempts} "
+                        "starts when a worker is free)"))
+                s.execute(where.values(**values))
+                ids.append(int(jid))
+        return ids
+
+
+def requeue_own(db: Database, me: int, message: str) -> int:
+    """A graceful stop: this server's running jobs go back to the queue (their run is not
+    counted: it did not fail) for the next server to take; queued ones stay."""
+    with db.write() as s, s.begin():
+        done = s.execute(update(JOBS).where(JOBS.c.owner == me, JOBS.c.status == "running")
+                         .values(status="queued", progress=0.0, best_costs=[],
+                                 attempts=JOBS.c.attempts - 1, message=message,
+                                 updated_at=utcnow()))
         return int(getattr(done, "rowcount", 0) or 0)
 
 

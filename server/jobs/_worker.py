@@ -3,9 +3,16 @@
 The worker talks to the database itself: it claims the job (queued → running),
 writes progress at most every ``WRITE_EVERY`` seconds, and finishes it in one
 transaction with the new policy. Every write is conditional on the job still being
-``running``, so a worker that outlived its server (SIGKILL) cannot overwrite the
-``interrupted`` that the next start wrote; such a worker also notices that its
-parent is gone and stops.
+``running`` for this worker's owner, so a worker that outlived its server (SIGKILL)
+cannot overwrite what the next start decided.
+
+A watchdog thread (``_Watch``) looks every ``POLL_EVERY`` seconds, whatever the job is
+doing (reading a large transcript set, preprocessing, searching, evaluating): when the
+server is gone the process exits at once; when the job was cancelled, or taken over, it
+interrupts the job's thread with ``SIGUSR1``, whose handler raises ``Stopped`` there, but
+only while that thread computes (``_Job.computing``): never inside a database call, where an
+exception could leave a connection half-way through a transaction; a write that was under
+way raises ``Stopped`` as soon as it is done.
 """
 
 from __future__ import annotations
@@ -13,8 +20,13 @@ from __future__ import annotations
 import json
 import logging
 import os
+import signal
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import fields
+from types import FrameType
 from typing import Any
 
 from sqlalchemy import select
@@ -44,14 +56,16 @@ MAX_COSTS = 400  # best-cost points kept for the progress chart
 OPTION_NAMES = frozenset(f.name for f in fields(Options))
 
 
-class Stopped(Exception):
-    """The job was cancelled, interrupted, or the server went away."""
+class Stopped(BaseException):
+    """The job was cancelled, interrupted or taken over. A ``BaseException``, as
+    ``KeyboardInterrupt`` is: the watchdog raises it anywhere in the job's thread, and no
+    ``except Exception`` on the way (in the search, say) may swallow it."""
 
 
-def transcripts_of(row: TranscriptSet) -> list[Transcript]:
+def transcripts_of(name: str, stored: Any) -> list[Transcript]:
     """A stored set back in the core model (it was stored as the core's JSON)."""
-    data = json.dumps(row.transcripts, ensure_ascii=False).encode()
-    return parse_transcript_bytes(data, f"{row.name}.json")
+    data = json.dumps(stored, ensure_ascii=False).encode()
+    return parse_transcript_bytes(data, f"{name}.json")
 
 
 def options_for(train: list[Transcript], given: dict[str, Any]) -> Options:
@@ -73,17 +87,61 @@ def scores(train: list[Transcript], test: list[Transcript], document: Any, seed:
     return rows, {"synthesized": mine, "baseline": base}
 
 
+class _Watch(threading.Thread):
+    """Watches the server and the job's row while the job runs (see the module's text)."""
+
+    def __init__(self, job: _Job) -> None:
+        super().__init__(name=f"dmpl-job-{job.id}-watch", daemon=True)
+        self.job = job
+        self.done = threading.Event()
+        self.main = threading.main_thread().ident
+
+    def run(self) -> None:
+        while not self.done.wait(POLL_EVERY):
+            if os.getppid() != self.job.parent_pid:
+                # The server is gone (SIGKILL, OOM): nobody will read what this computes,
+                # and the next start decides what becomes of the job. No cleanup to wait for.
+                os._exit(3)
+            try:
+                reason = self.job.look()
+            except Exception:  # the database is unreachable for a moment: look again
+                log.warning("synthesis job %s: could not look at its row", self.job.id,
+                            exc_info=True)
+                continue
+            if reason is not None and self.job.stop_reason is None:
+                self.job.stop_reason = reason
+                if self.main is not None and not self.done.is_set():
+                    signal.pthread_kill(self.main, signal.SIGUSR1)
+                return
+
+    def stop(self) -> None:
+        self.done.set()
+
+
 class _Job:
-    def __init__(self, db: Database, job_id: int, parent_pid: int) -> None:
+    def __init__(self, db: Database, job_id: int, parent_pid: int, owner: int | None) -> None:
         self.db = db
         self.id = job_id
         self.parent_pid = parent_pid
+        self.owner = owner
         self.costs: list[float] = []
         self.fraction = 0.0
         self.total = 1
         self._wrote = 0.0
-        self._polled = 0.0
         self.stop_reason: str | None = None
+        self.claimed = False  # queued → running done: from then on only "running" is fine
+        self.computing = False  # the watchdog may interrupt the job's thread now
+
+    @contextmanager
+    def quiet(self) -> Iterator[None]:
+        """A database call inside the computation: not interrupted half-way."""
+        was, self.computing = self.computing, False
+        try:
+            yield
+        finally:
+            self.computing = was
+        if was and self.stop_reason is not None:
+            raise Stopped(self.stop_reason)
 
     # -- progress and stopping (called from inside the search) --------------------
     def plan(self, total: int) -> None:
@@ -101,29 +159,29 @@ class _Job:
             self.write(f"searching: iteration {iteration} of {self.total}")
 
     def write(self, message: str, **values: Any) -> None:
-        with self.db.write() as s, s.begin():
-            s.execute(JOBS.update().where(JOBS.c.id == self.id, JOBS.c.status == "running")
+        with self.quiet(), self.db.write() as s, s.begin():
+            s.execute(JOBS.update().where(JOBS.c.id == self.id, JOBS.c.status == "running",
+                                          JOBS.c.owner == self.owner)
                       .values(progress=self.fraction, best_costs=list(self.costs),
                               message=message, updated_at=utcnow(), **values))
 
     def should_stop(self) -> bool:
-        now = time.monotonic()
-        if self.stop_reason is None and now - self._polled >= POLL_EVERY:
-            self._polled = now
-            self.stop_reason = self._look()
+        """The search's own check: what the watchdog found (it does the looking)."""
         return self.stop_reason is not None
 
-    def _look(self) -> str | None:
-        if os.getppid() != self.parent_pid:
-            return "orphaned"
+    def look(self) -> str | None:
+        """Why the job should stop now, from its row; ``None``: go on."""
         with self.db.read() as s:
-            row = s.execute(select(JOBS.c.status, JOBS.c.cancel_requested)
+            row = s.execute(select(JOBS.c.status, JOBS.c.cancel_requested, JOBS.c.owner)
                             .where(JOBS.c.id == self.id)).first()
         if row is None:
             return "deleted"
+        if row[2] != self.owner:
+            return "taken over"  # another server claimed it after this one was lost
         if row[1]:
             return "cancelled"
-        return None if row[0] == "running" else "interrupted"
+        fine = ("running",) if self.claimed else ("queued", "running")
+        return None if row[0] in fine else "interrupted"
 
     # -- the run --------------------------------------------------------------------
     def run(self) -> str:
@@ -136,23 +194,36 @@ class _Job:
             test_id = params.get("test_set_id")
             test_row = s.get(TranscriptSet, test_id) if test_id is not None else None
             if train_row is None or (test_id is not None and test_row is None):
-                set_status(s, self.id, "failed", "the transcript set was deleted", when="queued")
+                set_status(s, self.id, "failed", "the transcript set was deleted", when="queued",
+                           owned_by=self.owner)
                 return "failed"
-            set_status(s, self.id, "running", "reading transcripts", when="queued")
+            if not set_status(s, self.id, "running", "reading transcripts", when="queued",
+                              owned_by=self.owner, attempts=JOBS.c.attempts + 1):
+                return "taken over"
+            self.claimed = True
             name = train_row.name
-            train = transcripts_of(train_row)
-            test = transcripts_of(test_row) if test_row is not None else None
+            stored = (train_row.transcripts, None if test_row is None else
+                      (test_row.name, test_row.transcripts))
             base = self._base(s, params.get("base"))
-        seed = int(params.get("seed", 0))
-        opts = options_for(train, params.get("options", {}))
-        found = synthesize(train, seed=seed, options=opts, progress=self.progress,
-                           should_stop=self.should_stop, on_plan=self.plan, base=base)
+        self.computing = True
+        try:
+            # Parsed outside the transaction: a large set takes a while; writers must not wait.
+            train = transcripts_of(name, stored[0])
+            test = transcripts_of(*stored[1]) if stored[1] is not None else None
+            seed = int(params.get("seed", 0))
+            opts = options_for(train, params.get("options", {}))
+            found = synthesize(train, seed=seed, options=opts, progress=self.progress,
+                               should_stop=self.should_stop, on_plan=self.plan, base=base)
+            if self.stop_reason is not None:
+                raise Stopped(self.stop_reason)
+            self.fraction = 0.95
+            self.write("evaluating against the 4-gram baseline")
+            rows, evaluation = scores(train, test if test is not None else train,
+                                      found.document, seed)
+        finally:
+            self.computing = False
         if self.stop_reason is not None:
             raise Stopped(self.stop_reason)
-        self.fraction = 0.95
-        self.write("evaluating against the 4-gram baseline")
-        rows, evaluation = scores(train, test if test is not None else train, found.document,
-                                  seed)
         report = {k: v for k, v in found.report.items() if k != "history"}
         report["evaluation"] = {"on": "test set" if test is not None else "training set",
                                 **evaluation}
@@ -179,7 +250,7 @@ class _Job:
         """Job done and policy stored in one transaction, or neither."""
         with self.db.write() as s, s.begin():
             if not set_status(s, self.id, "done", "storing the policy", when="running",
-                              progress=1.0, best_costs=list(self.costs)):
+                              owned_by=self.owner, progress=1.0, best_costs=list(self.costs)):
                 return "stopped"  # cancelled or interrupted meanwhile: no policy
             policy_name = name
             n = 1
@@ -197,22 +268,38 @@ class _Job:
     def stopped(self, reason: str) -> str:
         if reason == "cancelled":
             with self.db.write() as s, s.begin():
-                set_status(s, self.id, "cancelled", "cancelled", when="running",
-                           progress=self.fraction, best_costs=list(self.costs))
-        return reason  # orphaned or interrupted: the next server start says so
+                s.execute(JOBS.update().where(JOBS.c.id == self.id,
+                                              JOBS.c.status.in_(("queued", "running")),
+                                              JOBS.c.owner == self.owner)
+                          .values(status="cancelled", message="cancelled",
+                                  progress=self.fraction, best_costs=list(self.costs),
+                                  updated_at=utcnow()))
+        return reason  # interrupted or taken over: whoever did that decides what follows
 
     def failed(self, message: str) -> str:
         with self.db.write() as s, s.begin():
-            set_status(s, self.id, "failed", message, when=("queued", "running"))
+            set_status(s, self.id, "failed", message, when=("queued", "running"),
+                       owned_by=self.owner)
         return "failed"
 
 
-def run_job(db_url: str, job_id: int, parent_pid: int) -> str:
+def run_job(db_url: str, job_id: int, parent_pid: int, owner: int | None = None) -> str:
     """Run one job to its end; the final status (also written to the database)."""
     db = Database(db_url)
-    job = _Job(db, job_id, parent_pid)
+    job = _Job(db, job_id, parent_pid, owner)
+    watch = _Watch(job)
+
+    def interrupt(_signum: int, _frame: FrameType | None) -> None:
+        if job.computing and not watch.done.is_set():
+            raise Stopped(job.stop_reason or "interrupted")
+
+    previous = signal.signal(signal.SIGUSR1, interrupt)
+    watch.start()
     try:
-        return job.run()
+        try:
+            return job.run()
+        finally:
+            watch.stop()  # no interruption after this point: the job's outcome is written
     except Stopped as exc:
         return job.stopped(str(exc))
     except TranscriptError as exc:
@@ -224,4 +311,5 @@ def run_job(db_url: str, job_id: int, parent_pid: int) -> str:
         log.exception("synthesis job %s failed", job_id)
         return job.failed(f"internal error: {type(exc).__name__}: {exc}")
     finally:
+        signal.signal(signal.SIGUSR1, previous)
         db.dispose()

@@ -2,9 +2,13 @@
 
 Ownership: each server process draws an ``owner`` number, writes it on the jobs it
 accepts and, on PostgreSQL, holds the advisory lock ``(OWNER_LOCK, owner)`` for its
-lifetime. At start, queued or running jobs whose owner's lock is free belong to a
-process that is gone and are marked ``interrupted``; on SQLite (one process) all of
-them are. A graceful stop marks the process's own active jobs ``interrupted``.
+lifetime. Jobs whose owner is gone are taken over (``_store.reclaim``): at start on
+SQLite (one process) every active job, and on PostgreSQL, at start and every
+``RECLAIM_EVERY`` seconds, those whose owner's lock is free, each claimed by exactly one
+live server (``FOR UPDATE SKIP LOCKED``). A queued job then runs; a running one lost its
+worker and runs again from the start with the same seed, up to ``max_attempts`` runs in
+all, then fails saying why. A worker process that dies under a live server is handled the
+same way at once. A graceful stop puts the process's running jobs back in the queue.
 """
 
 from __future__ import annotations
@@ -26,29 +30,66 @@ from server.jobs._worker import run_job
 
 log = logging.getLogger("server.jobs")
 OWNER_LOCK = 4243  # first key of the two-key advisory locks that mark live owners
-LOST = "the server stopped before the job finished; start it again"
+LOST = "the server stopped"
+DIED = "the worker process died"
+STOPPING = "queued again: the server was stopped; the job runs when a server starts"
+RECLAIM_EVERY = 5.0  # seconds between looks for the jobs of lost servers (PostgreSQL)
 
 
 class JobRunner:
-    def __init__(self, db: Database, workers: int) -> None:
+    def __init__(self, db: Database, workers: int, max_attempts: int = 3) -> None:
         self.db = db
         self.workers = max(1, workers)
+        self.max_attempts = max(1, max_attempts)
         self.owner = secrets.randbelow(2**31 - 2) + 1
         self.tasks: set[asyncio.Task[Any]] = set()
         self._pool: ProcessPoolExecutor | None = None
         self._owner_conn: Connection | None = None
+        self._reclaimed: list[int] = []
 
     # -- lifetime (blocking; called in a thread) --------------------------------------
     def open(self) -> int:
-        """Take this process's owner lock; mark the jobs of gone owners interrupted."""
+        """Take this process's owner lock and the jobs of gone owners (``resume`` runs
+        them); how many were taken."""
+        if self.db.postgres:
+            conn = self.db.engine.connect()
+            conn.execute(text("SELECT pg_advisory_lock(:a, :b)"),
+                         {"a": OWNER_LOCK, "b": self.owner})
+            conn.commit()
+            self._owner_conn = conn
+        self._reclaimed = self.reclaim_lost()
+        return len(self._reclaimed)
+
+    def reclaim_lost(self) -> list[int]:
+        """Take over the jobs of servers that are gone; the ids to run."""
         if not self.db.postgres:
-            return _store.interrupt(self.db, None, LOST)
-        conn = self.db.engine.connect()
-        conn.execute(text("SELECT pg_advisory_lock(:a, :b)"), {"a": OWNER_LOCK, "b": self.owner})
-        conn.commit()
-        self._owner_conn = conn
+            return _store.reclaim(self.db, self.owner, self.max_attempts, LOST)
         gone = [o for o in _store.active_owners(self.db) if o != self.owner and self._gone(o)]
-        return _store.interrupt(self.db, gone, LOST) if gone else 0
+        if not gone:
+            return []
+        return _store.reclaim(self.db, self.owner, self.max_attempts, LOST, owners=gone)
+
+    def resume(self) -> None:
+        """On the event loop, after ``open``: run the jobs taken over, and on PostgreSQL
+        keep looking for those of servers lost later."""
+        for job_id in self._reclaimed:
+            self.submit(job_id)
+        self._reclaimed = []
+        if self.db.postgres:
+            self._spawn(self._watch_owners())
+
+    async def _watch_owners(self) -> None:
+        loop = asyncio.get_running_loop()
+        while True:
+            await asyncio.sleep(RECLAIM_EVERY)
+            try:
+                ids = await loop.run_in_executor(None, self.reclaim_lost)
+            except Exception:  # the database is away for a moment: look again later
+                log.warning("could not look for the jobs of lost servers", exc_info=True)
+                continue
+            for job_id in ids:
+                log.info("synthesis job %s: taken over from a lost server", job_id)
+                self.submit(job_id)
 
     def _gone(self, owner: int) -> bool:
         with self.db.engine.connect() as conn:
@@ -69,7 +110,7 @@ class JobRunner:
         await asyncio.gather(*self.tasks, return_exceptions=True)
 
     def close(self) -> None:
-        _store.interrupt(self.db, [self.owner], LOST)
+        _store.requeue_own(self.db, self.owner, STOPPING)
         if self._pool is not None:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
@@ -85,23 +126,34 @@ class JobRunner:
         return self._pool
 
     def submit(self, job_id: int) -> None:
-        task = asyncio.get_running_loop().create_task(self._run(job_id))
+        self._spawn(self._run(job_id))
+
+    def _spawn(self, coro: Any) -> None:
+        task = asyncio.get_running_loop().create_task(coro)
         self.tasks.add(task)
         task.add_done_callback(self.tasks.discard)
 
     async def _run(self, job_id: int) -> None:
         loop = asyncio.get_running_loop()
+        pool = self.pool()
         try:
             status = await loop.run_in_executor(
-                self.pool(), run_job, self.db.engine.url.render_as_string(hide_password=False),
-                job_id, os.getpid())
+                pool, run_job, self.db.engine.url.render_as_string(hide_password=False),
+                job_id, os.getpid(), self.owner)
             log.info("synthesis job %s: %s", job_id, status)
         except asyncio.CancelledError:
             raise
         except BrokenProcessPool:
-            log.error("synthesis job %s: the worker process died", job_id)
-            self._pool = None  # a broken pool takes no more work; the next job gets a new one
-            await loop.run_in_executor(None, self._fail, job_id, "the worker process died")
+            log.error("synthesis job %s: the worker pool broke (a worker process died)", job_id)
+            if self._pool is pool:
+                self._pool = None  # a broken pool takes no more work; the next gets a new one
+            # Its running job is retried (or fails, past max_attempts); the jobs that were
+            # waiting in the same pool are still queued and simply go to the new one.
+            again = await loop.run_in_executor(
+                None, lambda: _store.reclaim(self.db, self.owner, self.max_attempts, DIED,
+                                             job_id=job_id))
+            for retry in again:
+                self.submit(retry)
         except Exception as exc:  # the pool refused the job (e.g. it is shutting down)
             log.exception("synthesis job %s could not run", job_id)
             await loop.run_in_executor(None, self._fail, job_id, f"could not run: {exc}")

@@ -14,7 +14,7 @@ import pytest
 from srv_helpers import AUTH, acts, check_log
 from srv_jobs import LONG, TRAIN, is_running, upload, wait_job
 from srv_policies import ECHO, PLANNER, slow
-from srv_process import ServerProcess
+from srv_process import ServerProcess, descendants, wait_gone
 
 pytestmark = pytest.mark.anyio
 
@@ -196,20 +196,96 @@ async def test_two_processes_share_one_postgres(db_url: str, tmp_path: Path) -> 
         b.stop()
 
 
-async def test_sigkill_leaves_a_running_job_interrupted(server: ServerProcess) -> None:
+async def _running_job(c: httpx.AsyncClient, server: ServerProcess, job_id: int,
+                       attempt: int) -> list[int]:
+    """Wait for the job's ``attempt``-th run; the server's worker processes."""
+    job = await wait_job(c, job_id, lambda j: is_running(j) and j["attempts"] == attempt)
+    assert job["seed"] == 7
+    workers = descendants(server.pid)
+    assert workers, "the job runs in a worker process"
+    return workers
+
+
+async def test_sigkill_retries_a_running_job_and_leaves_no_worker(server: ServerProcess) -> None:
     async with api(server.url) as c:
         set_id = await upload(c, "cake", TRAIN)
-        job_id = (await c.post("/api/synthesis", json={"transcript_set_id": set_id,
+        job_id = (await c.post("/api/synthesis", json={"transcript_set_id": set_id, "seed": 7,
                                                        "options": LONG})).json()["id"]
-        await wait_job(c, job_id, is_running)
-    server.kill()  # the worker process outlives its server for a moment
+        queued_id = (await c.post("/api/synthesis", json={"transcript_set_id": set_id,
+                                                          "options": {"iterations": 5}})
+                     ).json()["id"]
+        workers = await _running_job(c, server, job_id, 1)
+    for attempt in (2, 3):
+        server.kill()
+        # The orphaned workers see their server gone and exit by themselves, at once.
+        assert wait_gone(workers, 3.0) == []
+        server.start()
+        async with api(server.url) as c:
+            job = (await c.get(f"/api/synthesis/{job_id}")).json()
+            assert job["status"] in ("queued", "running") and job["result"] is None, job
+            workers = await _running_job(c, server, job_id, attempt)
+            waiting = (await c.get(f"/api/synthesis/{queued_id}")).json()
+            assert waiting["status"] == "queued" and waiting["attempts"] == 0, waiting
+    server.kill()
+    assert wait_gone(workers, 3.0) == []
     server.start()
     async with api(server.url) as c:
         job = (await c.get(f"/api/synthesis/{job_id}")).json()
-        assert job["status"] == "interrupted", job
-        await asyncio.sleep(0.8)  # the orphaned worker has looked at its row by now
-        assert (await c.get(f"/api/synthesis/{job_id}")).json() == job
-        assert (await c.get("/api/policies")).json() == []
+        assert job["status"] == "failed" and job["attempts"] == 3, job
+        assert "3 attempts" in job["message"] and "server stopped" in job["message"]
+        # The job queued behind it survived every restart, and runs now.
+        done = await wait_job(c, queued_id, lambda j: j["status"] in ("done", "failed"))
+        assert done["status"] == "done" and done["attempts"] == 1, done
+        assert [p["id"] for p in (await c.get("/api/policies")).json()] == [
+            done["result"]["policy_id"]]
+
+
+async def test_sigkill_while_a_large_set_is_read_leaves_no_worker(db_url: str, tmp_path: Path
+                                                                  ) -> None:
+    # Reading and preparing 18 000 turns takes seconds, long before the search looks at its
+    # stop flag: the worker must still go with its server.
+    server = ServerProcess(db_url, tmp_path / "server.log", DMPL_MAX_TRANSCRIPT_TURNS="100000",
+                           DMPL_MAX_BODY_BYTES="20000000",
+                           DMPL_MAX_TRANSCRIPT_BYTES="20000000").start()
+    try:
+        turns = [{"speaker": "system" if i % 2 else "user", "intent": f"i{i % 7}",
+                  "text": f"t {i}"} for i in range(6000)]
+        async with api(server.url) as c:
+            r = await c.post("/api/transcripts", json={
+                "name": "big", "transcripts": [{"id": f"t{k}", "turns": turns} for k in range(3)]})
+            assert r.status_code == 201, r.text
+            job_id = (await c.post("/api/synthesis", json={
+                "transcript_set_id": r.json()["id"], "options": LONG})).json()["id"]
+            await wait_job(c, job_id, lambda j: j["status"] == "running" and j["progress"] == 0)
+            workers = descendants(server.pid)
+        server.kill()
+        assert wait_gone(workers, 2.0) == []
+    finally:
+        server.stop()
+
+
+# Another live server takes over the jobs of a lost one only on PostgreSQL.
+@pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)
+async def test_a_live_server_takes_over_the_jobs_of_a_lost_one(db_url: str, tmp_path: Path
+                                                                ) -> None:
+    a = ServerProcess(db_url, tmp_path / "a.log").start()
+    b = ServerProcess(db_url, tmp_path / "b.log").start()
+    try:
+        async with api(a.url) as ca, api(b.url) as cb:
+            set_id = await upload(ca, "cake", TRAIN)
+            job_id = (await ca.post("/api/synthesis", json={
+                "transcript_set_id": set_id, "seed": 7, "options": LONG})).json()["id"]
+            workers = await _running_job(ca, a, job_id, 1)
+            assert descendants(b.pid) == []
+            a.kill()
+            assert wait_gone(workers, 3.0) == []
+            await _running_job(cb, b, job_id, 2)  # b noticed within its reclaim period
+            assert (await cb.delete(f"/api/synthesis/{job_id}")).status_code == 202
+            job = await wait_job(cb, job_id, lambda j: j["status"] == "cancelled", timeout=10)
+            assert job["attempts"] == 2
+    finally:
+        a.stop()
+        b.stop()
 
 
 async def test_draft_session_streams_its_plans_across_a_restart(server: ServerProcess) -> None:

@@ -10,7 +10,7 @@ from conftest import Running
 from srv_helpers import make_policy
 from srv_policies import ECHO
 
-from server.db.models import PolicyTest, utcnow
+from server.db.models import PolicyTest, TranscriptSet, utcnow
 from server.stored_json import MAX_STORED_DEPTH, problem
 
 pytestmark = pytest.mark.anyio
@@ -99,3 +99,23 @@ def test_the_check_itself_has_no_depth_limit() -> None:
     assert problem(_nested(100_000)) == ("/0" * MAX_STORED_DEPTH, f"nested more than {MAX_STORED_DEPTH} levels deep")
     assert problem({"a": [1.5, {"b": float("nan")}]}) == ("/a/1/b", "NaN and infinities are not JSON numbers")
     assert problem({"a": [1, "x", None, True]}) is None
+
+
+@pytest.mark.parametrize("bad", ["not a list", [{"id": "t", "turns": [_nested(300)]}],
+                                 [{"id": "t", "turns": "none"}]])
+async def test_a_bad_transcript_set_row_breaks_no_read(running: Running, bad: Any) -> None:
+    async with running() as (app, client):
+        db = app.state.services.db
+        with db.write() as s, s.begin():
+            row = TranscriptSet(name="old", transcripts=bad)
+            s.add(row)
+            s.flush()
+            set_id = row.id
+        listed = await client.get("/api/transcripts")
+        assert listed.status_code == 200
+        assert [(t["id"], t["count"], bool(t["problem"])) for t in listed.json()] == [(set_id, 0, True)]
+        one = await client.get(f"/api/transcripts/{set_id}")
+        assert one.status_code == 200 and one.json()["transcripts"] == []
+        r = await client.post("/api/synthesis", json={"transcript_set_id": set_id})
+        assert r.status_code == 422 and r.json()["errors"][0]["pointer"] == "/transcript_set_id"
+        assert (await client.delete(f"/api/transcripts/{set_id}")).status_code == 204

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
+import time
+from pathlib import Path
 from typing import Any
 
 import httpx
 import pytest
 from srv_jobs import LONG, TEST, TRAIN, is_running, upload, wait_job
+from srv_process import descendants
 
 from dmpl_core.synthesis import load_transcripts, synthesize
 from server.jobs._worker import options_for, scores
@@ -102,16 +107,102 @@ async def test_cancel_a_running_job(client: httpx.AsyncClient) -> None:
     assert (await client.delete(f"/api/synthesis/{job_id}")).status_code == 409
 
 
-async def test_restart_marks_running_jobs_interrupted(running: Any) -> None:
+async def test_jobs_survive_a_graceful_restart(running: Any) -> None:
     async with running() as (_app, c):
         train_id = await upload(c, "cake", TRAIN)
         job_id = (await c.post("/api/synthesis", json={"transcript_set_id": train_id,
-                                                       "options": LONG})).json()["id"]
+                                                       "seed": 5, "options": LONG})).json()["id"]
+        queued_id = (await c.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                          "options": {"iterations": 5}})
+                     ).json()["id"]
         await wait_job(c, job_id, is_running)
     async with running() as (_app, c):
-        job = (await c.get(f"/api/synthesis/{job_id}")).json()
-        assert job["status"] == "interrupted" and "stopped" in job["message"]
-        assert (await c.get("/api/policies")).json() == []
+        # The running job starts again (a stop is not a failed attempt); the queued one waits.
+        job = await wait_job(c, job_id, is_running)
+        assert job["attempts"] == 1 and job["seed"] == 5 and job["result"] is None
+        assert (await c.get(f"/api/synthesis/{queued_id}")).json()["status"] == "queued"
+        assert (await c.delete(f"/api/synthesis/{job_id}")).status_code == 202
+        await wait_job(c, job_id, lambda j: j["status"] == "cancelled", timeout=10)
+        done = await wait_job(c, queued_id, lambda j: j["status"] in FINAL)
+        assert done["status"] == "done", done
+
+
+async def test_a_dead_worker_is_retried_then_the_job_fails_with_the_reason(running: Any) -> None:
+    async with running(synthesis_max_attempts=2) as (_app, c):
+        train_id = await upload(c, "cake", TRAIN)
+        job_id = (await c.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                       "seed": 5, "options": LONG})).json()["id"]
+        for attempt in (1, 2):
+            await wait_job(c, job_id, lambda j, n=attempt: is_running(j) and j["attempts"] == n)
+            workers = _workers()
+            assert workers
+            for pid in workers:
+                os.kill(pid, signal.SIGKILL)
+        job = await wait_job(c, job_id, lambda j: j["status"] in FINAL, timeout=30)
+        assert job["status"] == "failed" and job["attempts"] == 2, job
+        assert "2 attempts" in job["message"] and "worker process died" in job["message"]
+        # The pool is replaced: the next job runs.
+        r = await c.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                 "options": {"iterations": 5}})
+        done = await wait_job(c, r.json()["id"], lambda j: j["status"] in FINAL)
+        assert done["status"] == "done", done
+
+
+def _workers() -> list[int]:
+    """This test process's synthesis worker processes (spawned by multiprocessing)."""
+    out = []
+    for pid in descendants(os.getpid()):
+        try:
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"spawn_main" in cmd:
+            out.append(pid)
+    return out
+
+
+async def test_cancel_is_honoured_while_the_transcripts_are_read(running: Any) -> None:
+    # A set large enough that reading and preparing it takes seconds: the cancel must not
+    # wait for the search to begin.
+    turns = [{"speaker": "system" if i % 2 else "user", "intent": f"i{i % 7}", "text": f"t {i}"}
+             for i in range(6000)]
+    big = [{"id": f"t{k}", "turns": turns} for k in range(3)]
+    async with running(max_transcript_turns=100_000, max_body_bytes=20_000_000,
+                       max_transcript_bytes=20_000_000) as (_app, c):
+        r = await c.post("/api/transcripts", json={"name": "big", "transcripts": big})
+        assert r.status_code == 201, r.text
+        job_id = (await c.post("/api/synthesis", json={"transcript_set_id": r.json()["id"],
+                                                       "options": LONG})).json()["id"]
+        await wait_job(c, job_id, lambda j: j["status"] == "running" and j["progress"] == 0)
+        asked = time.monotonic()
+        assert (await c.delete(f"/api/synthesis/{job_id}")).status_code == 202
+        job = await wait_job(c, job_id, lambda j: j["status"] in FINAL, timeout=10)
+        assert job["status"] == "cancelled" and job["progress"] < 0.01, job
+        took = time.monotonic() - asked
+        assert took < 5, took
+
+
+async def test_upload_caps(running: Any) -> None:
+    async with running(max_transcript_bytes=3_000, max_transcript_turns=30) as (_app, c):
+        big = [("files", ("big.tsv", b"agent\tintent\tutterance\n" + b"user\t\thello\n" * 400))]
+        r = await c.post("/api/transcripts", data={"name": "big"}, files=big)
+        assert r.status_code == 413 and r.json()["errors"][0]["code"] == "too_large"
+        assert "max_transcript_bytes" in r.json()["errors"][0]["message"]
+        many = {"name": "many", "transcripts": [
+            {"id": f"t{k}", "turns": [{"speaker": "system", "intent": "hi", "text": "Hi"}] * 8}
+            for k in range(5)]}
+        r = await c.post("/api/transcripts", json=many)
+        assert r.status_code == 422 and r.json()["errors"][0]["code"] == "too_many_turns"
+        assert "t3" in r.json()["errors"][0]["message"]
+        deep: Any = "x"
+        for _ in range(150):
+            deep = {"d": deep}
+        r = await c.post("/api/transcripts", json={"name": "deep", "transcripts": [
+            {"id": "d", "meta": {"m": deep}, "turns": [{"speaker": "system", "intent": "hi",
+                                                         "text": "Hi"}]}]})
+        assert r.status_code == 422, r.text
+        assert r.json()["errors"][0]["pointer"].startswith("/transcripts/0/meta/m/d/d")
+        assert (await c.get("/api/transcripts")).json() == []
 
 
 async def test_bad_synthesis_requests(client: httpx.AsyncClient) -> None:

@@ -171,6 +171,8 @@ export interface SynthesisJob {
   progress?: number;
   best_costs?: number[];
   message?: string | null;
+  /** Runs begun: a job whose worker died runs again, up to the server's limit. */
+  attempts?: number;
   result?: {
     policy_id: number | string;
     version?: number;
