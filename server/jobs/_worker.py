@@ -200,11 +200,13 @@ class _Job:
             if not set_status(s, self.id, "running", "reading transcripts", when="queued",
                               owned_by=self.owner, attempts=JOBS.c.attempts + 1):
                 return "taken over"
-            self.claimed = True
             name = train_row.name
             stored = (train_row.transcripts, None if test_row is None else
                       (test_row.name, test_row.transcripts))
             base = self._base(s, params.get("base"))
+        # Only now, committed: until then the watchdog still reads "queued", and must not
+        # take it for a job put back in the queue under this worker.
+        self.claimed = True
         self.computing = True
         try:
             # Parsed outside the transaction: a large set takes a while; writers must not wait.
