@@ -6,9 +6,10 @@ transaction with the new policy. Every write is conditional on the job still bei
 ``running`` for this worker's owner, so a worker that outlived its server (SIGKILL)
 cannot overwrite what the next start decided.
 
-A watchdog thread (``_Watch``) looks every ``POLL_EVERY`` seconds, whatever the job is
-doing (reading a large transcript set, preprocessing, searching, evaluating): when the
-server is gone the process exits at once; when the job was cancelled, or taken over, it
+Two watchdog threads look, whatever the job is doing (reading a large transcript set,
+preprocessing, searching, evaluating): one every ``ORPHAN_POLL`` seconds at the parent,
+exiting the process at once when the server is gone; ``_Watch`` every ``POLL_EVERY``
+seconds at the job's row: when the job was cancelled, or taken over, it
 interrupts the job's thread with ``SIGUSR1``, whose handler raises ``Stopped`` there, but
 only while that thread computes (``_Job.computing``): never inside a database call, where an
 exception could leave a connection half-way through a transaction; a write that was under
@@ -52,6 +53,7 @@ from server.jobs._store import set_status
 log = logging.getLogger("server.jobs")
 WRITE_EVERY = 0.25  # seconds between progress writes
 POLL_EVERY = 0.2  # seconds between looks at the job's row (cancel, interrupted)
+ORPHAN_POLL = 0.1  # seconds between looks at the parent process
 MAX_COSTS = 400  # best-cost points kept for the progress chart
 OPTION_NAMES = frozenset(f.name for f in fields(Options))
 
@@ -87,8 +89,29 @@ def scores(train: list[Transcript], test: list[Transcript], document: Any, seed:
     return rows, {"synthesized": mine, "baseline": base}
 
 
+_orphan_watch: threading.Thread | None = None
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Once per worker process: exit at once when the server is gone. A thread of its own,
+    so that a slow look at the database can never hold it up."""
+    global _orphan_watch
+
+    def run() -> None:
+        while True:
+            time.sleep(ORPHAN_POLL)
+            if os.getppid() != parent_pid:
+                # The server is gone (SIGKILL, OOM): nobody will read what this computes,
+                # and the next start decides what becomes of the job. No cleanup to wait for.
+                os._exit(3)
+
+    if _orphan_watch is None:
+        _orphan_watch = threading.Thread(target=run, name="dmpl-orphan-watch", daemon=True)
+        _orphan_watch.start()
+
+
 class _Watch(threading.Thread):
-    """Watches the server and the job's row while the job runs (see the module's text)."""
+    """Watches the job's row while the job runs (see the module's text)."""
 
     def __init__(self, job: _Job) -> None:
         super().__init__(name=f"dmpl-job-{job.id}-watch", daemon=True)
@@ -98,10 +121,6 @@ class _Watch(threading.Thread):
 
     def run(self) -> None:
         while not self.done.wait(POLL_EVERY):
-            if os.getppid() != self.job.parent_pid:
-                # The server is gone (SIGKILL, OOM): nobody will read what this computes,
-                # and the next start decides what becomes of the job. No cleanup to wait for.
-                os._exit(3)
             try:
                 reason = self.job.look()
             except Exception:  # the database is unreachable for a moment: look again
@@ -296,6 +315,7 @@ def run_job(db_url: str, job_id: int, parent_pid: int, owner: int | None = None)
             raise Stopped(job.stop_reason or "interrupted")
 
     previous = signal.signal(signal.SIGUSR1, interrupt)
+    _watch_parent(parent_pid)
     watch.start()
     try:
         try:

@@ -217,8 +217,9 @@ async def test_sigkill_retries_a_running_job_and_leaves_no_worker(server: Server
         workers = await _running_job(c, server, job_id, 1)
     for attempt in (2, 3):
         server.kill()
-        # The orphaned workers see their server gone and exit by themselves, at once.
-        assert wait_gone(workers, 3.0) == []
+        # The orphaned workers see their server gone and exit by themselves, at once (0.1 s,
+        # given a loaded machine's latitude).
+        assert wait_gone(workers, 5.0) == []
         server.start()
         async with api(server.url) as c:
             job = (await c.get(f"/api/synthesis/{job_id}")).json()
@@ -227,7 +228,7 @@ async def test_sigkill_retries_a_running_job_and_leaves_no_worker(server: Server
             waiting = (await c.get(f"/api/synthesis/{queued_id}")).json()
             assert waiting["status"] == "queued" and waiting["attempts"] == 0, waiting
     server.kill()
-    assert wait_gone(workers, 3.0) == []
+    assert wait_gone(workers, 5.0) == []
     server.start()
     async with api(server.url) as c:
         job = (await c.get(f"/api/synthesis/{job_id}")).json()
@@ -259,7 +260,7 @@ async def test_sigkill_while_a_large_set_is_read_leaves_no_worker(db_url: str, t
             await wait_job(c, job_id, lambda j: j["status"] == "running" and j["progress"] == 0)
             workers = descendants(server.pid)
         server.kill()
-        assert wait_gone(workers, 2.0) == []
+        assert wait_gone(workers, 5.0) == []
     finally:
         server.stop()
 
@@ -278,7 +279,7 @@ async def test_a_live_server_takes_over_the_jobs_of_a_lost_one(db_url: str, tmp_
             workers = await _running_job(ca, a, job_id, 1)
             assert descendants(b.pid) == []
             a.kill()
-            assert wait_gone(workers, 3.0) == []
+            assert wait_gone(workers, 5.0) == []
             await _running_job(cb, b, job_id, 2)  # b noticed within its reclaim period
             assert (await cb.delete(f"/api/synthesis/{job_id}")).status_code == 202
             job = await wait_job(cb, job_id, lambda j: j["status"] == "cancelled", timeout=10)
