@@ -8,6 +8,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ._metered import written_size
 from ._state import MachineState
 from .errors import DmplError, DmplRuntimeError
 from .limits import Limits
@@ -30,6 +31,10 @@ from .program import Program
 from .values import decode, encode, public_json
 
 STATE_FORMAT = "dmpl-session/1"
+
+
+class _TooLarge(Exception):
+    pass
 
 
 class SessionEnded(DmplError):
@@ -153,6 +158,7 @@ class Session(Machine):
         if not keep_counters:
             self.steps = 0
             self.turn_acts = 0
+            self.reset_meters()
             self.hot = {}
             self.turn_started = time.perf_counter()
         started = getattr(self, "turn_started", time.perf_counter())
@@ -218,6 +224,29 @@ class Session(Machine):
         return None
 
     # -- persistence (§9.2) -----------------------------------------------------------------
+
+    def state_problem(self, limit: int) -> str | None:
+        """Why the state could not be written out in ``limit`` characters, or ``None``: a walk
+        that stops as soon as it passes (a value shared many times over is written in full each
+        time, so this is checked before ``to_state`` expands it), or at a value nested more
+        than 100 levels deep (§2.8)."""
+        left = limit
+
+        def count(n: int) -> None:
+            nonlocal left
+            left -= n
+            if left < 0:
+                raise _TooLarge
+
+        values = [self.vars, self.inp, self.ret_value, self.result, sorted(self.once)]
+        values += [[f.saved, f.args] for f in self.frames]
+        try:
+            written_size(values, count, closures=True)
+        except _TooLarge:
+            return f"it would pass {limit} characters of JSON"
+        except DmplRuntimeError as e:
+            return f"it holds {e.message}"
+        return None
 
     def to_state(self) -> dict[str, Any]:
         """The whole session state as plain JSON."""

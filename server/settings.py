@@ -33,6 +33,11 @@ class Settings(BaseSettings):
         default=16_384, ge=1024,
         description="A request line and headers longer than this are answered 431 (dmpl serve).")
     max_document_bytes: int = 1_000_000
+    max_state_bytes: int = Field(
+        default=1_048_576, ge=1024,
+        description="A session's persisted state (JSON characters); a turn whose state would "
+        "pass it ends with a state_too_large error and the session keeps its previous state.",
+    )
     inputs_per_second: float = 20.0
     input_burst: int = 40
     # Per client address (429 with Retry-After); a rate of 0 turns that limit off.
@@ -60,6 +65,13 @@ class Settings(BaseSettings):
     turn_workers: int = 2
     io_workers: int = 4
     synthesis_workers: int = Field(default=1, description="Worker processes for synthesis jobs.")
+    synthesis_max_attempts: int = Field(
+        default=3, ge=1, description="Runs a synthesis job gets when its worker dies (the "
+        "server stopped, or the process was killed) before it is marked failed.")
+    max_transcript_bytes: int = Field(
+        default=2_000_000, ge=1, description="A transcript upload's files together; more → 413.")
+    max_transcript_turns: int = Field(
+        default=20_000, ge=1, description="Turns in one transcript upload; more → 422.")
     web_dir: str | None = Field(
         default=None, description="Built studio served at /; unset: the one inside the package "
         "(or a checkout's web/dist)."

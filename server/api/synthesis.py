@@ -64,9 +64,11 @@ class Job(Out):
     """A synthesis job as ``GET /api/synthesis/{id}`` shows it."""
 
     id: int
-    status: str = Field(description="queued, running, cancelling, done, failed, cancelled or "
-                        "interrupted.")
+    status: str = Field(description="queued, running, cancelling, done, failed, cancelled "
+                        "(interrupted: rows from before jobs were retried).")
     progress: float = Field(description="0 … 1.")
+    attempts: int = Field(default=0, description="Runs begun: a job whose worker died runs "
+                          "again, up to DMPL_SYNTHESIS_MAX_ATTEMPTS, before it is failed.")
     best_costs: list[Any] = Field(description="The best cost so far, per progress report.")
     message: str | None
     result: dict[str, Any] | None = Field(description="When done: {policy_id, version, "
@@ -113,6 +115,13 @@ def _check_sets(svc: Services, body: SynthesisBody) -> None:
             t = s.get(TranscriptSet, set_id)
             if t is None:
                 raise ApiError(404, f"no transcript set with id {set_id}", code="not_found",
+                               pointer=f"/{field}")
+            data = t.transcripts
+            if not isinstance(data, list) or not all(
+                    isinstance(tr, dict) and isinstance(tr.get("turns", []), list)
+                    and all(isinstance(x, dict) for x in tr.get("turns", [])) for tr in data):
+                raise ApiError(422, f"transcript set {set_id} cannot be read (stored before its "
+                               "checks existed); upload it again", code="bad_set",
                                pointer=f"/{field}")
             if not t.transcripts:
                 raise ApiError(422, f"transcript set {set_id} is empty", code="empty_set",

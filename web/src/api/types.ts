@@ -55,7 +55,10 @@ export type PolicyTestBody = Pick<Schemas["PolicyTestCreate"], "name" | "seed"> 
 
 /** A saved test conversation as the server keeps it (`/api/policies/{id}/tests`). */
 export type PolicyTest = Pick<Schemas["PolicyTestPublic"], "id" | "policy_id" | "created_at" | "updated_at"> &
-  PolicyTestBody;
+  PolicyTestBody & {
+    /** Set when the stored row cannot be read (start and steps are then empty): why. */
+    problem?: string | null;
+  };
 
 /** A transcript in the JSON form: what `dmpl evaluate` and "Learn from transcripts" read. */
 export type TranscriptJson = Schemas["TranscriptOfTest"] & { meta: JsonObject; turns: Turn[] };
