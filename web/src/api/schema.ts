@@ -694,7 +694,7 @@ export interface components {
             id: number;
             /**
              * Status
-             * @description queued, running, cancelling, done, failed, cancelled or interrupted.
+             * @description queued, running, cancelling, done, failed, cancelled (interrupted: rows from before jobs were retried).
              */
             status: string;
             /**
@@ -702,6 +702,12 @@ export interface components {
              * @description 0 … 1.
              */
             progress: number;
+            /**
+             * Attempts
+             * @description Runs begun: a job whose worker died runs again, up to DMPL_SYNTHESIS_MAX_ATTEMPTS, before it is failed.
+             * @default 0
+             */
+            attempts?: number;
             /**
              * Best Costs
              * @description The best cost so far, per progress report.
@@ -939,6 +945,11 @@ export interface components {
             created_at: string;
             /** Updated At */
             updated_at: string;
+            /**
+             * Problem
+             * @description Set when the stored row cannot be read (written before the limits were checked): why, with a pointer; start and steps are then empty.
+             */
+            problem?: string | null;
         };
         /**
          * PolicyTestUpdate
@@ -1272,6 +1283,11 @@ export interface components {
             /** Created At */
             created_at: string;
             /**
+             * Problem
+             * @description Set when the stored set cannot be read (written before the limits were checked): why.
+             */
+            problem?: string | null;
+            /**
              * Transcripts
              * @description The core's JSON form: [{id, meta, turns: [{speaker, intent, text}]}].
              */
@@ -1299,6 +1315,11 @@ export interface components {
             turns: number;
             /** Created At */
             created_at: string;
+            /**
+             * Problem
+             * @description Set when the stored set cannot be read (written before the limits were checked): why.
+             */
+            problem?: string | null;
         } & {
             [key: string]: unknown;
         };
