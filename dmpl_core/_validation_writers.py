@@ -102,7 +102,8 @@ class _Walk:
                               "has it as an example, so this matches only those exact words "
                               f"(“{words} please” would not). Make it an intent with these "
                               "words as its first example, so that the NLU understands other "
-                              "ways of saying it.", json.dumps(patch, ensure_ascii=False),
+                              "ways of saying it (or, for what a backend reports, an intent "
+                              "with no examples: an event).", json.dumps(patch, ensure_ascii=False),
                               "input_not_intent", "warning"))
 
 

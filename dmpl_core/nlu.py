@@ -188,6 +188,9 @@ class ExampleClassifier:
                 self._exact.setdefault(example, label)
                 texts.append(example)
                 owners.append(index)
+        # Intents with no examples (a backend's events) are never read from words: they are
+        # no one's nearest intent nor runner-up.
+        self._silent = sorted(set(range(len(self.labels))) - set(owners))
         self._index: Any = None
         if texts:
             from dmpl_core._nlu_index import ExampleIndex
@@ -238,10 +241,13 @@ class ExampleClassifier:
                                                      tuple[str | None, float]]:
         """(intent or None, its score, the best (label, score), the second (label, score))."""
         values = self._index.label_scores(norm).round(_TIE_DECIMALS)
+        candidates = len(values) - len(self._silent)
+        if self._silent:
+            values[self._silent] = -1.0
         best = int(values.argmax())  # first maximum: the label that sorts first
         score = min(1.0, max(0.0, float(values[best])))
         second: tuple[str | None, float] = (None, 0.0)
-        if len(values) > 1:
+        if candidates > 1:
             rest = values.copy()
             rest[best] = -1.0
             j = int(rest.argmax())

@@ -280,6 +280,9 @@ def emit_document(
         fluents[KIND] = "none"
     utility = [{"if": names.done[g], "reward": 10} for g in goals]
     intents = {label: ex[:MAX_EXAMPLES] for label, ex in sorted(graph.examples.items()) if ex}
+    # A backend event is an intent with no examples: the NLU never reads it from words, only an
+    # input that names it matches (docs/nlu.md), and the validator knows it for an intent.
+    intents.update({e: [] for e in sorted(events) if e not in intents})
     before = {"note": f"{KEEPS_TRACK}, before each rule: a new input starts a new burst of at "
               f"most {MAX_BURST} rules; the kind of input (the user's or a backend event) and "
               "what the user has said so far are noted for the rules' conditions",

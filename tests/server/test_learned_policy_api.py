@@ -93,6 +93,6 @@ async def test_a_learned_star_policy_lists_its_events(client: httpx.AsyncClient)
     job = await _job(client, sorted(STAR.glob("*.json")), None)
     doc = (await client.get(f"/api/policies/{job['result']['policy_id']}")).json()["document"]
     text = json.dumps(doc)
-    assert '["input", "`query_success`"]' in text and "query_success" not in doc["intents"]
+    assert '["input", "`query_success`"]' in text and doc["intents"]["query_success"] == []
     out = (await client.post(f"/api/synthesis/{job['id']}/rescore", json={"document": doc})).json()
     assert out["on"] == "training set" and out["n_transcripts"] == 5

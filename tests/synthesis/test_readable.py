@@ -81,7 +81,10 @@ def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
     events = [n for n in notes if "query_success" in n]
     assert events and all("when the backend reports query_success" in n for n in events)
     assert not any("the user says query_success" in n for n in notes)
-    assert "query_success" not in doc["intents"]  # so the studio can tell it is an event
+    # declared as an intent with no examples: the NLU never reads it from words, the validator
+    # knows it, and the studio tells it is an event
+    assert doc["intents"]["query_success"] == []
+    assert not [w for w in validate(doc).warnings if w.code == "input_not_intent"]
     # situations come in groups: within the situated rules a situation does not come back
     situations = [re.match(r"(at the start|after [^:(]+)", n) for n in notes]
     seen: list[str] = []

@@ -22,6 +22,9 @@ describe("backend events", () => {
     expect(eventsOf(learned)).toEqual(["query_failure", "query_success"]);
     expect(eventsOf({ dmpl: "1.0", intents: { yes: ["yes"] }, main: { if: ["input", "`yes`"], "@act": "`ok`" } })).toEqual([]);
     expect(eventsOf(null)).toEqual([]);
+    // an intent with no examples is an event too (learned policies declare theirs so)
+    expect(eventsOf({ dmpl: "1.0", intents: { yes: ["yes"], done: [] },
+      main: { "@fork": [{ if: ["input", "`yes`"], "@act": "`ok`" }, { if: ["input", "`done`"], "@act": "`d`" }] } })).toEqual(["done"]);
   });
 
   it("read as the backend's in the outline's words", () => {

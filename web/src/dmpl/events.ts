@@ -10,8 +10,8 @@ const literal = (v: Json | undefined): string | null =>
 
 /**
  * The labels the policy tests with `input "x"` that its NLU can never give (no intent has
- * them): only an input that carries that intent itself can match, which is what a backend
- * sends (STAR's query_success). Sorted.
+ * them, or an intent with no examples declares them): only an input that carries that intent
+ * itself can match, which is what a backend sends (STAR's query_success). Sorted.
  */
 export function eventsOf(doc: Json): string[] {
   if (!isObject(doc)) return [];
@@ -21,7 +21,8 @@ export function eventsOf(doc: Json): string[] {
     if (Array.isArray(v)) {
       if (v[0] === "input" && v.length === 2) {
         const label = literal(v[1]);
-        if (label !== null && !(label in intents)) found.add(label);
+        const examples = label === null ? undefined : intents[label];
+        if (label !== null && (examples === undefined || (Array.isArray(examples) && examples.length === 0))) found.add(label);
       }
       v.forEach(walk);
     } else if (isObject(v)) {
