@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from dmpl_core.synthesis._model import NONE, Compiled, Rule
+from dmpl_core.synthesis._model import Compiled, Rule
 from dmpl_core.synthesis.andor import AndOrGraph
 
 MAX_SOURCES = 8
@@ -37,17 +37,8 @@ def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> l
     masks = [(compiled.mask(r.must), compiled.mask(r.mustnot)) for r in rules]
     out = [Evidence() for _ in rules]
     seen: list[set[str]] = [set() for _ in rules]
-    none_bit = compiled.bit[NONE]
     for g in walked.graphs:
-        state, vis = compiled.initial, 0
-        for kind, value in g.steps:
-            if kind == "input":
-                vis, heard = compiled.input_masks(str(value))
-                state |= heard
-                continue
-            pid = int(value)
-            s = state | (vis if vis else none_bit)
-            vis = 0
+        for pid, s in compiled.situations(g.steps):
             for k, ((must, mustnot), rule, ev) in enumerate(zip(masks, rules, out, strict=True)):
                 if s & must == must and not s & mustnot:
                     ev.applicable += 1
@@ -58,5 +49,4 @@ def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> l
                             ev.transcripts += 1
                             if len(ev.sources) < MAX_SOURCES:
                                 ev.sources.append(g.transcript)
-            state = compiled.fire(state, pid)
     return out

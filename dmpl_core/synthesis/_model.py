@@ -9,7 +9,7 @@ passes repeat while they make progress, at most ``MAX_BURST`` rule firings per i
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph
@@ -83,6 +83,20 @@ class Compiled:
         """The state after pattern ``pid`` fires: it becomes the step, the old step the previous."""
         prev = self.at_to_prev.get(state & self.at_all, 0)
         return (state & ~(self.at_all | self.prev_all)) | self.fire_mask[pid] | prev
+
+    def situations(self, steps: Iterable[tuple[str, str | int]]) -> Iterator[tuple[int, int]]:
+        """Each act of a parse graph's ``steps`` as ``(pattern, state before it)``, the visible
+        input's bits in that state (``NONE``'s when no input came since the last act)."""
+        state, vis = self.initial, 0
+        none_bit = self.bit[NONE]
+        for kind, value in steps:
+            if kind == "input":
+                vis, heard = self.input_masks(str(value))
+                state |= heard
+                continue
+            pid = int(value)
+            yield pid, state | (vis if vis else none_bit)
+            state, vis = self.fire(state, pid), 0
 
     def mask(self, keys: frozenset[str]) -> int:
         return sum(self.bit[k] for k in keys)

@@ -88,15 +88,8 @@ class _Problem:
         c = self.c
         seen: dict[int, list[int]] = {}
         for g in self.graph.graphs:
-            state, vis = c.initial, 0
-            for kind, value in g.steps:
-                if kind == "input":
-                    vis, heard = c.input_masks(str(value))
-                    state |= heard
-                    continue
-                pid = int(value)
-                seen.setdefault(pid, []).append(state | (vis if vis else c.bit[NONE]))
-                state, vis = c.fire(state, pid), 0
+            for pid, state in c.situations(g.steps):
+                seen.setdefault(pid, []).append(state)
         must: dict[int, list[str]] = {}
         mustnot: dict[int, list[str]] = {}
         for pid, states in seen.items():
