@@ -61,8 +61,10 @@ def test_max_steps_budget_names_the_hottest_statement() -> None:
 
 
 def test_time_budget() -> None:
+    # Each round builds a 5000-element list: the allocation budget is lifted so that the clock
+    # is what stops the turn (test_alloc_budget covers the allocation budget itself).
     prog = {"@do": [{"@set": "`n`", "val": ["+", 1, ["len", ["range", 0, 5000]]]}, {"@hop": 1}]}
-    turn = session(prog, max_steps=10**9, max_ms=50).start()
+    turn = session(prog, max_steps=10**9, max_ms=50, max_alloc=10**15).start()
     assert [e["budget"] for e in turn.events if e["type"] == "diagnostic"] == ["max_ms"]
 
 

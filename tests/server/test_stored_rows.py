@@ -31,7 +31,11 @@ async def test_a_deep_start_or_act_is_refused_and_nothing_is_stored(running: Run
     async with running() as (_app, client):
         pid = await make_policy(client, ECHO)
         base = f"/api/policies/{pid}/tests"
+        # past the body parser's nesting limit the body is malformed JSON; within it, a stored
+        # conversation is still held to the documents' depth
         r = await client.post(base, json={**GOOD, "start": [_nested(400)]})
+        assert r.status_code == 422 and r.json()["errors"][0]["code"] == "malformed_json"
+        r = await client.post(base, json={**GOOD, "start": [_nested(200)]})
         assert r.status_code == 422
         error = r.json()["errors"][0]
         assert error["code"] == "too_deep"
@@ -91,7 +95,7 @@ async def test_every_read_path_survives_a_bad_row(running: Running, bad: Any) ->
         assert [t["meta"]["test_id"] for t in transcripts.json()] == [good["id"]]
         # the writer can repair it: saving it again replaces the bad conversation
         fixed = await client.put(f"{base}/{bad_id}", json={**GOOD, "name": "broken"})
-        assert fixed.status_code == 200 and fixed.json()["problem"] is None
+        assert fixed.status_code == 200 and fixed.json().get("problem") is None
         assert (await client.delete(f"{base}/{bad_id}")).status_code == 204
 
 
