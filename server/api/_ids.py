@@ -14,7 +14,7 @@ from typing import Annotated
 import annotated_types as at
 from pydantic import StringConstraints
 
-MAX_ID = 2**31 - 1
+from server.db.models import MAX_ID
 
 # Plain constraints rather than ``Field(...)``: FastAPI would read a ``FieldInfo`` in
 # ``Annotated`` as the parameter's kind, these it passes on to pydantic wherever the alias

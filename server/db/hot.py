@@ -18,6 +18,8 @@ from typing import Any, Protocol
 import orjson
 from sqlalchemy import Connection
 
+from server.db.policies import parse_ref
+
 Params = dict[str, Any]
 
 
@@ -176,15 +178,14 @@ class HotSql:
     def policy_ref(self, conn: Conn, ref: str) -> tuple[int, bool] | None:
         """``(id, public)`` of the policy ``ref`` names: its id when all digits, else its
         name (as ``server.db.policies.find``)."""
+        named = parse_ref(ref)
+        if named is None:
+            return None
         cur = self._cursor(conn)
-        if ref.isascii() and ref.isdigit():
-            # As ``find``: past 32 bits no row (nor what the driver can bind); ``isascii``
-            # keeps digits such as "²" for names.
-            if len(ref) > 10 or not 1 <= int(ref) < 2**31:
-                return None
-            cur.execute(self._policy_by_id, {"ref": int(ref)})
+        if isinstance(named, int):
+            cur.execute(self._policy_by_id, {"ref": named})
         else:
-            cur.execute(self._policy_by_name, {"ref": ref})
+            cur.execute(self._policy_by_name, {"ref": named})
         found = cur.fetchone()
         return None if found is None else (int(found[0]), bool(found[1]))
 

@@ -21,6 +21,9 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
+MAX_ID = 2**31 - 1
+"""The largest id, version number or log position: the columns are 32-bit ``INTEGER``."""
+
 
 def utcnow() -> datetime:
     return datetime.now(UTC)

@@ -8,7 +8,7 @@ from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from server._core import content_hash
-from server.db.models import Policy, PolicyVersion, SessionRow, iso, utcnow
+from server.db.models import MAX_ID, Policy, PolicyVersion, SessionRow, iso, utcnow
 
 
 def summary(p: Policy) -> dict[str, Any]:
@@ -39,15 +39,25 @@ def by_name(s: Session, name: str) -> Policy | None:
     return s.scalars(select(Policy).where(Policy.name == name)).first()
 
 
+def parse_ref(ref: str | int) -> int | str | None:
+    """What a policy reference names: an id (all ASCII digits, or an int), a name (anything
+    else), or ``None`` for a number no id can be: past the 32-bit column it would overflow
+    SQLite's or PostgreSQL's integer. ``isascii`` keeps digits such as "²" for names."""
+    if isinstance(ref, str):
+        if not (ref.isascii() and ref.isdigit()):
+            return ref
+        if len(ref) > 10:
+            return None
+        ref = int(ref)
+    return ref if 1 <= ref <= MAX_ID else None
+
+
 def find(s: Session, ref: str | int) -> Policy | None:
     """A policy by id, or by name when ``ref`` is not a number."""
-    if isinstance(ref, str) and ref.isascii() and ref.isdigit():
-        # An id past 32 bits names no row (and would overflow SQLite's or PostgreSQL's
-        # integer); ``isascii`` keeps digits such as "²" for names.
-        ref = int(ref) if len(ref) <= 10 else 0
-    if isinstance(ref, int):
-        return s.get(Policy, ref) if 1 <= ref < 2**31 else None
-    return by_name(s, ref)
+    named = parse_ref(ref)
+    if named is None:
+        return None
+    return s.get(Policy, named) if isinstance(named, int) else by_name(s, named)
 
 
 def create(
