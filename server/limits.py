@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Protocol
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
@@ -121,23 +121,38 @@ class ClientLimits:
         return None if bucket is None else bucket.take(client)
 
 
+class Unloadable(Protocol):
+    def unload(self) -> bool: ...
+
+
 class LiveCap:
     """At most ``cap`` live sessions (loaded in this process) per policy.
 
     The runtime's ``actors`` are the live sessions; this keeps the policy of each one the
-    API started. Counting runs only when the process as a whole has ``cap`` live sessions
+    API started, in start order. At the cap, a start first unloads the policy's oldest idle
+    session, as the idle time would later (it is durable: its next input loads it again),
+    so the cap bounds memory, not visitors; only when every one of them is mid-turn is the
+    start refused. Counting runs only when the process as a whole has ``cap`` live sessions
     or more, so below that a start costs one ``len``. 0 turns the cap off."""
 
     def __init__(self, cap: int) -> None:
         self.cap = cap
-        self._policy_of: dict[str, int] = {}
+        self._policy_of: dict[str, int] = {}  # (insertion order: start order)
 
-    def full(self, actors: Mapping[str, object], policy_id: int) -> bool:
+    def make_room(self, actors: Mapping[str, Unloadable], policy_id: int) -> bool:
+        """Room for one more live session of ``policy_id``; ``False``: none can be made."""
         if self.cap <= 0 or len(actors) < self.cap:
-            return False
+            return True
         for sid in [sid for sid in self._policy_of if sid not in actors]:
             del self._policy_of[sid]  # unloaded, ended or deleted since
-        return sum(1 for p in self._policy_of.values() if p == policy_id) >= self.cap
+        mine = [sid for sid, p in self._policy_of.items() if p == policy_id]
+        if len(mine) < self.cap:
+            return True
+        for sid in mine:
+            if actors[sid].unload():
+                del self._policy_of[sid]
+                return True
+        return False
 
     def started(self, session_id: str, policy_id: int | None) -> None:
         if self.cap > 0 and policy_id is not None:

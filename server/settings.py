@@ -51,7 +51,8 @@ class Settings(BaseSettings):
     jobs_burst: int = Field(default=10, ge=1)
     max_live_sessions_per_policy: int = Field(
         default=1000, ge=0, description="Live (loaded) sessions of one policy in one process; "
-        "a start past it is 429 (0: no cap).")
+        "at the cap a start unloads the oldest idle one, and is 429 only when none is idle "
+        "(0: no cap).")
     max_errors: int = Field(
         default=100, ge=1, description="Error lists in answers are cut to this many, with the "
         "whole count in 'error_count'.")

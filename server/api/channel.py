@@ -144,8 +144,10 @@ async def rest_webhook(
             sid = await _sender_session(svc, policy_id, body.sender)
             if sid is None:
                 # Only a new sender's first message starts a session: the limits are spent
-                # here, never on a turn.
-                spend(svc, "session_starts", client_of(request))
+                # here, never on a turn; only by visitors (as
+                # in ``create_session``).
+                if not authorized:
+                    spend(svc, "session_starts", client_of(request))
                 check_live_cap(svc, policy_id)
                 started = await svc.runtime.start(policy_id, None, None, sender=body.sender)
                 sid = started.row["id"]

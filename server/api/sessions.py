@@ -261,8 +261,9 @@ def _resolve(svc: Services, ref: str) -> tuple[int, bool]:
 
 
 def check_live_cap(svc: Services, policy_id: int) -> None:
-    """429 when the policy has as many live sessions in this process as it may."""
-    if svc.live_cap.full(svc.runtime.actors, policy_id):
+    """429 when the policy has as many live sessions in this process as it may and none of
+    them is idle (an idle one is unloaded to make room)."""
+    if not svc.live_cap.make_room(svc.runtime.actors, policy_id):
         raise too_many("live sessions of this policy",
                        min(60.0, svc.settings.idle_unload_seconds))
 
@@ -287,9 +288,11 @@ async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer,
             raise
         if not public and not token:
             raise unauthorized()
-    # Spent once the caller may start here (a visitor of a public policy included), so that a
-    # refused caller spends nothing.
-    spend(svc, "session_starts", client_of(request))
+    # Spent once the caller may start here, so that a refused caller spends nothing; only by
+    # visitors of a public policy: the token's holder is the site's own backend (a chat
+    # connector speaks for all its users from one address) and may write policies anyway.
+    if not token:
+        spend(svc, "session_starts", client_of(request))
     if draft:
         await svc.runtime.io(check_document, svc, body.document)
     elif policy_id is not None:

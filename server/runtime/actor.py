@@ -286,6 +286,16 @@ class Actor:
                 fut.set_exception(exc)
         self.waiters.clear()
 
+    def unload(self) -> bool:
+        """Leave memory now if nothing is running, queued or arriving (as after the idle
+        time): the session is durable, and its next input loads it again. ``False``: busy."""
+        if self.closed or self.busy or self._input_waiting() or self.waiters:
+            return False
+        self.closed = True  # (no await since the check: no input can slip in between)
+        self.manager.forget(self)
+        self.queue.put_nowait(-1)
+        return True
+
     def close(self) -> None:
         """Stop after the current turn; waiting inputs fail with ``ActorClosed``."""
         self.closed = True

@@ -4,13 +4,14 @@ sessions; a refusal is 429 with ``Retry-After`` and the error shape, and stores 
 
 from __future__ import annotations
 
+import asyncio
 from typing import Any
 
 import httpx
 import pytest
 from conftest import Running
 from srv_helpers import make_policy
-from srv_policies import ECHO
+from srv_policies import ECHO, slow
 
 pytestmark = pytest.mark.anyio
 HOOK = "/webhooks/rest/webhook"
@@ -52,14 +53,17 @@ async def test_the_cap_is_a_setting_and_short_lists_have_no_count(running: Runni
         assert r.status_code == 422 and "error_count" not in r.json()
 
 
-async def test_session_starts_are_limited_per_client_and_turns_are_not(running: Running) -> None:
+async def test_visitors_session_starts_are_limited_per_client_and_turns_are_not(
+        running: Running) -> None:
     async with running(session_starts_per_minute=6, session_starts_burst=3) as (_app, client):
         pid = await make_policy(client, ECHO, public=True)
         for _ in range(2):
-            assert (await client.post("/api/sessions", json={"policy_id": pid})).status_code == 201
-        r = await client.post(HOOK, params={"policy": pid}, json={"sender": "a", "message": "hi"})
+            r = await client.post("/api/sessions", json={"policy_id": pid}, headers=NO_AUTH)
+            assert r.status_code == 201
+        r = await client.post(HOOK, params={"policy": pid}, json={"sender": "a", "message": "hi"},
+                              headers=NO_AUTH)
         assert r.status_code == 200
-        _refused(await client.post("/api/sessions", json={"policy_id": pid}))
+        _refused(await client.post("/api/sessions", json={"policy_id": pid}, headers=NO_AUTH))
         _refused(await client.post(HOOK, params={"policy": pid},
                                    json={"sender": "b", "message": "hi"}, headers=NO_AUTH))
         # The channel's turns of a sender who has a session spend nothing.
@@ -67,13 +71,18 @@ async def test_session_starts_are_limited_per_client_and_turns_are_not(running: 
             r = await client.post(HOOK, params={"policy": pid},
                                   json={"sender": "a", "message": f"m{i}"}, headers=NO_AUTH)
             assert r.status_code == 200, r.text
-        # A visitor of the public policy is limited like anyone; a caller without the token
-        # is refused a private policy before it spends anything.
-        _refused(await client.post("/api/sessions", json={"policy_id": pid}, headers=NO_AUTH))
+        # The token's holder (the site's own backend: a chat connector speaks for every user
+        # from one address) is not limited; without it a private policy is refused before
+        # anything is spent.
+        for i in range(5):
+            r = await client.post(HOOK, params={"policy": pid},
+                                  json={"sender": f"backend-{i}", "message": "hi"})
+            assert r.status_code == 200, r.text
+            assert (await client.post("/api/sessions", json={"policy_id": pid})).status_code == 201
         private = await make_policy(client, ECHO, name="private")
         r = await client.post("/api/sessions", json={"policy_id": private}, headers=NO_AUTH)
         assert r.status_code == 401
-        assert len((await client.get("/api/sessions")).json()) == 3
+        assert len((await client.get("/api/sessions")).json()) == 13
 
 
 async def test_uploads_policy_writes_and_jobs_are_limited(running: Running) -> None:
@@ -106,20 +115,45 @@ async def test_uploads_policy_writes_and_jobs_are_limited(running: Running) -> N
         assert [p["name"] for p in (await client.get("/api/policies")).json()][:1] == ["echo"]
 
 
-async def test_a_policy_has_a_cap_on_live_sessions(running: Running) -> None:
-    async with running(max_live_sessions_per_policy=2) as (_app, client):
+async def test_at_the_cap_the_oldest_idle_session_leaves_memory(running: Running) -> None:
+    async with running(max_live_sessions_per_policy=2) as (app, client):
+        actors = app.state.services.runtime.actors
         pid = await make_policy(client, ECHO, public=True)
         other = await make_policy(client, ECHO, name="other")
         first = (await client.post("/api/sessions", json={"policy_id": pid})).json()["id"]
         r = await client.post(HOOK, params={"policy": pid}, json={"sender": "a", "message": "hi"})
         assert r.status_code == 200
-        _refused(await client.post("/api/sessions", json={"policy_id": pid}))
-        _refused(await client.post(HOOK, params={"policy": pid},
-                                   json={"sender": "b", "message": "hi"}, headers=NO_AUTH))
-        # Another policy is not held up, and the sender who has a session carries on.
+        assert first in actors
+        # A third start unloads the oldest idle session of the policy (not another policy's).
+        r = await client.post(HOOK, params={"policy": pid}, json={"sender": "b", "message": "hi"},
+                              headers=NO_AUTH)
+        assert r.status_code == 200, r.text
+        assert first not in actors and len(actors) == 2
         assert (await client.post("/api/sessions", json={"policy_id": other})).status_code == 201
-        r = await client.post(HOOK, params={"policy": pid}, json={"sender": "a", "message": "yo"})
+        # The unloaded session lost nothing: its next input loads it again.
+        r = await client.post(f"/api/sessions/{first}/input", json={"text": "still here"})
         assert r.status_code == 200
-        # A deleted session is no longer live.
-        assert (await client.delete(f"/api/sessions/{first}")).status_code == 204
+        assert [e["payload"] for e in r.json()["events"] if e["type"] == "act"] == [
+            "you said: still here", "say something"]
+        assert first in actors
+
+
+async def test_a_start_is_refused_while_every_live_session_is_mid_turn(
+        running: Running) -> None:
+    async with running(max_live_sessions_per_policy=1) as (app, client):
+        actors = app.state.services.runtime.actors
+        pid = await make_policy(client, slow(steps=40), public=True)
+        busy = (await client.post("/api/sessions", json={"policy_id": pid})).json()["id"]
+        turn = asyncio.create_task(
+            client.post(f"/api/sessions/{busy}/input", json={"text": "go"}))
+        for _ in range(200):
+            if actors[busy].busy:
+                break
+            await asyncio.sleep(0.01)
+        assert actors[busy].busy
+        _refused(await client.post("/api/sessions", json={"policy_id": pid}))
+        assert len((await client.get("/api/sessions")).json()) == 1
+        assert (await turn).status_code == 200
+        # Idle again: the next start unloads it.
         assert (await client.post("/api/sessions", json={"policy_id": pid})).status_code == 201
+        assert busy not in actors
