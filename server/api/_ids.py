@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import Annotated
 
 import annotated_types as at
-from pydantic import StringConstraints
+from pydantic import StringConstraints, TypeAdapter
 
 from server.db.models import MAX_ID
 
@@ -30,6 +30,14 @@ SessionId = Annotated[str, StringConstraints(min_length=1, max_length=64,
                                              pattern=r"^[A-Za-z0-9_-]+$")]
 """A session id (``secrets.token_urlsafe``: letters, digits, ``-`` and ``_``); anything else
 (a NUL, which PostgreSQL cannot even compare, or a megabyte) names no session."""
+
+PolicyRef = Annotated[str, StringConstraints(min_length=1, max_length=200,
+                                             pattern=r"^[^\x00]*$")]
+"""A policy named by id or name (``?policy=``)."""
+
+SESSION_ID: TypeAdapter[str] = TypeAdapter(SessionId)
+POLICY_REF: TypeAdapter[str] = TypeAdapter(PolicyRef)
+"""The aliases' checks, for a route that reads its own parameters (``server.api._hot``)."""
 
 
 def in_range(digits: str) -> bool:

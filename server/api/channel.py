@@ -9,6 +9,8 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Header, Query, Request, Response
 from pydantic import BaseModel, ConfigDict, Field
 
+from server.api._hot import HotCall, fast, valid
+from server.api._ids import POLICY_REF, PolicyRef
 from server.api._route import ApiRoute
 from server.api._schemas import Out, errors, hot_json
 from server.api.sessions import check_live_cap, submit_input, turn_response
@@ -104,14 +106,23 @@ def to_messages(sender: str, events: list[dict[str, Any]]) -> list[dict[str, Any
     return out
 
 
+async def _fast_webhook(call: HotCall) -> Response | None:
+    policy = call.query("policy")
+    body = call.model(RestMessage)
+    if body is None or (policy is not None and not valid(POLICY_REF, policy)):
+        return None
+    return await _message(call.services, body, policy, call.header(b"authorization"),
+                          call.client())
+
+
 @router.post("/webhooks/rest/webhook", response_model=list[RestReply],
              responses=errors(401, 404, 409, 413, 422, 429))
+@fast(_fast_webhook)
 async def rest_webhook(
     body: RestMessage,
     svc: Svc,
     request: Request,
-    policy: Annotated[str | None, Query(min_length=1, max_length=200,
-                                        pattern=r"^[^\x00]*$")] = None,
+    policy: Annotated[PolicyRef | None, Query()] = None,
     authorization: Annotated[str | None, Header()] = None,
 ) -> Response:
     """One message from ``sender``; answers with the acts as Rasa messages.
@@ -119,6 +130,11 @@ async def rest_webhook(
     A message ``/name`` is the intent ``name``. A new sender (or one whose session
     ended) starts a session; its opening acts come first in the answer.
     """
+    return await _message(svc, body, policy, authorization, client_of(request))
+
+
+async def _message(svc: Services, body: RestMessage, policy: str | None,
+                   authorization: str | None, client: str) -> Response:
     # The token first (no database), so that nothing is looked up for an unknown caller
     # beyond the policy's public flag.
     authorized = svc.tokens.accepts(authorization)
@@ -144,10 +160,9 @@ async def rest_webhook(
             sid = await _sender_session(svc, policy_id, body.sender)
             if sid is None:
                 # Only a new sender's first message starts a session: the limits are spent
-                # here, never on a turn; only by visitors (as
-                # in ``create_session``).
+                # here, never on a turn; only by visitors (as in ``create_session``).
                 if not authorized:
-                    spend(svc, "session_starts", client_of(request))
+                    spend(svc, "session_starts", client)
                 check_live_cap(svc, policy_id)
                 started = await svc.runtime.start(policy_id, None, None, sender=body.sender)
                 sid = started.row["id"]

@@ -12,7 +12,8 @@ from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from pydantic.json_schema import JsonDict
 
-from server.api._ids import Id, Position, SessionId, in_range
+from server.api._hot import HotCall, fast, valid
+from server.api._ids import SESSION_ID, Id, Position, SessionId, in_range
 from server.api._route import ApiRoute
 from server.api._schemas import LogEntry, Out, errors, hot_json, sse
 from server.api.policies import check_document
@@ -47,9 +48,12 @@ async def token_or_public_session(session_id: SessionId, request: Request,
     a policy with no token, and the session id it was given (144 random bits) is its key.
     An unknown session is refused in the same words, so nothing is learned by guessing."""
     services: Services = request.app.state.services
-    if has_token(services, credentials):
-        return
-    if not await services.runtime.io(reads.of_public_policy, services.db, session_id):
+    await check_visitor(services, session_id, has_token(services, credentials))
+
+
+async def check_visitor(services: Services, session_id: str, token: bool) -> None:
+    if not token and not await services.runtime.io(reads.of_public_policy, services.db,
+                                                   session_id):
         raise unauthorized()
 
 
@@ -317,10 +321,25 @@ async def list_sessions(
     return await svc.runtime.io(reads.list_sessions, svc.db, policy_id, limit)
 
 
+async def _input(svc: Services, session_id: str, body: InputBody) -> Response:
+    return hot_json(turn_response(await submit_input(svc, session_id, *body.as_input())))
+
+
+async def _fast_input(call: HotCall) -> Response | None:
+    session_id = call.path("session_id")
+    body = call.model(InputBody)
+    if body is None or not valid(SESSION_ID, session_id):
+        return None
+    svc = call.services
+    await check_visitor(svc, session_id, svc.tokens.accepts(call.header(b"authorization")))
+    return await _input(svc, session_id, body)
+
+
 @router.post("/{session_id}/input", dependencies=_VISITOR, response_model=TurnAnswer,
              responses=errors(401, 404, 409, 413, 422, 429))
+@fast(_fast_input)
 async def post_input(session_id: SessionId, body: InputBody, svc: Svc) -> Response:
-    return hot_json(turn_response(await submit_input(svc, session_id, *body.as_input())))
+    return await _input(svc, session_id, body)
 
 
 @router.get("/{session_id}", dependencies=_TOKEN, response_model=SessionDetail,
