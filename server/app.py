@@ -28,6 +28,7 @@ from server.api import (
     textsyntax,
     transcripts,
 )
+from server.api.hot_routes import HotRoutes
 from server.auth import setup_tokens
 from server.db.engine import Database
 from server.db.migrate import upgrade
@@ -106,6 +107,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                    textsyntax.router, transcripts.router, synthesis.router, rescore.router,
                    policy_tests.router):
         app.include_router(router)
+    # Innermost of the middleware: inside the body limit and CORS, which apply to it.
+    app.add_middleware(HotRoutes, routers=[channel.router, sessions.router])
     if settings.cors_origins:
         app.add_middleware(
             CORSMiddleware,

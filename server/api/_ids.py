@@ -37,7 +37,7 @@ PolicyRef = Annotated[str, StringConstraints(min_length=1, max_length=200,
 
 SESSION_ID: TypeAdapter[str] = TypeAdapter(SessionId)
 POLICY_REF: TypeAdapter[str] = TypeAdapter(PolicyRef)
-"""The aliases' checks, for a route that reads its own parameters (``server.api._hot``)."""
+"""The aliases' checks, for a route that reads its own parameters (``server.api.hot_routes``)."""
 
 
 def in_range(digits: str) -> bool:

@@ -9,10 +9,10 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Header, Query, Request, Response
 from pydantic import BaseModel, ConfigDict, Field
 
-from server.api._hot import HotCall, fast, valid
 from server.api._ids import POLICY_REF, PolicyRef
 from server.api._route import ApiRoute
 from server.api._schemas import Out, errors, hot_json
+from server.api.hot_routes import HotCall, fast, valid
 from server.api.sessions import check_live_cap, submit_input, turn_response
 from server.deps import Services, Svc, client_of, spend, unauthorized
 from server.errors import ApiError

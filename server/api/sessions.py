@@ -12,10 +12,10 @@ from fastapi.responses import StreamingResponse
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 from pydantic.json_schema import JsonDict
 
-from server.api._hot import HotCall, fast, valid
 from server.api._ids import SESSION_ID, Id, Position, SessionId, in_range
 from server.api._route import ApiRoute
 from server.api._schemas import LogEntry, Out, errors, hot_json, sse
+from server.api.hot_routes import HotCall, fast, valid
 from server.api.policies import check_document
 from server.db import policies as policy_repo
 from server.db import sessions as reads

@@ -1,4 +1,4 @@
-"""The chat turn routes read their own parameters (``server.api._hot``): every answer is
+"""The chat turn routes read their own parameters (``server.api.hot_routes``): every answer is
 the one the declared FastAPI endpoint gives, whichever reading ran."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from conftest import Running
 from srv_helpers import make_policy
 from srv_policies import ECHO
 
-from server.api import _hot
+from server.api import hot_routes
 
 pytestmark = pytest.mark.anyio
 HOOK = "/webhooks/rest/webhook"
@@ -94,19 +94,19 @@ async def _answers(running: Running, policy: str) -> dict[str, tuple[int, Any]]:
 
 async def test_both_readings_answer_alike(running: Running,
                                           monkeypatch: pytest.MonkeyPatch) -> None:
-    read = _hot.HotCall.model
+    read = hot_routes.HotCall.model
     taken: list[str] = []
 
-    def counted(self: _hot.HotCall, cls: Any) -> Any:
+    def counted(self: hot_routes.HotCall, cls: Any) -> Any:
         model = read(self, cls)
         if model is not None:
             taken.append(self.scope["path"])
         return model
 
-    monkeypatch.setattr(_hot.HotCall, "model", counted)
+    monkeypatch.setattr(hot_routes.HotCall, "model", counted)
     fast = await _answers(running, "echo-fast")
     fast_reads = len(taken)
-    monkeypatch.setattr(_hot.HotCall, "model", lambda _self, _cls: None)
+    monkeypatch.setattr(hot_routes.HotCall, "model", lambda _self, _cls: None)
     declared = await _answers(running, "echo-declared")
     assert fast == declared
     # The good requests went through the fast reading; every refusal has its status.
