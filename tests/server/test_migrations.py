@@ -114,3 +114,33 @@ def test_0003_adds_policy_tests_and_takes_them_away(db_url: str) -> None:
             assert _count(conn, "policy_tests") == 0
     finally:
         engine.dispose()
+
+
+def test_the_head_read_from_the_scripts_is_alembics(db_url: str) -> None:
+    from alembic.script import ScriptDirectory
+
+    from server.db.migrate import alembic_config, at_head, script_head
+
+    assert script_head() == ScriptDirectory.from_config(alembic_config()).get_current_head()
+    engine = make_engine(db_url)
+    try:
+        assert not at_head(engine)  # (a database with no schema yet)
+        upgrade(engine, "0003")
+        assert not at_head(engine)
+        upgrade(engine)
+        assert at_head(engine)
+    finally:
+        engine.dispose()
+
+
+def test_a_start_on_a_database_at_head_does_not_import_alembic(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    url = f"sqlite:///{tmp_path}/db.sqlite"
+    check = ("import sys; from server.db.engine import make_engine; "
+             "from server.db.migrate import upgrade; upgrade(make_engine(sys.argv[1])); "
+             "print('alembic' in sys.modules)")
+    runs = [subprocess.run([sys.executable, "-c", check, url], capture_output=True, text=True,
+                           check=True, cwd=ROOT).stdout.strip() for _ in range(2)]
+    assert runs == ["True", "False"]
