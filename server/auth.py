@@ -25,13 +25,23 @@ class TokenCheck:
     def __init__(self, hashes: list[str], names: dict[str, str] | None = None) -> None:
         self.hashes = hashes
         self.names = dict(names or {})  # token hash → display name
+        # Header values already accepted: a chat backend sends the same one with every
+        # message, and hashing it each time was ≈ 4% of the channel's turn. Only accepted
+        # values are kept, so a caller cannot grow this; a spelling of a valid token is
+        # at most a handful of entries.
+        self._accepted: set[str] = set()
 
     def accepts(self, authorization: str | None) -> bool:
         """Whether an ``Authorization`` header value carries an accepted bearer token."""
         if not authorization:
             return False
+        if authorization in self._accepted:
+            return True
         scheme, _, token = authorization.partition(" ")
-        return scheme.lower() == "bearer" and self.accepts_token(token.strip())
+        ok = scheme.lower() == "bearer" and self.accepts_token(token.strip())
+        if ok and len(self._accepted) < 64:
+            self._accepted.add(authorization)
+        return ok
 
     def accepts_token(self, token: str) -> bool:
         if not token:

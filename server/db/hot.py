@@ -131,6 +131,7 @@ class HotSql:
         return t if self.postgres else t.replace(tzinfo=None).isoformat(" ", "microseconds")
 
     def now(self) -> Any:
+        """The time now as stored; a turn's rows share one (``now=`` of the writers)."""
         return self.stamp(datetime.now(UTC))
 
     # -- statements -----------------------------------------------------------------
@@ -227,38 +228,39 @@ class HotSql:
 
     def insert_input(self, conn: Conn, sid: str, text: str | None, intent: str | None,
                      received: Any, outcome: str | None = None, first: int | None = None,
-                     last: int | None = None) -> int:
-        """A new input: ``pending``, or already ``done`` with its ``outcome``."""
+                     last: int | None = None, now: Any = None) -> int:
+        """A new input: ``pending``, or already ``done`` (at ``now``) with its ``outcome``."""
         cur = self._cursor(conn)
         done = outcome is not None
         cur.execute(self._insert_input, {
             "sid": sid, "text": text, "intent": intent,
             "status": "done" if done else "pending", "outcome": outcome,
             "first": first, "last": last, "received": received,
-            "done": self.now() if done else None,
+            "done": (now or self.now()) if done else None,
         })
         return int(cur.fetchone()[0])
 
-    def insert_events(self, conn: Conn, rows: list[Params]) -> None:
-        now = self.now()
+    def insert_events(self, conn: Conn, rows: list[Params], now: Any = None) -> None:
+        now = now or self.now()
         for r in rows:
             r["data"] = _dumps(r["data"])
             r["created_at"] = now
         self._cursor(conn).executemany(self._insert_events, rows)
 
     def update_session(self, conn: Conn, sid: str, *, last_event: int, last_act: int,
-                       settled: int, status: str, turns: int, state: Any) -> None:
+                       settled: int, status: str, turns: int, state: Any,
+                       now: Any = None) -> None:
         """The row after a turn; ``state`` ``None`` keeps the stored state (a ``str`` is
         already its JSON text)."""
         self._cursor(conn).execute(self._update_session, {
-            "sid": sid, "last_event": last_event, "now": self.now(), "last_act": last_act,
+            "sid": sid, "last_event": last_event, "now": now or self.now(), "last_act": last_act,
             "settled": settled, "status": status, "turns": turns,
             "state": state if state is None or isinstance(state, str) else _dumps(state),
         })
 
     def mark_done(self, conn: Conn, input_id: int, outcome: str,
-                  first: int | None, last: int | None) -> None:
+                  first: int | None, last: int | None, now: Any = None) -> None:
         self._cursor(conn).execute(self._mark_done, {
-            "id": input_id, "outcome": outcome, "now": self.now(), "first": first,
+            "id": input_id, "outcome": outcome, "now": now or self.now(), "first": first,
             "last": last,
         })

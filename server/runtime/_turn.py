@@ -374,14 +374,15 @@ class TurnWork:
                 raise SessionGone(self.session_id)
             last_event, ack_mode, last_act, settled, status = row
             input_id = self._input.id
+            now = hot.now()
             if self.arrival is not None:  # stored now, with its turn
                 input_id = hot.insert_input(
                     s, self.session_id, self._input.text, self._input.intent,
                     hot.stamp(self.arrival.received), outcome, last_event + 1,
-                    last_event + len(entries))
+                    last_event + len(entries), now)
                 closing["input_id"] = input_id
             rows = number_entries(self.session_id, entries, last_event, input_id)
-            hot.insert_events(s, rows)
+            hot.insert_events(s, rows, now)
             cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
             acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
             turns = self.cache.turns
@@ -396,9 +397,9 @@ class TurnWork:
                 settled = max(settled, last_act)
             hot.update_session(s, self.session_id, last_event=rows[-1]["id"],
                                last_act=last_act, settled=settled, status=status,
-                               turns=turns, state=state)
+                               turns=turns, state=state, now=now)
             if self.arrival is None:
-                hot.mark_done(s, input_id, outcome, entries[0]["id"], entries[-1]["id"])
+                hot.mark_done(s, input_id, outcome, entries[0]["id"], entries[-1]["id"], now)
             if isinstance(s, Connection) and self.db.postgres:
                 # Streams in other processes read the turn at commit.
                 announce_log(s, self.session_id, rows[-1]["id"])
