@@ -50,16 +50,17 @@ def deep_equal(a: Any, b: Any, work: Meter) -> bool:
     return True
 
 
-def written_size(v: Any, charge: Meter, closures: bool = False) -> bool:
+def written_size(v: Any, charge: Meter, closures: bool = False, depth: int = 0) -> bool:
     """Pay for every element of ``v`` as it would be written out; True if it holds an operator.
 
     A value nested more than ``MAX_VALUE_DEPTH`` levels is a ``limit_error``: a reader of the
     written JSON (the service's serialiser, a browser) could not take it back. With
     ``closures`` the captured bindings of each closure are paid for too (once per closure: a
-    closure's bindings hold the closure itself), as a session state writes them."""
+    closure's bindings hold the closure itself), as a session state writes them. ``depth``:
+    how deep ``v`` itself sits in what is written."""
     has_op = False
     seen: set[int] = set()
-    todo: list[tuple[Any, int]] = [(v, 0)]
+    todo: list[tuple[Any, int]] = [(v, depth)]
     while todo:
         x, depth = todo.pop()
         t = type(x)

@@ -28,7 +28,7 @@ from .machine import (
 from .nlu import Reading, normalize_text, read_with
 from .operators import BUILTINS
 from .program import Program
-from .values import decode, encode, public_json
+from .values import BuiltinOp, Closure, decode, encode, public_json
 
 STATE_FORMAT = "dmpl-session/1"
 
@@ -76,6 +76,7 @@ class Session(Machine):
         self._nlu = nlu
         self.fork_chooser = fork_chooser
         self.replan_from = IDLE
+        self._sizes: dict[int, tuple[Any, int]] = {}  # id → (value, its written size)
 
     # -- entry points ----------------------------------------------------------------------
 
@@ -238,15 +239,59 @@ class Session(Machine):
             if left < 0:
                 raise _TooLarge
 
-        values = [self.vars, self.inp, self.ret_value, self.result, sorted(self.once)]
-        values += [[f.saved, f.args] for f in self.frames]
+        rest = [self.inp, self.ret_value, self.result, sorted(self.once)]
+        rest += [[f.saved, f.args] for f in self.frames]
         try:
-            written_size(values, count, closures=True)
+            # As one walk of [vars, *rest] would count it (the list, then each item).
+            count(len(rest) + 2)
+            if not self._count_vars(count, limit):
+                written_size(self.vars, count, closures=True, depth=1)
+            for value in rest:
+                written_size(value, count, closures=True, depth=1)
         except _TooLarge:
             return f"it would pass {limit} characters of JSON"
         except DmplRuntimeError as e:
             return f"it holds {e.message}"
         return None
+
+    def _count_vars(self, count: Callable[[int], None], limit: int) -> bool:
+        """Count the variables' written size from what earlier checks measured: values are
+        never changed in place (§2), so a table a policy keeps is measured once, not with
+        every persisted turn (it was most of a turn's state check). ``False`` (nothing
+        counted) when a value holds an operator: a closure is counted once however many
+        variables share it, which only the whole walk knows."""
+        known = self._sizes
+        sizes: dict[int, tuple[Any, int]] = {}
+        total = len(self.vars) + 1
+        for name, value in self.vars.items():
+            total += len(name)
+            t = type(value)
+            if t is not list and t is not dict:
+                if t is Closure or t is BuiltinOp:
+                    return False
+                if t is str:
+                    total += len(value)
+                continue
+            seen = known.get(id(value))
+            if seen is not None and seen[0] is value:
+                size = seen[1]
+            else:
+                measured = 0
+
+                def add(n: int) -> None:
+                    nonlocal measured
+                    measured += n
+                    if measured > limit:  # (one value alone past the cap: the walk stops)
+                        raise _TooLarge
+
+                if written_size(value, add, closures=True, depth=2):
+                    return False
+                size = measured
+            sizes[id(value)] = (value, size)
+            total += size
+        self._sizes = sizes  # (only values still held: nothing else is kept alive)
+        count(total)
+        return True
 
     def to_state(self) -> dict[str, Any]:
         """The whole session state as plain JSON."""
