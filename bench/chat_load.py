@@ -322,10 +322,10 @@ def main() -> int:
     token = secrets.token_urlsafe(16)
     HEADERS["Authorization"] = f"Bearer {token}"
     tmp = Path(tempfile.mkdtemp(prefix="dmpl-bench-"))
-    # The load comes from one address: the per-client limits would measure themselves.
+    # A closed-loop session sends far more than a person's 20 inputs a second; the token's
+    # holder is not limited in session starts, and the live-session cap is the default's.
     env = {**os.environ, "DMPL_API_TOKEN": token, "DMPL_INPUTS_PER_SECOND": "100000",
-           "DMPL_INPUT_BURST": "100000", "DMPL_SESSION_STARTS_PER_MINUTE": "0",
-           "DMPL_MAX_LIVE_SESSIONS_PER_POLICY": "0"}
+           "DMPL_INPUT_BURST": "100000"}
     port = free_port()
     files = [str(EXAMPLES / f"{name}.json") for name in ("planet_trivia", "cake_vendor")]
     server = subprocess.Popen(
