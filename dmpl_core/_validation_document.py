@@ -250,10 +250,20 @@ def _nlu(w: Walker, nlu: Any) -> None:
     for key in _unknown_keys(w, nlu, NLU_KEYS, "/nlu"):
         hint = near_miss(key, NLU_KEYS, cutoff=0.5)
         w.error("/nlu", f'Unknown key "{key}" in "nlu".{did_you_mean(hint)} The only setting '
-                'is "threshold", the confidence (0 to 1) an utterance needs to get an intent.',
+                'are "threshold", the confidence (0 to 1) an utterance needs to get an intent, '
+                'and "embedding", the share (0 to 1) of the sentence-embedding reader.',
                 hint, code="unknown_key")
     if "threshold" in nlu:
         _threshold(w, nlu["threshold"])
+    if "embedding" in nlu:
+        value = nlu["embedding"]
+        if type(value) is float and not math.isfinite(value):
+            w.not_json(value, "/nlu/embedding")
+        elif type(value) not in (int, float) or not 0 <= value <= 1:
+            w.error("/nlu/embedding", 'The NLU "embedding" weight must be a number from 0 to 1 '
+                    "(the share of the sentence-embedding reader in the similarity; 0, the "
+                    f"default, reads with characters and words alone), not {describe(value)}.",
+                    "0.5", code="bad_type" if type(value) not in (int, float) else "bad_threshold")
 
 
 def _threshold(w: Walker, value: Any) -> None:

@@ -175,8 +175,9 @@ class ExampleClassifier:
     """
 
     def __init__(self, intents: Mapping[str, Sequence[str]],
-                 threshold: float = DEFAULT_THRESHOLD) -> None:
+                 threshold: float = DEFAULT_THRESHOLD, embedding_weight: float = 0.0) -> None:
         self.threshold = _checked(intents, threshold)
+        self.embedding_weight = _checked_weight(embedding_weight)
         self.labels: tuple[str, ...] = tuple(sorted(intents))
         self._exact: dict[str, str] = {}
         texts: list[str] = []
@@ -197,6 +198,13 @@ class ExampleClassifier:
 
             self._index = ExampleIndex(texts, owners, len(self.labels), CHAR_WEIGHT,
                                        NEAREST_WEIGHT)
+        # The optional sentence-embedding channel (docs/nlu.md "Embeddings"): imported only
+        # when asked for, since loading the model costs a chat server 0.3 s and 160 MiB.
+        self._embedded: Any = None
+        if texts and self.embedding_weight > 0.0:
+            from dmpl_core.nlu_embedding import EmbeddingScorer
+
+            self._embedded = EmbeddingScorer(texts, owners, len(self.labels), NEAREST_WEIGHT)
         # People repeat themselves ("yes", "no", "hi"), and scoring is most of a short
         # turn's time; a built classifier never changes, so its answers can be kept.
         self._nearest = lru_cache(maxsize=CACHED_UTTERANCES)(self._nearest_uncached)
@@ -206,7 +214,7 @@ class ExampleClassifier:
         norm = self._normalized(text)
         if self._index is None or not norm:
             return dict.fromkeys(self.labels, 0.0)
-        values = self._index.label_scores(norm)
+        values = self._label_scores(norm)
         return {label: round(float(v), _TIE_DECIMALS) for label, v in zip(self.labels, values,
                                                                           strict=True)}
 
@@ -240,7 +248,7 @@ class ExampleClassifier:
     def _nearest_uncached(self, norm: str) -> tuple[str | None, float, tuple[str, float],
                                                      tuple[str | None, float]]:
         """(intent or None, its score, the best (label, score), the second (label, score))."""
-        values = self._index.label_scores(norm).round(_TIE_DECIMALS)
+        values = self._label_scores(norm).round(_TIE_DECIMALS)
         candidates = len(values) - len(self._silent)
         if self._silent:
             values[self._silent] = -1.0
@@ -256,6 +264,14 @@ class ExampleClassifier:
         if score >= self.threshold and score > 0.0:
             return self.labels[best], score, top, second
         return None, score, top, second
+
+    def _label_scores(self, norm: str) -> Any:
+        """The TF-IDF scores, blended with the embedding channel's when there is one."""
+        values = self._index.label_scores(norm)
+        if self._embedded is not None:
+            w = self.embedding_weight
+            values = (1.0 - w) * values + w * self._embedded.label_scores(norm)
+        return values
 
     @staticmethod
     def _normalized(text: object) -> str:
@@ -275,16 +291,57 @@ def _checked(intents: object, threshold: object) -> float:
     return float(threshold)
 
 
+def _checked_weight(weight: object) -> float:
+    if isinstance(weight, bool) or not isinstance(weight, int | float) or not 0.0 <= weight <= 1.0:
+        raise DmplError(f"NLU embedding weight must be a number from 0 to 1, not {weight!r}")
+    return float(weight)
+
+
 @lru_cache(maxsize=16)
-def _cached(frozen: str, threshold: float) -> ExampleClassifier:
-    return ExampleClassifier(json.loads(frozen), threshold)
+def _cached(frozen: str, threshold: float, embedding_weight: float) -> ExampleClassifier:
+    return ExampleClassifier(json.loads(frozen), threshold, embedding_weight)
 
 
 def classifier_for(intents: Mapping[str, Sequence[str]],
-                   threshold: float = DEFAULT_THRESHOLD) -> ExampleClassifier:
+                   threshold: float = DEFAULT_THRESHOLD,
+                   embedding_weight: float = 0.0) -> ExampleClassifier:
     """A shared classifier for this table: sessions of the same program build it only once.
 
     Safe to share because a built classifier never changes.
     """
     value = _checked(intents, threshold)
-    return _cached(json.dumps(intents, sort_keys=True), value)
+    return _cached(json.dumps(intents, sort_keys=True), value, _checked_weight(embedding_weight))
+
+
+EMBEDDINGS_ENV = "DMPL_NLU_EMBEDDINGS"
+"""``1`` lets programs read with the embedding channel their documents ask for
+(``"nlu": {"embedding": w}``), ``0`` forbids it; unset: the library's default (below)."""
+
+_embeddings_allowed: bool | None = None
+
+
+def allow_embeddings(allowed: bool | None) -> None:
+    """Set, for this process, whether documents' ``nlu.embedding`` is honoured (``None``:
+    back to the default). A chat server calls it with its setting (off unless configured),
+    so that no turn of it loads the model unless its operator chose so."""
+    global _embeddings_allowed
+    _embeddings_allowed = allowed
+
+
+def embeddings_allowed() -> bool:
+    """Whether a program's classifier uses the embedding weight its document sets: the
+    process's choice (``allow_embeddings``), else ``DMPL_NLU_EMBEDDINGS``, else yes when
+    the ``embeddings`` extra is installed. Without it a document's weight is ignored (the
+    character and word channels read alone), so a policy stays usable everywhere."""
+    import os
+
+    if _embeddings_allowed is not None:
+        wanted = _embeddings_allowed
+    else:
+        raw = os.environ.get(EMBEDDINGS_ENV, "").strip().lower()
+        wanted = raw not in ("0", "false", "no", "off")
+    if not wanted:
+        return False
+    from dmpl_core.nlu_embedding import available
+
+    return available()

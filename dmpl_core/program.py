@@ -9,7 +9,7 @@ from ._compile import Compiled, Expr, compile_expr, is_literal
 from ._scheme import NOT_CONSTANT, SchemeProblems, constant_value, is_expression, model_preferences
 from ._validation_names import EFFECT_ORDER
 from .errors import DmplError, DmplRuntimeError, Issue, ValidationError
-from .nlu import DEFAULT_THRESHOLD, ExampleClassifier
+from .nlu import DEFAULT_THRESHOLD, ExampleClassifier, embeddings_allowed
 
 EFFECTS = EFFECT_ORDER
 ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK = range(9)
@@ -354,7 +354,10 @@ class Program:
         """The default NLU (§7), built on first use from the document's ``intents`` with its
         ``nlu.threshold`` (0.3 when the document has none)."""
         if self._classifier is None:
-            self._classifier = ExampleClassifier(self.intents, self.nlu_threshold)
+            weight = nlu_embedding_weight(self.document)
+            if weight > 0.0 and not embeddings_allowed():
+                weight = 0.0
+            self._classifier = ExampleClassifier(self.intents, self.nlu_threshold, weight)
         return self._classifier
 
 
@@ -365,6 +368,14 @@ def nlu_threshold(document: Any) -> float:
     if isinstance(settings, dict) and "threshold" in settings:
         return float(settings["threshold"])
     return DEFAULT_THRESHOLD
+
+
+def nlu_embedding_weight(document: Any) -> float:
+    """The embedding channel's share a document asks for (``"nlu": {"embedding": w}``), or 0."""
+    settings = document.get("nlu") if isinstance(document, dict) else None
+    if isinstance(settings, dict) and "embedding" in settings:
+        return float(settings["embedding"])
+    return 0.0
 
 
 def _check(doc: Any) -> list[Issue]:

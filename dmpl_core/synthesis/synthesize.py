@@ -108,7 +108,7 @@ def _unlabelled_rows(transcripts: Sequence[Transcript]) -> Rows:
     return per
 
 
-def _readings(per: Rows) -> Readings:
+def _readings(per: Rows, embedding: float = 0.0) -> Readings:
     """Each unlabelled turn read by an NLU trained on the *other* transcripts' pseudo-intents
     (leave one out), as (nearest intent, score) before any threshold: a classifier with
     threshold 0 gives its nearest intent whenever anything is similar, and the score says
@@ -125,25 +125,27 @@ def _readings(per: Rows) -> Readings:
     # the folds are independent: on the machine's cores (or a cluster) when it pays
     pool = executor(folds, 10 * sum(len(rows) for rows in per) * folds) if folds > 1 else None
     if pool is None:
-        parts = [_read_fold(per, folds, f) for f in range(folds)]
+        parts = [_read_fold(per, folds, f, embedding) for f in range(folds)]
     else:
         with pool as running:
-            parts = list(running.map(_read_fold, *zip(*[(per, folds, f) for f in range(folds)],
-                                                        strict=True)))
+            parts = list(running.map(_read_fold, *zip(*[(per, folds, f, embedding)
+                                                         for f in range(folds)], strict=True)))
     for f, part in enumerate(parts):
         for k, reading in zip(range(f, len(per), folds), part, strict=True):
             out[k] = reading
     return out
 
 
-def _read_fold(per: Rows, folds: int, f: int) -> Readings:
-    """The readings of fold ``f``'s transcripts by an NLU trained on the other folds."""
+def _read_fold(per: Rows, folds: int, f: int, embedding: float = 0.0) -> Readings:
+    """The readings of fold ``f``'s transcripts by an NLU trained on the other folds (with
+    the policy's own embedding weight: the search sees what the policy will read)."""
     examples: dict[str, list[str]] = {}
     for j, rows in enumerate(per):
         if j % folds != f:
             for _, label, text in rows:
                 examples.setdefault(label, []).append(text)
-    nlu = ExampleClassifier(examples, threshold=0.0) if examples else None
+    nlu = ExampleClassifier(examples, threshold=0.0, embedding_weight=embedding) if examples \
+        else None
     return [[nlu.classify(text) if nlu is not None else (None, 0.0) for _, _, text in per[k]]
             for k in range(f, len(per), folds)]
 
@@ -163,18 +165,19 @@ def _relabelled(transcripts: Sequence[Transcript], per: Rows, readings: Readings
 
 
 def _cross_labelled(transcripts: Sequence[Transcript],
-                    threshold: float = DEFAULT_THRESHOLD) -> list[Transcript]:
+                    threshold: float = DEFAULT_THRESHOLD,
+                    embedding: float = 0.0) -> list[Transcript]:
     """Unlabelled user turns relabelled by an NLU trained on the *other* transcripts'
     pseudo-intents (leave one out): the search then sees the labels the policy will
     really get on new text, and learns not to lean on pseudo-intents it cannot recover."""
     per = _unlabelled_rows(transcripts)
     if not any(per) or len(transcripts) < 2:
         return list(transcripts)
-    return _relabelled(transcripts, per, _readings(per), threshold)
+    return _relabelled(transcripts, per, _readings(per, embedding), threshold)
 
 
 def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
-                      said_gain: int | None = SAID_GAIN
+                      said_gain: int | None = SAID_GAIN, embedding: float = 0.0
                       ) -> tuple[float, list[Transcript], dict[str, int]]:
     """The classifier threshold for the policy, chosen on the training transcripts alone.
 
@@ -187,7 +190,7 @@ def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
     per = _unlabelled_rows(transcripts)
     if not any(per) or len(transcripts) < 2:
         return DEFAULT_THRESHOLD, list(transcripts), {}
-    readings = _readings(per)
+    readings = _readings(per, embedding)
     per_labelled = context_steps(labelled)
     best: tuple[int, float, float] | None = None
     chosen: list[Transcript] = []
@@ -234,6 +237,7 @@ def synthesize(
     base: dict[str, Any] | None = None,
     nlu_threshold: float | None = None,
     said_gain: int | None = SAID_GAIN,
+    nlu_embedding: float = 0.0,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
@@ -244,6 +248,8 @@ def synthesize(
     ``nlu_threshold`` when given, else chosen on the transcripts (``_choose_threshold``).
     ``said_gain`` is the leave-one-out gain a user label needs to be read before the
     history (``_backoff._said_gains``; ``None``: never, the list as it was before).
+    ``nlu_embedding`` > 0 reads user turns with the sentence-embedding channel at that
+    weight (the ``embeddings`` extra; docs/nlu.md) and writes it into the document.
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
@@ -251,6 +257,9 @@ def synthesize(
                                       or not isinstance(nlu_threshold, int | float)
                                       or not 0.0 <= nlu_threshold <= 1.0):
         raise DmplError(f"NLU threshold must be a number from 0 to 1, not {nlu_threshold!r}")
+    if (isinstance(nlu_embedding, bool) or not isinstance(nlu_embedding, int | float)
+            or not 0.0 <= nlu_embedding <= 1.0):
+        raise DmplError(f"NLU embedding weight must be a number from 0 to 1, not {nlu_embedding!r}")
     started = time.perf_counter()
     locks = base_locks(base) if base is not None else []
     warnings = _warnings(transcripts)
@@ -261,10 +270,10 @@ def synthesize(
     threshold_hits: dict[str, int] = {}
     if pseudo_intents:
         if nlu_threshold is None:
-            threshold, relabelled, threshold_hits = _choose_threshold(transcripts, labelled,
-                                                                      said_gain)
+            threshold, relabelled, threshold_hits = _choose_threshold(
+                transcripts, labelled, said_gain, nlu_embedding)
         else:
-            relabelled = _cross_labelled(transcripts, nlu_threshold)
+            relabelled = _cross_labelled(transcripts, nlu_threshold, nlu_embedding)
         graph = build_graph(relabelled, pseudo_intents=False)
         graph.examples = labelled.examples
     if not graph.patterns:
@@ -284,6 +293,8 @@ def synthesize(
     rules = grouped(layered(context, searched))
     doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold,
                         texts=typical_texts(transcripts), walked=labelled)
+    if nlu_embedding > 0.0:
+        doc["nlu"] = {**doc.get("nlu", {}), "embedding": nlu_embedding}
     if base is not None:
         doc, kept_warnings = keep_locked(doc, base, locks)
         warnings.extend(kept_warnings)
@@ -306,6 +317,7 @@ def synthesize(
         "warnings": warnings,
         "locked": [x.pointer for x in locks],
         "nlu_threshold": threshold,
+        "nlu_embedding": nlu_embedding,
         "threshold_hits": threshold_hits,
     }
     return Synthesis(doc, graph, rules, report, warnings)
