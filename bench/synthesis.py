@@ -12,7 +12,12 @@ Then the leave-one-task-out summary on the STAR folders (``loto``): for each tas
 setting of ``LOTO_GRID`` (the gain a user label needs to be read before the history) with the
 best mean accuracy on the *other* tasks, and that choice's score on the held-out task: what a
 setting chosen without the task would score on it (seed 0, the executor of ``_model.py``,
-which predicts exactly what the interpreter does). ``--skip-loto`` skips it.
+which predicts exactly what the interpreter does). ``--skip-loto`` skips it. ``--loto
+embedding`` chooses among ``EMBEDDING_GRID`` instead (the sentence-embedding reader's
+weight, fixed or chosen per document; needs the ``embeddings`` extra).
+
+``--embedding W[,W…]`` runs every synthesis of the table with that reader weight (a list:
+chosen per document, leave one out, with the threshold; docs/synthesis.md).
 
 Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` (default 3) makes
 every figure of ours the mean over seeds 0..K-1, and the star-dev mean line the headline:
@@ -43,15 +48,17 @@ from dmpl_core.synthesis import (
     synthesize,
 )
 
+EMBEDDING: Any = 0.0  # ``--embedding``: what every synthesis of the table reads with
+
 
 def _timed(train: list[Transcript]) -> tuple[dict[str, Any], float, float]:
     """Wall time of an untraced run; peak Python heap from a second, traced run
     (tracing slows Python down several times, so it must not be timed)."""
     t0 = time.perf_counter()
-    doc = synthesize(train, seed=0).document
+    doc = synthesize(train, seed=0, nlu_embedding=EMBEDDING).document
     seconds = time.perf_counter() - t0
     tracemalloc.start()
-    synthesize(train, seed=0, options=Options(iterations=50, chains=1))
+    synthesize(train, seed=0, options=Options(iterations=50, chains=1), nlu_embedding=EMBEDDING)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     return doc, seconds, peak
@@ -60,7 +67,7 @@ def _timed(train: list[Transcript]) -> tuple[dict[str, Any], float, float]:
 def _over_seeds(train: list[Transcript], test: list[Transcript], k: int) -> tuple[float, float]:
     accs, alns = [], []
     for seed in range(k):
-        doc = synthesize(train, seed=seed).document
+        doc = synthesize(train, seed=seed, nlu_embedding=EMBEDDING).document
         s = evaluate(PolicyReplayer(load_program(doc)), test)["summary"]
         accs.append(s["accuracy"])
         alns.append(s["alignment"])
@@ -79,17 +86,24 @@ def task(name: str, train: list[Transcript], test: list[Transcript], seeds: int 
     return acc, aln, base["accuracy"], base["alignment"]
 
 
-LOTO_GRID: tuple[int | None, ...] = (None, 0, 1, 2)
+LOTO_GRID: tuple[Any, ...] = (None, 0, 1, 2)
 """``synthesize(said_gain=…)`` settings the leave-one-task-out summary chooses among."""
 
+EMBEDDING_GRID: tuple[Any, ...] = (0.0, 0.5, 0.75, 1.0, (0.0, 0.75))
+"""``synthesize(nlu_embedding=…)`` settings ``--loto embedding`` chooses among (a pair:
+chosen per document, leave one out)."""
 
-def loto(star: Path) -> tuple[float, float]:
+
+def loto(star: Path, knob: str = "said_gain") -> tuple[float, float]:
     """Print and return the leave-one-task-out (accuracy, alignment) over the STAR tasks."""
-    scores: dict[str, dict[int | None, tuple[float, float]]] = {}
+    grid = LOTO_GRID if knob == "said_gain" else EMBEDDING_GRID
+    scores: dict[str, dict[Any, tuple[float, float]]] = {}
     for d in sorted(p for p in star.iterdir() if p.is_dir()):
         train, test = load_transcripts([d / "train"]), load_transcripts([d / "test"])
-        for setting in LOTO_GRID:
-            s = synthesize(train, seed=0, said_gain=setting)
+        for setting in grid:
+            kwargs: dict[str, Any] = ({"said_gain": setting} if knob == "said_gain"
+                                      else {"nlu_embedding": setting})
+            s = synthesize(train, seed=0, **kwargs)
             nlu = load_program(s.document).classifier
             got = evaluate(ModelReplayer(s.graph, s.rules, nlu=nlu), test)["summary"]
             scores.setdefault(d.name, {})[setting] = (got["accuracy"], got["alignment"])
@@ -97,14 +111,14 @@ def loto(star: Path) -> tuple[float, float]:
     for name, row in scores.items():
         others = [o for o in scores if o != name]
 
-        def elsewhere(setting: int | None, others: list[str] = others) -> float:
+        def elsewhere(setting: Any, others: list[str] = others) -> float:
             return sum(scores[o][setting][0] for o in others) / len(others)
 
-        best = max(LOTO_GRID, key=lambda g: (round(elsewhere(g), 9), -LOTO_GRID.index(g)))
+        best = max(grid, key=lambda g: (round(elsewhere(g), 9), -grid.index(g)))
         held.append(row[best])
-        grid = " ".join(f"{g}:{row[g][0]:.3f}" for g in LOTO_GRID)
-        print(f"loto {name:16s} chosen said_gain={best} -> acc {row[best][0]:.3f} "
-              f"aln {row[best][1]:+.3f}   (per setting: {grid})", flush=True)
+        per = " ".join(f"{g}:{row[g][0]:.3f}" for g in grid)
+        print(f"loto {name:16s} chosen {knob}={best} -> acc {row[best][0]:.3f} "
+              f"aln {row[best][1]:+.3f}   (per setting: {per})", flush=True)
     acc = sum(a for a, _ in held) / len(held)
     aln = sum(b for _, b in held) / len(held)
     print(f"loto {'mean':16s} acc {acc:.3f} aln {aln:+.3f} (each task scored by the setting the "
@@ -119,7 +133,14 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="skip the scaling runs")
     ap.add_argument("--seeds", type=int, default=3, help="average ours over seeds 0..K-1")
     ap.add_argument("--skip-loto", action="store_true", help="skip the leave-one-task-out summary")
+    ap.add_argument("--loto", choices=("said_gain", "embedding"), default="said_gain",
+                    help="the setting the leave-one-task-out summary chooses")
+    ap.add_argument("--embedding", default="0",
+                    help="the sentence-embedding reader's weight (a comma list: chosen per document)")
     args = ap.parse_args()
+    global EMBEDDING
+    weights = [float(w) for w in args.embedding.split(",")]
+    EMBEDDING = weights[0] if len(weights) == 1 else weights
     readability.report(args.cake, args.star)
     task("cake-vendor", load_transcripts([args.cake / "train"]), load_transcripts([args.cake / "test"]),
          args.seeds)
@@ -132,7 +153,7 @@ def main() -> None:
     print(f"{'star-dev mean':16s} ours acc {mean[0]:.3f} aln {mean[1]:+.3f} | "
           f"4-gram acc {mean[2]:.3f} aln {mean[3]:+.3f}  (ours: mean over seeds 0..{args.seeds - 1})")
     if not args.skip_loto:
-        loto(args.star)
+        loto(args.star, args.loto)
     if args.quick:
         return
     sizes, times = [], []

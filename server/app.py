@@ -12,7 +12,7 @@ from fastapi.middleware.cors import CORSMiddleware
 from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 
-from dmpl_core.nlu import ExampleClassifier
+from dmpl_core.nlu import ExampleClassifier, allow_embeddings
 from server import _gc, errors
 from server._core import ProgramCache
 from server._loader import load_files
@@ -57,6 +57,8 @@ def _telemetry(settings: Settings) -> dict[str, Any]:
 def create_app(settings: Settings | None = None) -> FastAPI:
     """A ready-to-serve app; the database is migrated and sessions recovered on startup."""
     settings = settings or Settings()
+    # A chat turn must not load the embedding model unless the operator chose it (docs/nlu.md).
+    allow_embeddings(settings.nlu_embeddings)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:

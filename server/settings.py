@@ -55,6 +55,11 @@ class Settings(BaseSettings):
     max_errors: int = Field(
         default=100, ge=1, description="Error lists in answers are cut to this many, with the "
         "whole count in 'error_count'.")
+    nlu_embeddings: bool = Field(
+        default=False, description="Let policies whose document asks for it (nlu.embedding) "
+        "read inputs with the sentence-embedding reader (the 'embeddings' extra; about 0.3 s "
+        "and 160 MiB when the first such policy loads, 5-15 ms a turn). Off: they read with "
+        "characters and words alone.")
     idle_unload_seconds: float = 300.0
     slice_ms: float = 20.0
     inline_turn_ms: float = Field(

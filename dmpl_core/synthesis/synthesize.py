@@ -177,34 +177,39 @@ def _cross_labelled(transcripts: Sequence[Transcript],
 
 
 def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
-                      said_gain: int | None = SAID_GAIN, embedding: float = 0.0
-                      ) -> tuple[float, list[Transcript], dict[str, int]]:
-    """The classifier threshold for the policy, chosen on the training transcripts alone.
+                      said_gain: int | None = SAID_GAIN,
+                      embeddings: Sequence[float] = (0.0,),
+                      ) -> tuple[float, float, list[Transcript], dict[str, int]]:
+    """The classifier threshold (and embedding weight) for the policy, chosen on the
+    training transcripts alone.
 
-    For each threshold of ``THRESHOLDS`` the unlabelled user turns are read by the
-    leave-one-out NLU at that threshold, and the context back-off predicts every held-out
-    act step from the other transcripts' counts (``loo_hits``). The threshold with the most
-    correct predictions wins; ties go to the one nearest the default 0.3, then the lower.
-    Returns the threshold, the transcripts as the NLU reads them at it, and the hits of each
-    threshold (for the report). Without unlabelled user turns the default is kept."""
+    For each embedding weight of ``embeddings`` and each threshold of ``THRESHOLDS`` the
+    unlabelled user turns are read by the leave-one-out NLU with those settings, and the
+    context back-off predicts every held-out act step from the other transcripts' counts
+    (``loo_hits``). The pair with the most correct predictions wins; ties go to the first
+    weight listed, then to the threshold nearest the default 0.3, then the lower.
+    Returns the threshold, the weight, the transcripts as the NLU reads them with them, and
+    the hits of each pair (for the report; keyed by the threshold alone when only one
+    weight is tried). Without unlabelled user turns the defaults are kept."""
     per = _unlabelled_rows(transcripts)
     if not any(per) or len(transcripts) < 2:
-        return DEFAULT_THRESHOLD, list(transcripts), {}
-    readings = _readings(per, embedding)
+        return DEFAULT_THRESHOLD, embeddings[0], list(transcripts), {}
     per_labelled = context_steps(labelled)
-    best: tuple[int, float, float] | None = None
+    best: tuple[int, int, float, float] | None = None
     chosen: list[Transcript] = []
     hits: dict[str, int] = {}
-    for threshold in THRESHOLDS:
-        relabelled = _relabelled(transcripts, per, readings, threshold)
-        n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)), per_labelled,
-                     said_gain)
-        hits[f"{threshold:g}"] = n
-        key = (-n, abs(threshold - DEFAULT_THRESHOLD), threshold)
-        if best is None or key < best:
-            best, chosen = key, relabelled
+    for rank, weight in enumerate(embeddings):
+        readings = _readings(per, weight)
+        for threshold in THRESHOLDS:
+            relabelled = _relabelled(transcripts, per, readings, threshold)
+            n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)),
+                         per_labelled, said_gain)
+            hits[f"{threshold:g}" if len(embeddings) == 1 else f"{weight:g}/{threshold:g}"] = n
+            key = (-n, rank, abs(threshold - DEFAULT_THRESHOLD), threshold)
+            if best is None or key < best:
+                best, chosen = key, relabelled
     assert best is not None
-    return best[2], chosen, hits
+    return best[3], embeddings[best[1]], chosen, hits
 
 
 def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:
@@ -237,7 +242,7 @@ def synthesize(
     base: dict[str, Any] | None = None,
     nlu_threshold: float | None = None,
     said_gain: int | None = SAID_GAIN,
-    nlu_embedding: float = 0.0,
+    nlu_embedding: float | Sequence[float] = 0.0,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
@@ -249,7 +254,8 @@ def synthesize(
     ``said_gain`` is the leave-one-out gain a user label needs to be read before the
     history (``_backoff._said_gains``; ``None``: never, the list as it was before).
     ``nlu_embedding`` > 0 reads user turns with the sentence-embedding channel at that
-    weight (the ``embeddings`` extra; docs/nlu.md) and writes it into the document.
+    weight (the ``embeddings`` extra; docs/nlu.md) and writes it into the document; a list
+    of weights is chosen among leave one out, with the threshold (``_choose_threshold``).
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
@@ -257,9 +263,14 @@ def synthesize(
                                       or not isinstance(nlu_threshold, int | float)
                                       or not 0.0 <= nlu_threshold <= 1.0):
         raise DmplError(f"NLU threshold must be a number from 0 to 1, not {nlu_threshold!r}")
-    if (isinstance(nlu_embedding, bool) or not isinstance(nlu_embedding, int | float)
-            or not 0.0 <= nlu_embedding <= 1.0):
-        raise DmplError(f"NLU embedding weight must be a number from 0 to 1, not {nlu_embedding!r}")
+    weights = ([nlu_embedding] if isinstance(nlu_embedding, int | float | bool)
+               else list(nlu_embedding))
+    for w in weights:
+        if isinstance(w, bool) or not isinstance(w, int | float) or not 0.0 <= w <= 1.0:
+            raise DmplError(f"NLU embedding weight must be a number from 0 to 1, not {w!r}")
+    if not weights:
+        raise DmplError("NLU embedding weights: give at least one")
+    embedding = float(weights[0])
     started = time.perf_counter()
     locks = base_locks(base) if base is not None else []
     warnings = _warnings(transcripts)
@@ -270,10 +281,10 @@ def synthesize(
     threshold_hits: dict[str, int] = {}
     if pseudo_intents:
         if nlu_threshold is None:
-            threshold, relabelled, threshold_hits = _choose_threshold(
-                transcripts, labelled, said_gain, nlu_embedding)
+            threshold, embedding, relabelled, threshold_hits = _choose_threshold(
+                transcripts, labelled, said_gain, [float(w) for w in weights])
         else:
-            relabelled = _cross_labelled(transcripts, nlu_threshold, nlu_embedding)
+            relabelled = _cross_labelled(transcripts, nlu_threshold, embedding)
         graph = build_graph(relabelled, pseudo_intents=False)
         graph.examples = labelled.examples
     if not graph.patterns:
@@ -293,8 +304,8 @@ def synthesize(
     rules = grouped(layered(context, searched))
     doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold,
                         texts=typical_texts(transcripts), walked=labelled)
-    if nlu_embedding > 0.0:
-        doc["nlu"] = {**doc.get("nlu", {}), "embedding": nlu_embedding}
+    if embedding > 0.0:
+        doc["nlu"] = {**doc.get("nlu", {}), "embedding": embedding}
     if base is not None:
         doc, kept_warnings = keep_locked(doc, base, locks)
         warnings.extend(kept_warnings)
@@ -317,7 +328,7 @@ def synthesize(
         "warnings": warnings,
         "locked": [x.pointer for x in locks],
         "nlu_threshold": threshold,
-        "nlu_embedding": nlu_embedding,
+        "nlu_embedding": embedding,
         "threshold_hits": threshold_hits,
     }
     return Synthesis(doc, graph, rules, report, warnings)

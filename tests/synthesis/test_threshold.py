@@ -67,7 +67,7 @@ def test_a_given_threshold_outside_0_to_1_is_refused(data_dir: Path, bad: object
 def test_the_chosen_reading_is_the_one_the_search_sees(data_dir: Path) -> None:
     train = _star(data_dir)
     labelled = build_graph(train)
-    threshold, relabelled, _ = _choose_threshold(train, labelled)
+    threshold, _, relabelled, _ = _choose_threshold(train, labelled)
     assert relabelled == _cross_labelled(train, threshold)
 
 
