@@ -174,7 +174,7 @@ class SentenceEncoder:
         """The unit-length mean-pooled embedding of ``text``."""
         return self.encode_many([text])[0]
 
-    def encode_many(self, texts: Sequence[str], batch: int = 64) -> FloatArray:
+    def encode_many(self, texts: Sequence[str], batch: int = 16) -> FloatArray:
         """One unit-length embedding per text (rows in order). Texts are run in batches of
         similar length, padded and masked, as sentence-transformers does: a batch costs
         little more than its longest sentence, and one matrix product per layer beats one

@@ -29,6 +29,12 @@ CACHED_TEXTS = 65536
 FloatArray = npt.NDArray[np.float64]
 
 
+def _unit(rows: FloatArray) -> FloatArray:
+    norms = np.linalg.norm(rows, axis=1, keepdims=True)
+    out: FloatArray = rows / np.where(norms == 0.0, 1.0, norms)
+    return out
+
+
 def model_dir() -> Path | None:
     """The installed model's folder, or ``None`` without the ``embeddings`` extra."""
     spec = importlib.util.find_spec(MODEL_PACKAGE)
@@ -86,7 +92,10 @@ class EmbeddingScorer:
         self._owners = np.asarray(owners, dtype=np.int64)
         self._n_labels = n_labels
         self._nearest_weight = nearest_weight
-        rows = self._embedder.embed(list(texts)).astype(np.float64)
+        # Plain cosines. Centring on the examples' mean (sentences of one domain share a
+        # large common direction) was measured: better calibrated, no better policies, and
+        # it turns a table of two examples into two opposite vectors (docs/synthesis.md).
+        rows = _unit(self._embedder.embed(list(texts)).astype(np.float64))
         sums = np.zeros((n_labels, rows.shape[1]), dtype=np.float64)
         np.add.at(sums, self._owners, rows)
         norms = np.linalg.norm(sums, axis=1, keepdims=True)
@@ -96,7 +105,7 @@ class EmbeddingScorer:
     def label_scores(self, text: str) -> FloatArray:
         """Each label's similarity to ``text`` (cosines, so in −1..1; about 0.6–0.8 for a
         paraphrase, below 0.2 for unrelated sentences)."""
-        query = self._embedder.embed([text])[0].astype(np.float64)
+        query = _unit(self._embedder.embed([text]).astype(np.float64))[0]
         sims = self._matrix @ query
         nearest = np.full(self._n_labels, -1.0, dtype=np.float64)
         np.maximum.at(nearest, self._owners, sims[: self._n_examples])
