@@ -251,19 +251,31 @@ def _nlu(w: Walker, nlu: Any) -> None:
         hint = near_miss(key, NLU_KEYS, cutoff=0.5)
         w.error("/nlu", f'Unknown key "{key}" in "nlu".{did_you_mean(hint)} The only setting '
                 'are "threshold", the confidence (0 to 1) an utterance needs to get an intent, '
-                'and "embedding", the share (0 to 1) of the sentence-embedding reader.',
+                '"embedding", "char_weight" and "nearest_weight", the shares (0 to 1) of the '
+                "similarity's parts.",
                 hint, code="unknown_key")
     if "threshold" in nlu:
         _threshold(w, nlu["threshold"])
-    if "embedding" in nlu:
-        value = nlu["embedding"]
+    for key, meaning, default in _NLU_WEIGHTS:
+        if key not in nlu:
+            continue
+        value = nlu[key]
+        ptr = f"/nlu/{key}"
         if type(value) is float and not math.isfinite(value):
-            w.not_json(value, "/nlu/embedding")
+            w.not_json(value, ptr)
         elif type(value) not in (int, float) or not 0 <= value <= 1:
-            w.error("/nlu/embedding", 'The NLU "embedding" weight must be a number from 0 to 1 '
-                    "(the share of the sentence-embedding reader in the similarity; 0, the "
-                    f"default, reads with characters and words alone), not {describe(value)}.",
-                    "0.5", code="bad_type" if type(value) not in (int, float) else "bad_threshold")
+            w.error(ptr, f'The NLU "{key}" must be a number from 0 to 1 ({meaning}), not '
+                    f"{describe(value)}.", default,
+                    code="bad_type" if type(value) not in (int, float) else "bad_threshold")
+
+
+_NLU_WEIGHTS = (
+    ("embedding", "the share of the sentence-embedding reader in the similarity; 0, the "
+     "default, reads with characters and words alone", "0.5"),
+    ("char_weight", "the share of character n-grams against whole words; default 0.8", "0.8"),
+    ("nearest_weight", "the share of an intent's nearest example against its centroid; "
+     "default 0.5", "0.5"),
+)
 
 
 def _threshold(w: Walker, value: Any) -> None:

@@ -25,7 +25,7 @@ DOCUMENT_KEYS: tuple[str, ...] = (
     "dmpl", "name", "description", "fluents", "utility", "preferences", "intents", "nlu",
     "components", "main",
 )
-NLU_KEYS: tuple[str, ...] = ("threshold", "embedding")
+NLU_KEYS: tuple[str, ...] = ("threshold", "embedding", "char_weight", "nearest_weight")
 DMPL_VERSION = "1.0"
 
 SCHEME_KEYS: tuple[str, ...] = ("greedy", "depth", "mcts", "random")

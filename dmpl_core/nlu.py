@@ -175,9 +175,12 @@ class ExampleClassifier:
     """
 
     def __init__(self, intents: Mapping[str, Sequence[str]],
-                 threshold: float = DEFAULT_THRESHOLD, embedding_weight: float = 0.0) -> None:
+                 threshold: float = DEFAULT_THRESHOLD, embedding_weight: float = 0.0,
+                 char_weight: float = CHAR_WEIGHT, nearest_weight: float = NEAREST_WEIGHT) -> None:
         self.threshold = _checked(intents, threshold)
         self.embedding_weight = _checked_weight(embedding_weight)
+        self.char_weight = _checked_weight(char_weight, "character weight")
+        self.nearest_weight = _checked_weight(nearest_weight, "nearest-example weight")
         self.labels: tuple[str, ...] = tuple(sorted(intents))
         self._exact: dict[str, str] = {}
         texts: list[str] = []
@@ -196,15 +199,16 @@ class ExampleClassifier:
         if texts:
             from dmpl_core._nlu_index import ExampleIndex
 
-            self._index = ExampleIndex(texts, owners, len(self.labels), CHAR_WEIGHT,
-                                       NEAREST_WEIGHT)
+            self._index = ExampleIndex(texts, owners, len(self.labels), self.char_weight,
+                                       self.nearest_weight)
         # The optional sentence-embedding channel (docs/nlu.md "Embeddings"): imported only
         # when asked for, since loading the model costs a chat server 0.3 s and 160 MiB.
         self._embedded: Any = None
         if texts and self.embedding_weight > 0.0:
             from dmpl_core.nlu_embedding import EmbeddingScorer
 
-            self._embedded = EmbeddingScorer(texts, owners, len(self.labels), NEAREST_WEIGHT)
+            self._embedded = EmbeddingScorer(texts, owners, len(self.labels),
+                                             self.nearest_weight)
         # People repeat themselves ("yes", "no", "hi"), and scoring is most of a short
         # turn's time; a built classifier never changes, so its answers can be kept.
         self._nearest = lru_cache(maxsize=CACHED_UTTERANCES)(self._nearest_uncached)
@@ -291,9 +295,9 @@ def _checked(intents: object, threshold: object) -> float:
     return float(threshold)
 
 
-def _checked_weight(weight: object) -> float:
+def _checked_weight(weight: object, what: str = "embedding weight") -> float:
     if isinstance(weight, bool) or not isinstance(weight, int | float) or not 0.0 <= weight <= 1.0:
-        raise DmplError(f"NLU embedding weight must be a number from 0 to 1, not {weight!r}")
+        raise DmplError(f"NLU {what} must be a number from 0 to 1, not {weight!r}")
     return float(weight)
 
 

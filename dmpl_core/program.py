@@ -357,7 +357,10 @@ class Program:
             weight = nlu_embedding_weight(self.document)
             if weight > 0.0 and not embeddings_allowed():
                 weight = 0.0
-            self._classifier = ExampleClassifier(self.intents, self.nlu_threshold, weight)
+            settings = self.document.get("nlu") if isinstance(self.document, dict) else None
+            blend = {k: float(settings[k]) for k in ("char_weight", "nearest_weight")
+                     if isinstance(settings, dict) and k in settings}
+            self._classifier = ExampleClassifier(self.intents, self.nlu_threshold, weight, **blend)
         return self._classifier
 
 

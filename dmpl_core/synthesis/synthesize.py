@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dmpl_core.errors import DmplError, TranscriptError, TranscriptProblem
-from dmpl_core.nlu import DEFAULT_THRESHOLD, ExampleClassifier
+from dmpl_core.nlu import CHAR_WEIGHT, DEFAULT_THRESHOLD, NEAREST_WEIGHT, ExampleClassifier
 from dmpl_core.synthesis._backoff import (
     SAID_GAIN,
     context_layers,
@@ -92,6 +92,8 @@ FOLDS = 20
 
 Rows = list[list[tuple[int, str, str]]]  # per transcript: (turn index, pseudo-intent, text)
 Readings = list[list[tuple[str | None, float]]]  # per row: the nearest intent and its score
+Reader = tuple[float, float, float]  # the NLU's (embedding, char_weight, nearest_weight)
+DEFAULT_READER: Reader = (0.0, CHAR_WEIGHT, NEAREST_WEIGHT)
 
 
 def _unlabelled_rows(transcripts: Sequence[Transcript]) -> Rows:
@@ -108,7 +110,7 @@ def _unlabelled_rows(transcripts: Sequence[Transcript]) -> Rows:
     return per
 
 
-def _readings(per: Rows, embedding: float = 0.0) -> Readings:
+def _readings(per: Rows, reader: Reader = DEFAULT_READER) -> Readings:
     """Each unlabelled turn read by an NLU trained on the *other* transcripts' pseudo-intents
     (leave one out), as (nearest intent, score) before any threshold: a classifier with
     threshold 0 gives its nearest intent whenever anything is similar, and the score says
@@ -125,10 +127,10 @@ def _readings(per: Rows, embedding: float = 0.0) -> Readings:
     # the folds are independent: on the machine's cores (or a cluster) when it pays
     pool = executor(folds, 10 * sum(len(rows) for rows in per) * folds) if folds > 1 else None
     if pool is None:
-        parts = [_read_fold(per, folds, f, embedding) for f in range(folds)]
+        parts = [_read_fold(per, folds, f, reader) for f in range(folds)]
     else:
         with pool as running:
-            parts = list(running.map(_read_fold, *zip(*[(per, folds, f, embedding)
+            parts = list(running.map(_read_fold, *zip(*[(per, folds, f, reader)
                                                          for f in range(folds)], strict=True)))
     for f, part in enumerate(parts):
         for k, reading in zip(range(f, len(per), folds), part, strict=True):
@@ -136,16 +138,18 @@ def _readings(per: Rows, embedding: float = 0.0) -> Readings:
     return out
 
 
-def _read_fold(per: Rows, folds: int, f: int, embedding: float = 0.0) -> Readings:
+def _read_fold(per: Rows, folds: int, f: int, reader: Reader = DEFAULT_READER) -> Readings:
     """The readings of fold ``f``'s transcripts by an NLU trained on the other folds (with
-    the policy's own embedding weight: the search sees what the policy will read)."""
+    the policy's own reader settings: the search sees what the policy will read)."""
     examples: dict[str, list[str]] = {}
     for j, rows in enumerate(per):
         if j % folds != f:
             for _, label, text in rows:
                 examples.setdefault(label, []).append(text)
-    nlu = ExampleClassifier(examples, threshold=0.0, embedding_weight=embedding) if examples \
-        else None
+    embedding, char_weight, nearest_weight = reader
+    nlu = ExampleClassifier(examples, threshold=0.0, embedding_weight=embedding,
+                            char_weight=char_weight, nearest_weight=nearest_weight) \
+        if examples else None
     return [[nlu.classify(text) if nlu is not None else (None, 0.0) for _, _, text in per[k]]
             for k in range(f, len(per), folds)]
 
@@ -166,50 +170,52 @@ def _relabelled(transcripts: Sequence[Transcript], per: Rows, readings: Readings
 
 def _cross_labelled(transcripts: Sequence[Transcript],
                     threshold: float = DEFAULT_THRESHOLD,
-                    embedding: float = 0.0) -> list[Transcript]:
+                    reader: Reader = DEFAULT_READER) -> list[Transcript]:
     """Unlabelled user turns relabelled by an NLU trained on the *other* transcripts'
     pseudo-intents (leave one out): the search then sees the labels the policy will
     really get on new text, and learns not to lean on pseudo-intents it cannot recover."""
     per = _unlabelled_rows(transcripts)
     if not any(per) or len(transcripts) < 2:
         return list(transcripts)
-    return _relabelled(transcripts, per, _readings(per, embedding), threshold)
+    return _relabelled(transcripts, per, _readings(per, reader), threshold)
 
 
 def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
                       said_gain: int | None = SAID_GAIN,
-                      embeddings: Sequence[float] = (0.0,),
-                      ) -> tuple[float, float, list[Transcript], dict[str, int]]:
-    """The classifier threshold (and embedding weight) for the policy, chosen on the
+                      readers: Sequence[Reader] = (DEFAULT_READER,),
+                      ) -> tuple[float, Reader, list[Transcript], dict[str, int]]:
+    """The classifier threshold (and reader settings) for the policy, chosen on the
     training transcripts alone.
 
-    For each embedding weight of ``embeddings`` and each threshold of ``THRESHOLDS`` the
-    unlabelled user turns are read by the leave-one-out NLU with those settings, and the
-    context back-off predicts every held-out act step from the other transcripts' counts
-    (``loo_hits``). The pair with the most correct predictions wins; ties go to the first
-    weight listed, then to the threshold nearest the default 0.3, then the lower.
-    Returns the threshold, the weight, the transcripts as the NLU reads them with them, and
-    the hits of each pair (for the report; keyed by the threshold alone when only one
-    weight is tried). Without unlabelled user turns the defaults are kept."""
+    For each reader of ``readers`` (embedding weight, character weight, nearest-example
+    weight) and each threshold of ``THRESHOLDS`` the unlabelled user turns are read by the
+    leave-one-out NLU with those settings, and the context back-off predicts every held-out
+    act step from the other transcripts' counts (``loo_hits``). The pair with the most
+    correct predictions wins; ties go to the first reader listed, then to the threshold
+    nearest the default 0.3, then the lower. Returns the threshold, the reader, the
+    transcripts as the NLU reads them with them, and the hits of each pair (for the report;
+    keyed by the threshold alone when only one reader is tried). Without unlabelled user
+    turns the defaults are kept."""
     per = _unlabelled_rows(transcripts)
     if not any(per) or len(transcripts) < 2:
-        return DEFAULT_THRESHOLD, embeddings[0], list(transcripts), {}
+        return DEFAULT_THRESHOLD, readers[0], list(transcripts), {}
     per_labelled = context_steps(labelled)
     best: tuple[int, int, float, float] | None = None
     chosen: list[Transcript] = []
     hits: dict[str, int] = {}
-    for rank, weight in enumerate(embeddings):
-        readings = _readings(per, weight)
+    for rank, reader in enumerate(readers):
+        readings = _readings(per, reader)
         for threshold in THRESHOLDS:
             relabelled = _relabelled(transcripts, per, readings, threshold)
             n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)),
                          per_labelled, said_gain)
-            hits[f"{threshold:g}" if len(embeddings) == 1 else f"{weight:g}/{threshold:g}"] = n
+            hits[f"{threshold:g}" if len(readers) == 1
+                 else "/".join(f"{x:g}" for x in (*reader, threshold))] = n
             key = (-n, rank, abs(threshold - DEFAULT_THRESHOLD), threshold)
             if best is None or key < best:
                 best, chosen = key, relabelled
     assert best is not None
-    return best[3], embeddings[best[1]], chosen, hits
+    return best[3], readers[best[1]], chosen, hits
 
 
 def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:
@@ -243,6 +249,7 @@ def synthesize(
     nlu_threshold: float | None = None,
     said_gain: int | None = SAID_GAIN,
     nlu_embedding: float | Sequence[float] = 0.0,
+    nlu_blends: Sequence[tuple[float, float]] | None = None,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
@@ -256,6 +263,8 @@ def synthesize(
     ``nlu_embedding`` > 0 reads user turns with the sentence-embedding channel at that
     weight (the ``embeddings`` extra; docs/nlu.md) and writes it into the document; a list
     of weights is chosen among leave one out, with the threshold (``_choose_threshold``).
+    ``nlu_blends`` lists (character weight, nearest-example weight) pairs to choose among
+    the same way (default: the classifier's 0.8 and 0.5 only).
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
@@ -270,7 +279,15 @@ def synthesize(
             raise DmplError(f"NLU embedding weight must be a number from 0 to 1, not {w!r}")
     if not weights:
         raise DmplError("NLU embedding weights: give at least one")
-    embedding = float(weights[0])
+    blends = list(nlu_blends) if nlu_blends is not None else [(CHAR_WEIGHT, NEAREST_WEIGHT)]
+    for pair in blends:
+        for x in pair:
+            if isinstance(x, bool) or not isinstance(x, int | float) or not 0.0 <= x <= 1.0:
+                raise DmplError(f"NLU blend weights must be numbers from 0 to 1, not {x!r}")
+    if not blends:
+        raise DmplError("NLU blends: give at least one")
+    readers: list[Reader] = [(float(w), float(c), float(n)) for w in weights for c, n in blends]
+    reader = readers[0]
     started = time.perf_counter()
     locks = base_locks(base) if base is not None else []
     warnings = _warnings(transcripts)
@@ -281,10 +298,10 @@ def synthesize(
     threshold_hits: dict[str, int] = {}
     if pseudo_intents:
         if nlu_threshold is None:
-            threshold, embedding, relabelled, threshold_hits = _choose_threshold(
-                transcripts, labelled, said_gain, [float(w) for w in weights])
+            threshold, reader, relabelled, threshold_hits = _choose_threshold(
+                transcripts, labelled, said_gain, readers)
         else:
-            relabelled = _cross_labelled(transcripts, nlu_threshold, embedding)
+            relabelled = _cross_labelled(transcripts, nlu_threshold, reader)
         graph = build_graph(relabelled, pseudo_intents=False)
         graph.examples = labelled.examples
     if not graph.patterns:
@@ -304,8 +321,13 @@ def synthesize(
     rules = grouped(layered(context, searched))
     doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold,
                         texts=typical_texts(transcripts), walked=labelled)
-    if embedding > 0.0:
-        doc["nlu"] = {**doc.get("nlu", {}), "embedding": embedding}
+    embedding, char_weight, nearest_weight = reader
+    extra = {k: v for k, v, default in (("embedding", embedding, 0.0),
+                                        ("char_weight", char_weight, CHAR_WEIGHT),
+                                        ("nearest_weight", nearest_weight, NEAREST_WEIGHT))
+             if v != default}
+    if extra:
+        doc["nlu"] = {**doc.get("nlu", {}), **extra}
     if base is not None:
         doc, kept_warnings = keep_locked(doc, base, locks)
         warnings.extend(kept_warnings)
@@ -329,6 +351,7 @@ def synthesize(
         "locked": [x.pointer for x in locks],
         "nlu_threshold": threshold,
         "nlu_embedding": embedding,
+        "nlu_blend": [char_weight, nearest_weight],
         "threshold_hits": threshold_hits,
     }
     return Synthesis(doc, graph, rules, report, warnings)
