@@ -174,12 +174,12 @@ def test_embeddings_read_paraphrases_the_words_miss() -> None:
 def test_program_reads_with_the_documents_weight_unless_forbidden() -> None:
     doc = {"dmpl": "1.0", "intents": PARAPHRASES, "nlu": {"embedding": 0.75},
            "main": {"@act": "`hi`"}}
+    before = nlu_module._embeddings_allowed
     try:
         allow_embeddings(False)  # a chat server's default
         assert load_program(doc).classifier.embedding_weight == 0.0
         allow_embeddings(True)
         assert load_program(doc).classifier.embedding_weight == 0.75
     finally:
-        allow_embeddings(None)
-    assert nlu_module._embeddings_allowed is None
+        allow_embeddings(before)
 

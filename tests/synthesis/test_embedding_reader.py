@@ -3,9 +3,12 @@ asks for the reader, and its interpreter reads user turns as the executor does."
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
 
-from dmpl_core import load_program, validate
+import pytest
+
+from dmpl_core import load_program, nlu, validate
 from dmpl_core.synthesis import (
     ModelReplayer,
     Options,
@@ -16,6 +19,17 @@ from dmpl_core.synthesis import (
 )
 
 
+@pytest.fixture
+def embeddings_allowed() -> Iterator[None]:
+    """Embeddings allowed for this test, whatever a server app built earlier in the process
+    chose (``create_app`` sets the process's choice), and that choice restored after."""
+    before = nlu._embeddings_allowed
+    nlu.allow_embeddings(True)
+    yield
+    nlu.allow_embeddings(before)
+
+
+@pytest.mark.usefixtures("embeddings_allowed")
 def test_synthesis_with_embeddings_validates_and_replays(data_dir: Path) -> None:
     root = data_dir / "star"
     train = load_transcripts([root / "train"])[:4]
