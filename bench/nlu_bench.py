@@ -2,6 +2,8 @@
 
 Prints medians for a synthetic table of 100 intents x 10 examples (and the cost of the first
 scikit-learn import, paid once per process). Run: .venv/bin/python bench/nlu_bench.py
+[--embedding W]: with a weight, the classifier blends the sentence-embedding reader (the
+``embeddings`` extra), and the first build includes loading its model.
 """
 
 from __future__ import annotations
@@ -39,16 +41,17 @@ def _median_ms(samples: list[float]) -> float:
 
 
 def main() -> None:
+    weight = float(sys.argv[sys.argv.index("--embedding") + 1]) if "--embedding" in sys.argv else 0.0
     rng = random.Random(0)
     t0 = time.perf_counter()
-    ExampleClassifier({"warm.up": ["import scikit-learn once"]})
+    ExampleClassifier({"warm.up": ["import scikit-learn once"]}, embedding_weight=weight)
     first = time.perf_counter() - t0
 
     table = _table(100, 10, rng)
     builds, build_cpu = [], []
     for _ in range(7):
         t0, c0 = time.perf_counter(), time.process_time()
-        clf = ExampleClassifier(table)
+        clf = ExampleClassifier(table, embedding_weight=weight)
         builds.append(time.perf_counter() - t0)
         build_cpu.append(time.process_time() - c0)
 
@@ -69,7 +72,8 @@ def main() -> None:
         exact_times.append(time.perf_counter() - t0)
 
     p95 = sorted(fuzzy_times)[int(0.95 * len(fuzzy_times))]
-    print("NLU (ExampleClassifier), 100 intents x 10 examples  (wall clock; CPU time in brackets)")
+    print(f"NLU (ExampleClassifier, embedding weight {weight:g}), 100 intents x 10 examples  "
+          "(wall clock; CPU time in brackets)")
     print(f"  first build incl. scikit-learn import: {first * 1000.0:8.1f} ms")
     print(f"  build, median of {len(builds)}:               {_median_ms(builds):8.2f} ms"
           f"  [{_median_ms(build_cpu):.2f} ms]")
