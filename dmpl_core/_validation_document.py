@@ -250,10 +250,32 @@ def _nlu(w: Walker, nlu: Any) -> None:
     for key in _unknown_keys(w, nlu, NLU_KEYS, "/nlu"):
         hint = near_miss(key, NLU_KEYS, cutoff=0.5)
         w.error("/nlu", f'Unknown key "{key}" in "nlu".{did_you_mean(hint)} The only setting '
-                'is "threshold", the confidence (0 to 1) an utterance needs to get an intent.',
+                'are "threshold", the confidence (0 to 1) an utterance needs to get an intent, '
+                '"embedding", "char_weight" and "nearest_weight", the shares (0 to 1) of the '
+                "similarity's parts.",
                 hint, code="unknown_key")
     if "threshold" in nlu:
         _threshold(w, nlu["threshold"])
+    for key, meaning, default in _NLU_WEIGHTS:
+        if key not in nlu:
+            continue
+        value = nlu[key]
+        ptr = f"/nlu/{key}"
+        if type(value) is float and not math.isfinite(value):
+            w.not_json(value, ptr)
+        elif type(value) not in (int, float) or not 0 <= value <= 1:
+            w.error(ptr, f'The NLU "{key}" must be a number from 0 to 1 ({meaning}), not '
+                    f"{describe(value)}.", default,
+                    code="bad_type" if type(value) not in (int, float) else "bad_threshold")
+
+
+_NLU_WEIGHTS = (
+    ("embedding", "the share of the sentence-embedding reader in the similarity; 0, the "
+     "default, reads with characters and words alone", "0.5"),
+    ("char_weight", "the share of character n-grams against whole words; default 0.8", "0.8"),
+    ("nearest_weight", "the share of an intent's nearest example against its centroid; "
+     "default 0.5", "0.5"),
+)
 
 
 def _threshold(w: Walker, value: Any) -> None:
