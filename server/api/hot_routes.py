@@ -24,11 +24,12 @@ from urllib.parse import parse_qsl
 from fastapi import Request, Response
 from fastapi.routing import APIRoute, APIRouter
 from pydantic import BaseModel, TypeAdapter, ValidationError
-from starlette.types import ASGIApp, Message, Receive, Scope, Send
+from starlette.types import ASGIApp, Receive, Scope, Send
 
 from server.bodies import BodyError, parse_json
 from server.deps import Services
 from server.errors import response_for
+from server.limits import replayed
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -143,7 +144,7 @@ class HotRoutes:
         except Exception as exc:
             response = await response_for(Request(scope), exc)
         if response is None:
-            await self.app(scope, _replay(body, receive), send)
+            await self.app(scope, replayed(body, receive), send)
             return
         await response(scope, receive, send)
 
@@ -159,18 +160,3 @@ async def _read_body(receive: Receive) -> bytes:
         chunks.append(message.get("body", b""))
         more = message.get("more_body", False)
     return chunks[0] if len(chunks) == 1 else b"".join(chunks)
-
-
-def _replay(body: bytes, receive: Receive) -> Receive:
-    """``receive`` giving ``body`` again, then what the client sends next."""
-    given = False
-
-    async def again() -> Message:
-        nonlocal given
-        if not given:
-            given = True
-            return {"type": "http.request", "body": body, "more_body": False}
-        return await receive()
-
-    return again
-
