@@ -12,7 +12,7 @@ compared in seconds, alternating runs of two checkouts:
 - input: `/api/sessions/{id}/input` with planet trivia and the cake vendor (a session
   start, then the dialogue's inputs), as `chat_load.py` sends them.
 
-    python bench/turn_path.py [--turns 4000] [--repeat 3] [--paths channel,input]
+    python bench/turn_path.py [--turns 4000] [--repeat 3] [--paths channel,input] [--db URL]
 """
 
 from __future__ import annotations
@@ -132,13 +132,13 @@ async def inputs(post: Send, turns: int, policies: dict[str, int]) -> int:
     return done
 
 
-async def measure(path: str, turns: int, repeat: int) -> list[float]:
+async def measure(path: str, turns: int, repeat: int, db: str | None = None) -> list[float]:
     with tempfile.TemporaryDirectory(prefix="dmpl-turn-path-") as tmp:
         greeter = Path(tmp) / "greeter.json"
         greeter.write_text(json.dumps(GREETER))
         examples = ROOT / "dmpl_core" / "examples"
         settings = Settings(
-            database_url=f"sqlite:///{tmp}/bench.db", api_token=TOKEN, print_token=False,
+            database_url=db or f"sqlite:///{tmp}/bench.db", api_token=TOKEN, print_token=False,
             load=[str(greeter), str(examples / "planet_trivia.json"),
                   str(examples / "cake_vendor.json")],
             # One client starts every session here: the per-client and per-policy limits
@@ -165,11 +165,13 @@ def main() -> int:
     ap.add_argument("--turns", type=int, default=4000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--paths", default="channel,input")
+    ap.add_argument("--db", help="a database URL (a new, empty PostgreSQL database, say) "
+                    "instead of SQLite in a temporary directory")
     a = ap.parse_args()
     print(f"app CPU per turn, in process (no HTTP server), {a.turns} turns a round, "
           f"{a.repeat} rounds after a warm-up")
     for path in a.paths.split(","):
-        rounds = asyncio.run(measure(path, a.turns, a.repeat))
+        rounds = asyncio.run(measure(path, a.turns, a.repeat, a.db))
         print(f"{path:8s} median {statistics.median(rounds):.3f} min {min(rounds):.3f} ms/turn  "
               f"(rounds: {', '.join(f'{r:.3f}' for r in rounds)})", flush=True)
     return 0
