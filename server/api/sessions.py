@@ -272,12 +272,25 @@ def check_live_cap(svc: Services, policy_id: int) -> None:
                        min(60.0, svc.settings.idle_unload_seconds))
 
 
+async def _fast_start(call: HotCall) -> Response | None:
+    body = call.model(SessionCreate)
+    if body is None or "document" in body.model_fields_set:  # (a draft: the declared route)
+        return None
+    svc = call.services
+    return await _start(svc, body, svc.tokens.accepts(call.header(b"authorization")),
+                        call.client())
+
+
 @router.post("", status_code=201, response_model=SessionStarted,
              responses=errors(401, 404, 413, 422, 429))
+@fast(_fast_start)
 async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer,
                          request: Request) -> Response:
     """Start a session. Without the token only on a ``public`` policy (the chat widget)."""
-    token = has_token(svc, credentials)
+    return await _start(svc, body, has_token(svc, credentials), client_of(request))
+
+
+async def _start(svc: Services, body: SessionCreate, token: bool, client: str) -> Response:
     draft = "document" in body.model_fields_set
     if draft and not token:
         raise unauthorized()
@@ -296,7 +309,7 @@ async def create_session(body: SessionCreate, svc: Svc, credentials: Bearer,
     # visitors of a public policy: the token's holder is the site's own backend (a chat
     # connector speaks for all its users from one address) and may write policies anyway.
     if not token:
-        spend(svc, "session_starts", client_of(request))
+        spend(svc, "session_starts", client)
     if draft:
         await svc.runtime.io(check_document, svc, body.document)
     elif policy_id is not None:

@@ -47,7 +47,23 @@ def _input(body: Any, sid: str | None = None, headers: dict[str, str] | None = N
     return send
 
 
+def _start(body: Any, headers: dict[str, str] | None = None) -> Exchange:
+    async def send(client: httpx.AsyncClient, pid: int, name: str, _sid: str) -> httpx.Response:
+        filled = {k: pid if v == "{pid}" else name if v == "{name}" else v
+                  for k, v in body.items()}
+        return await client.post("/api/sessions", json=filled, headers=headers)
+    return send
+
+
 CASES: dict[str, Exchange] = {
+    "start: by id": _start({"policy_id": "{pid}", "seed": 3}),
+    "start: by name": _start({"policy": "{name}"}),
+    "start: a visitor of a private policy": _start({"policy_id": "{pid}"}, NO_AUTH),
+    "start: no such policy": _start({"policy_id": 999_999}),
+    "start: both sources": _start({"policy_id": "{pid}", "policy": "{name}"}),
+    "start: an id out of range": _start({"policy_id": 2**40}),
+    "start: a draft": _start({"document": ECHO}),
+    "start: a visitor's draft": _start({"document": ECHO}, NO_AUTH),
     "hook: a message": _hook(None, {"sender": "a", "message": "hello"}),
     "hook: an intent": _hook(None, {"sender": "b", "message": "/greet"}),
     "hook: by name": _hook({"policy": "{name}"}, {"sender": "c", "message": "hi"}),
@@ -75,7 +91,7 @@ CASES: dict[str, Exchange] = {
 
 def _shape(r: httpx.Response) -> tuple[int, Any]:
     body = r.json()
-    if r.status_code == 200 and isinstance(body, dict):  # a turn: its acts, not its ids
+    if r.status_code in (200, 201) and isinstance(body, dict):  # its acts, not its ids
         body = [e["payload"] for e in body["events"] if e["type"] == "act"]
     elif r.status_code == 200:
         body = [(m.get("text"), m.get("custom")) for m in body]
@@ -110,11 +126,15 @@ async def test_both_readings_answer_alike(running: Running,
     declared = await _answers(running, "echo-declared")
     assert fast == declared
     # The good requests went through the fast reading; every refusal has its status.
-    assert fast_reads >= 8
+    assert fast_reads >= 10
     assert fast["hook: a message"] == (200, [("say something", None), ("you said: hello", None),
                                            ("say something", None)])
     assert fast["input: text"][0] == 200 and fast["input: an event"][0] == 200
     statuses = {name: status for name, (status, _) in fast.items()}
+    assert statuses["start: by id"] == statuses["start: by name"] == 201
+    assert statuses["start: a draft"] == 201 and statuses["start: a visitor's draft"] == 401
+    assert statuses["start: a visitor of a private policy"] == 401
+    assert statuses["start: no such policy"] == 404
     assert statuses["hook: a visitor of a private policy"] == 401
     assert statuses["hook: no such policy"] == 404
     assert statuses["input: an unknown session"] == 404
@@ -122,5 +142,6 @@ async def test_both_readings_answer_alike(running: Running,
     for name in ("hook: a NUL in the policy", "hook: an empty policy", "hook: no sender",
                  "hook: a message too long", "hook: malformed JSON", "hook: a lone surrogate",
                  "input: text and event", "input: an unknown field", "input: nothing",
-                 "input: a session id with a dot"):
+                 "input: a session id with a dot", "start: both sources",
+                 "start: an id out of range"):
         assert statuses[name] == 422, (name, fast[name])
