@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -35,16 +36,22 @@ def _write(program: object, n: int, seed: int, path: Path) -> None:
             out.write(json.dumps(t.to_json(), ensure_ascii=False) + "\n")
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and its finished children (the chains' workers)."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def _child(data: Path, policy: Path) -> None:
     """Synthesize in this process and print its figures as one JSON line."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu()
     result = synthesize(load_transcripts([data]), seed=0)
-    seconds = time.perf_counter() - t0
+    seconds, cpu = time.perf_counter() - t0, _cpu() - c0
     policy.write_text(json.dumps(result.document), encoding="utf-8")
     # KiB on Linux; the chains' worker processes (if any) count as well, the largest of them
     peak = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
             + resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
-    print(json.dumps({"seconds": seconds, "peak_mib": peak, "rules": result.report["rules"],
+    print(json.dumps({"seconds": seconds, "cpu": cpu, "peak_mib": peak, "rules": result.report["rules"],
                       "distinct": result.report.get("distinct_paths")}))
 
 
@@ -69,8 +76,8 @@ def main() -> None:
         _write(program, HELD_OUT, 1_000_003, held_out)
     test = load_transcripts([held_out])
     sizes = list(args.sizes) + ([10_000] if args.big else [])
-    print(f"{'transcripts':>11} {'simulate':>9} {'synth':>8} {'peak MiB':>9} {'rules':>6} "
-          f"{'paths':>6} {'held-out acc':>12} {'aln':>7}")
+    print(f"{'transcripts':>11} {'simulate':>9} {'synth':>8} {'cpu':>8} {'peak MiB':>9} {'rules':>6} "
+          f"{'paths':>6} {'held-out acc':>12} {'aln':>7} {'load':>5}")
     for n in sizes:
         data = work / f"n{n}" / "simulated.jsonl"
         t0 = time.perf_counter()
@@ -83,9 +90,9 @@ def main() -> None:
         fig = json.loads(out.stdout.strip().splitlines()[-1])
         summary = evaluate(PolicyReplayer(load_program(json.loads(policy.read_text()))),
                            test)["summary"]
-        print(f"{n:>11} {made:>8.1f}s {fig['seconds']:>7.1f}s {fig['peak_mib']:>9.0f} "
+        print(f"{n:>11} {made:>8.1f}s {fig['seconds']:>7.1f}s {fig['cpu']:>7.1f}s {fig['peak_mib']:>9.0f} "
               f"{fig['rules']:>6} {fig['distinct'] or '-':>6} {summary['accuracy']:>12.3f} "
-              f"{summary['alignment']:>+7.3f}", flush=True)
+              f"{summary['alignment']:>+7.3f} {os.getloadavg()[0]:>5.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -12,10 +12,12 @@ from dmpl_core.synthesis.replay import PolicyReplayer
 from dmpl_core.synthesis.synthesize import Synthesis, synthesize
 from dmpl_core.synthesis.transcripts import (
     Transcript,
+    TranscriptReader,
     Turn,
     load_files,
     load_transcripts,
     parse_transcript_bytes,
+    transcript_from_json,
 )
 
 __all__ = [
@@ -28,6 +30,7 @@ __all__ = [
     "PolicyReplayer",
     "Synthesis",
     "Transcript",
+    "TranscriptReader",
     "Turn",
     "build_graph",
     "evaluate",
@@ -41,4 +44,5 @@ __all__ = [
     "observed_acts",
     "parse_transcript_bytes",
     "synthesize",
+    "transcript_from_json",
 ]

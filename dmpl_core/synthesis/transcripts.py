@@ -6,13 +6,14 @@ Bad input is collected over the whole set and raised as one ``TranscriptError``
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from dmpl_core.errors import TranscriptError, TranscriptProblem
 
@@ -151,13 +152,26 @@ def _parse_json(text: str, name: str, stem: str, problems: _Problems) -> list[Tr
     return [t] if t is not None else []
 
 
-def _parse_jsonl(text: str, name: str, stem: str, problems: _Problems) -> list[Transcript]:
-    out = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        if not raw.strip():
+def _parse_jsonl(lines: Iterable[bytes], name: str, stem: str, problems: _Problems
+                 ) -> Iterator[Transcript]:
+    """One transcript per line, as a stream: a line is decoded, parsed and dropped before the
+    next is read (lines end at ``\\n``, as JSON Lines say)."""
+    found = False
+    before = len(problems.items)
+    offset = 0
+    for lineno, raw in enumerate(lines, start=1):
+        start, offset = offset, offset + len(raw)
+        if lineno == 1:
+            raw = raw.removeprefix(b"\xef\xbb\xbf")
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            problems.add(name, f"not valid UTF-8 (byte {start + exc.start})", lineno)
+            continue
+        if not text.strip():
             continue
         try:
-            obj = json.loads(raw)
+            obj = json.loads(text)
         except json.JSONDecodeError as exc:
             problems.add(name, f"invalid JSON: {exc.msg} (column {exc.colno})", lineno)
             continue
@@ -166,10 +180,10 @@ def _parse_jsonl(text: str, name: str, stem: str, problems: _Problems) -> list[T
             continue
         t = _transcript_from_json(obj, name, f"{stem}-{lineno}", lineno, problems)
         if t is not None:
-            out.append(t)
-    if not out and not problems.items:
+            found = True
+            yield t
+    if not found and len(problems.items) == before:
         problems.add(name, "empty file (no transcripts)")
-    return out
 
 
 def _parse_tsv(text: str, name: str, stem: str, problems: _Problems) -> list[Transcript]:
@@ -215,10 +229,33 @@ def parse_transcript_bytes(data: bytes, name: str) -> list[Transcript]:
     """Parse one file's content; the format follows the name's suffix (``.tsv``,
     ``.jsonl``, else JSON). Raises ``TranscriptError`` on any problem."""
     problems = _Problems()
-    out = _parse_one(data, name, problems)
+    out = list(_parse_stream(io.BytesIO(data), name, problems))
     if problems.items:
         raise TranscriptError(problems.items)
     return out
+
+
+def transcript_from_json(obj: Any, name: str) -> Transcript:
+    """One transcript from the core's JSON form (``Transcript.to_json``); ``name`` is its
+    source. Raises ``TranscriptError`` on any problem."""
+    problems = _Problems()
+    t = _transcript_from_json(obj, name, name, None, problems)
+    if t is None:
+        raise TranscriptError(problems.items)
+    return t
+
+
+def _stem(name: str) -> str:
+    return Path(name).name.rsplit(".", 1)[0] or name
+
+
+def _parse_stream(stream: IO[bytes], name: str, problems: _Problems) -> Iterator[Transcript]:
+    """One file's transcripts as they are read: JSON Lines line by line; a JSON or TSV file
+    is one document, read whole (one file at a time)."""
+    if name.lower().endswith(".jsonl"):
+        yield from _parse_jsonl(stream, name, _stem(name), problems)
+        return
+    yield from _parse_one(stream.read(), name, problems)
 
 
 def _parse_one(data: bytes, name: str, problems: _Problems) -> list[Transcript]:
@@ -229,13 +266,50 @@ def _parse_one(data: bytes, name: str, problems: _Problems) -> list[Transcript]:
         problems.add(name, f"not valid UTF-8 (byte {exc.start})", line)
         return []
     text = text.removeprefix("\ufeff")
-    stem = Path(name).name.rsplit(".", 1)[0] or name
-    lower = name.lower()
-    if lower.endswith(".tsv"):
+    stem = _stem(name)
+    if name.lower().endswith(".tsv"):
         return _parse_tsv(text, name, stem, problems)
-    if lower.endswith(".jsonl"):
-        return _parse_jsonl(text, name, stem, problems)
     return _parse_json(text, name, stem, problems)
+
+
+class TranscriptReader:
+    """Files read as a stream of transcripts, all or nothing: ``read`` yields each good
+    transcript of one file as it is parsed (a JSON Lines file line by line); every problem
+    of every file (duplicate ids across files included) is kept, and ``finish`` raises them
+    together. A caller keeps what it was given only when ``finish`` returns."""
+
+    def __init__(self) -> None:
+        self._problems = _Problems()
+        self._seen: dict[str, str] = {}
+        self.files = 0
+        self.count = 0
+
+    @property
+    def failed(self) -> bool:
+        """Whether a problem was found so far (the caller may stop keeping transcripts)."""
+        return bool(self._problems.items)
+
+    def read(self, stream: IO[bytes], name: str) -> Iterator[Transcript]:
+        """The good transcripts of one file (``name`` chooses the format, as for
+        ``parse_transcript_bytes``); its problems are kept for ``finish``."""
+        self.files += 1
+        for t in _parse_stream(stream, name, self._problems):
+            if t.id in self._seen:
+                self._problems.add(t.source, f"duplicate transcript id {t.id!r} (also in "
+                                   f"{self._seen[t.id]})", pointer="/id")
+                continue
+            self._seen[t.id] = t.source
+            self.count += 1
+            yield t
+
+    def finish(self) -> None:
+        """Raise ``TranscriptError`` with every problem found (no files, no transcripts)."""
+        if not self.files:
+            self._problems.add("<input>", "no transcript files given")
+        elif not self.count and not self._problems.items:
+            self._problems.add("<input>", "no transcripts found")
+        if self._problems.items:
+            raise TranscriptError(self._problems.items)
 
 
 def load_files(files: Iterable[tuple[str, bytes]]) -> list[Transcript]:
@@ -243,25 +317,11 @@ def load_files(files: Iterable[tuple[str, bytes]]) -> list[Transcript]:
     reported together, and duplicate transcript ids are an error. ``files`` may be a
     generator: each content is parsed and dropped before the next is read, so a large
     log never has all its bytes in memory at once."""
-    problems = _Problems()
+    reader = TranscriptReader()
     out: list[Transcript] = []
-    count = 0
     for name, data in files:
-        count += 1
-        out.extend(_parse_one(data, name, problems))
-    seen: dict[str, str] = {}
-    for t in out:
-        if t.id in seen:
-            problems.add(t.source, f"duplicate transcript id {t.id!r} (also in {seen[t.id]})",
-                         pointer="/id")
-        else:
-            seen[t.id] = t.source
-    if not count:
-        problems.add("<input>", "no transcript files given")
-    elif not out and not problems.items:
-        problems.add("<input>", "no transcripts found")
-    if problems.items:
-        raise TranscriptError(problems.items)
+        out.extend(reader.read(io.BytesIO(data), name))
+    reader.finish()
     return out
 
 
@@ -292,13 +352,14 @@ def load_transcripts(paths: Iterable[str | Path]) -> list[Transcript]:
     if problems.items:
         raise TranscriptError(problems.items)
 
-    def contents() -> Iterator[tuple[str, bytes]]:
-        for f in files:  # one file's bytes at a time (``load_files``)
-            try:
-                data = f.read_bytes()
-            except OSError as exc:
-                raise TranscriptError([TranscriptProblem(str(f), f"cannot read: {exc.strerror}")]
-                                      ) from exc
-            yield str(f), data
-
-    return load_files(contents())
+    reader = TranscriptReader()
+    out: list[Transcript] = []
+    for f in files:  # one file at a time, a JSON Lines file line by line
+        try:
+            with f.open("rb") as stream:
+                out.extend(reader.read(stream, str(f)))
+        except OSError as exc:
+            raise TranscriptError([TranscriptProblem(str(f), f"cannot read: {exc.strerror}")]
+                                  ) from exc
+    reader.finish()
+    return out
