@@ -33,7 +33,14 @@ from server.db.engine import Database
 from server.db.migrate import upgrade
 from server.deps import Services
 from server.jobs.runner import JobRunner
-from server.limits import ACTIONS, BodyLimit, ClientLimits, LiveCap, RateLimiter
+from server.limits import (
+    ACTIONS,
+    BodyLimit,
+    ClientLimits,
+    LiveCap,
+    RateLimiter,
+    upload_limit,
+)
 from server.runtime.manager import SessionManager
 from server.settings import Settings
 
@@ -113,7 +120,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             allow_methods=["*"],
             allow_headers=["*"],
         )
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes,
+                       uploads={"/api/transcripts": upload_limit(settings.max_transcript_bytes)})
     studio = studio_dir(settings.web_dir)
     if studio is not None:
         app.mount("/", StaticFiles(directory=studio, html=True), name="studio")

@@ -16,26 +16,51 @@ def _payload(limit: int) -> bytes:
     return json.dumps({"errors": [{"pointer": "", "message": msg, "code": "too_large"}]}).encode()
 
 
-class BodyLimit:
-    """ASGI middleware: answer 413 for a body over ``limit`` bytes (declared or streamed)."""
+def upload_limit(max_transcript_bytes: int) -> int:
+    """The body limit of a multipart transcript upload: its files' bytes (which the route
+    checks exactly) and room for the framing of many small files."""
+    return 2 * max_transcript_bytes + 65_536
 
-    def __init__(self, app: ASGIApp, limit: int) -> None:
+
+class BodyLimit:
+    """ASGI middleware: answer 413 for a body over ``limit`` bytes (declared or streamed).
+
+    ``uploads`` maps a path to the larger limit of its ``multipart/form-data`` POSTs (the
+    transcript upload, which Starlette spools to disk): such a body is counted as it streams
+    by, never buffered here."""
+
+    def __init__(self, app: ASGIApp, limit: int, uploads: Mapping[str, int] | None = None
+                 ) -> None:
         self.app = app
         self.limit = limit
+        self.uploads = dict(uploads or {})
+
+    def _upload_limit(self, scope: Scope) -> int | None:
+        if scope.get("method") != "POST" or scope.get("path") not in self.uploads:
+            return None
+        for name, value in scope.get("headers", []):
+            if name == b"content-type" and value.lower().startswith(b"multipart/form-data"):
+                return max(self.limit, self.uploads[scope["path"]])
+        return None
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        upload = self._upload_limit(scope)
+        limit = self.limit if upload is None else upload
         for name, value in scope.get("headers", []):
             if name == b"content-length" and value.isdigit():
-                if int(value) > self.limit:
-                    await self._reject(send)
+                if int(value) > limit:
+                    await self._reject(send, limit)
                     return
                 # The HTTP server reads exactly the declared length: nothing to count
                 # (and no copy of every chat message's body to make).
                 await self.app(scope, receive, send)
                 return
+        if upload is not None:
+            await self._counted(scope, receive, send, upload)
+            return
         # Read the whole body first (it is bounded by the limit), then replay it: an
         # error raised while the app reads would be reported as a parse error instead.
         chunks: list[bytes] = []
@@ -48,7 +73,7 @@ class BodyLimit:
             chunk = message.get("body", b"")
             seen += len(chunk)
             if seen > self.limit:
-                await self._reject(send)
+                await self._reject(send, self.limit)
                 return
             chunks.append(chunk)
             more = message.get("more_body", False)
@@ -64,8 +89,40 @@ class BodyLimit:
 
         await self.app(scope, replay, send)
 
-    async def _reject(self, send: Send) -> None:
-        body = _payload(self.limit)
+    async def _counted(self, scope: Scope, receive: Receive, send: Send, limit: int) -> None:
+        """Pass a streamed upload on, counting: past ``limit`` the app sees the client leave
+        (and stops reading), its answer is dropped, and the client gets the 413."""
+        seen = 0
+        over = False
+        started = False
+
+        async def counting() -> Message:
+            nonlocal seen, over
+            message = await receive()
+            if message["type"] == "http.request":
+                seen += len(message.get("body", b""))
+                if seen > limit:
+                    over = True
+                    return {"type": "http.disconnect"}
+            return message
+
+        async def guarded(message: Message) -> None:
+            nonlocal started
+            if over and not started:
+                return
+            started = True
+            await send(message)
+
+        try:
+            await self.app(scope, counting, guarded)
+        except Exception:
+            if not over or started:
+                raise
+        if over and not started:
+            await self._reject(send, limit)
+
+    async def _reject(self, send: Send, limit: int) -> None:
+        body = _payload(limit)
         headers: list[Any] = [
             (b"content-type", b"application/json"),
             (b"content-length", str(len(body)).encode()),

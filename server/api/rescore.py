@@ -10,19 +10,20 @@ figures changed.
 from __future__ import annotations
 
 import asyncio
-import json
 from typing import Any, Literal
 
 from fastapi import APIRouter, Depends
 from pydantic import BaseModel, ConfigDict, Field
+from sqlalchemy.orm import Session
 
 from dmpl_core import load_program
-from dmpl_core.synthesis import PolicyReplayer, Transcript, evaluate, parse_transcript_bytes
+from dmpl_core.synthesis import PolicyReplayer, Transcript, evaluate, transcript_from_json
 from server.api._ids import Id
 from server.api._route import ApiRoute
 from server.api._schemas import errors
 from server.api.policies import check_document
 from server.db import policies as repo
+from server.db import transcripts as rows
 from server.db.models import SynthesisJob, TranscriptSet
 from server.deps import Services, Svc, require_token
 from server.errors import ApiError, not_found
@@ -60,10 +61,10 @@ class Rescore(BaseModel):
     changed: list[TranscriptChange] = Field(description="the transcripts whose figures changed")
 
 
-def _transcripts(row: TranscriptSet) -> list[Transcript]:
-    """A stored set back in the core model (it was stored as the core's JSON)."""
-    data = json.dumps(row.transcripts, ensure_ascii=False).encode()
-    return parse_transcript_bytes(data, f"{row.name}.json")
+def _transcripts(s: Session, row: TranscriptSet) -> list[Transcript]:
+    """A stored set back in the core model (its rows are the core's JSON), page by page."""
+    return [transcript_from_json(d, f"{row.name}.json") for start in range(0, row.count, rows.PAGE)
+            for d in rows.page(s, row.id, start)]
 
 
 def _inputs(svc: Services, job_id: int) -> tuple[Any, list[Transcript], str, int, int]:
@@ -83,11 +84,14 @@ def _inputs(svc: Services, job_id: int) -> tuple[Any, list[Transcript], str, int
         if row is None:
             raise ApiError(409, f"transcript set {set_id}, which the job was scored on, was "
                            "deleted", code="set_gone")
+        if row.problem is not None:
+            raise ApiError(409, f"transcript set {set_id} cannot be read: {row.problem}",
+                           code="bad_set")
         version = repo.get_version(s, int(result["policy_id"]), int(result.get("version", 1)))
         if version is None:
             raise ApiError(409, "the learned policy was deleted: nothing to compare with",
                            code="policy_gone")
-        return (version.document, _transcripts(row),
+        return (version.document, _transcripts(s, row),
                 "test set" if test_id is not None else "training set", set_id,
                 int(params.get("seed", 0)))
 

@@ -116,19 +116,14 @@ def _check_sets(svc: Services, body: SynthesisBody) -> None:
             if t is None:
                 raise ApiError(404, f"no transcript set with id {set_id}", code="not_found",
                                pointer=f"/{field}")
-            data = t.transcripts
-            if not isinstance(data, list) or not all(
-                    isinstance(tr, dict) and isinstance(tr.get("turns", []), list)
-                    and all(isinstance(x, dict) for x in tr.get("turns", [])) for tr in data):
+            if t.problem is not None:
                 raise ApiError(422, f"transcript set {set_id} cannot be read (stored before its "
                                "checks existed); upload it again", code="bad_set",
                                pointer=f"/{field}")
-            if not t.transcripts:
+            if not t.count:
                 raise ApiError(422, f"transcript set {set_id} is empty", code="empty_set",
                                pointer=f"/{field}")
-            labelled = any(x.get("speaker") == "system" and x.get("intent") not in (None, "custom")
-                           for tr in t.transcripts for x in tr.get("turns", []))
-            if not labelled:
+            if not t.labelled:
                 raise ApiError(422, f"transcript set {set_id} has no labelled system turn: "
                                "there is nothing to learn or score", code="empty_set",
                                pointer=f"/{field}")

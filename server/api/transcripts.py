@@ -6,13 +6,21 @@
 listing every problem with its file, line or pointer, and nothing is stored.
 An upload is at most ``max_transcript_bytes`` (413) and ``max_transcript_turns`` (422);
 a set is stored with a document's limits on its JSON (``server.stored_json``).
+
+Streamed: Starlette spools each file to disk; the files are read one at a time (a JSON Lines
+file line by line), once to check everything and once, in one transaction, to store a row
+per transcript (``server.db.transcripts``). No step holds the whole set.
 """
 
 from __future__ import annotations
 
+import io
 import json
+from collections.abc import Iterator
+from contextlib import AsyncExitStack
+from dataclasses import dataclass
 from pathlib import PurePath
-from typing import Any
+from typing import IO, Any
 
 from fastapi import APIRouter, Depends, Request, Response
 from pydantic import Field
@@ -20,12 +28,13 @@ from sqlalchemy import select
 from starlette.datastructures import UploadFile
 
 from dmpl_core.errors import TranscriptError
-from dmpl_core.synthesis import Transcript, load_files
+from dmpl_core.synthesis import Transcript, TranscriptReader
 from server import stored_json
 from server.api._ids import Id
 from server.api._route import ApiRoute
 from server.api._schemas import Out, errors
-from server.bodies import may_hold_unkeepable, parse_json, unkeepable
+from server.bodies import parse_json, unkeepable
+from server.db import transcripts as rows
 from server.db.models import TranscriptSet, iso
 from server.deps import Svc, rate_limited, require_token
 from server.errors import ApiError, body_error, not_found
@@ -50,55 +59,36 @@ class TranscriptSetDetail(TranscriptSetSummary):
                                               "[{id, meta, turns: [{speaker, intent, text}]}].")
 
 
-def _unreadable(t: TranscriptSet) -> str | None:
-    """Why a stored set cannot be served (a row from before the checks), or ``None``."""
-    data = t.transcripts
-    if not isinstance(data, list) or not all(
-            isinstance(x, dict) and isinstance(x.get("turns", []), list) for x in data):
-        return "the stored set is not a list of transcripts"
-    found = stored_json.problem(data)
-    return None if found is None else f"the stored set at {found[0] or '/'}: {found[1]}"
-
-
-def _json(t: TranscriptSet, full: bool) -> dict[str, Any]:
-    why = _unreadable(t)
-    data: list[Any] = t.transcripts if why is None else []
-    out: dict[str, Any] = {"id": t.id, "name": t.name, "count": len(data),
-                           "turns": sum(len(x.get("turns", [])) for x in data),
-                           "created_at": iso(t.created_at)}
-    if why is not None:
-        out["problem"] = why
-    if full:
-        out["transcripts"] = data
+def _json(t: TranscriptSet, transcripts: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    unreadable = t.problem is not None
+    out: dict[str, Any] = {"id": t.id, "name": t.name, "count": 0 if unreadable else t.count,
+                           "turns": 0 if unreadable else t.turns, "created_at": iso(t.created_at)}
+    if unreadable:
+        out["problem"] = t.problem
+    if transcripts is not None:
+        out["transcripts"] = transcripts
     return out
 
 
-def _check_upload(svc: Svc, files: list[tuple[str, bytes]]) -> None:
-    size = sum(len(content) for _name, content in files)
+Upload = list[tuple[str, IO[bytes]]]
+"""The uploaded files, each a (spooled) binary file, read as a stream twice: once to check
+the whole upload, once to store it."""
+
+
+@dataclass
+class _Tally:
+    """What the checking pass found: the set's figures."""
+
+    count: int = 0
+    turns: int = 0
+    labelled: bool = False
+
+
+def _check_upload(svc: Svc, size: int) -> None:
     limit = svc.settings.max_transcript_bytes
     if size > limit:
         raise ApiError(413, f"the transcript files are {size} bytes together, over the limit "
                        f"of {limit} (max_transcript_bytes)", code="too_large", pointer="/files")
-
-
-def _check_parsed(svc: Svc, transcripts: list[Transcript]) -> list[dict[str, Any]]:
-    """The set as it is stored; 422 past the turn limit or a document's JSON limits."""
-    limit = svc.settings.max_transcript_turns
-    turns = 0
-    for t in transcripts:
-        turns += len(t.turns)
-        if turns > limit:
-            raise ApiError(422, f"more than {limit} turns in this upload (transcript {t.id!r} "
-                           f"passes it; max_transcript_turns): split it into smaller sets",
-                           code="too_many_turns", pointer="/files")
-    data = [x.to_json() for x in transcripts]
-    found = stored_json.problem(data)
-    if found is not None:
-        where, reason = found
-        i = int(where.split("/")[1])  # /<index>/...: say which transcript
-        raise ApiError(422, f"transcript {transcripts[i].id!r}: {reason} (as a document may be)",
-                       code="invalid", pointer="/transcripts" + where)
-    return data
 
 
 def _problems(exc: TranscriptError) -> ApiError:
@@ -112,20 +102,95 @@ def _problems(exc: TranscriptError) -> ApiError:
     return ApiError(422, "bad transcripts", errors=errors)
 
 
-async def _files_of(request: Request) -> tuple[str | None, list[tuple[str, bytes]]]:
-    """``(name, [(file name, content)])`` from a multipart form or a JSON body."""
+def _stream(files: Upload) -> tuple[TranscriptReader, Iterator[Transcript]]:
+    """The upload's transcripts, one file after the other, each parsed as it is read."""
+    reader = TranscriptReader()
+
+    def each() -> Iterator[Transcript]:
+        for name, stream in files:
+            stream.seek(0)
+            yield from reader.read(stream, name)
+
+    return reader, each()
+
+
+def _check(svc: Svc, files: Upload) -> _Tally:
+    """The checking pass, one transcript at a time: parse problems (all of them, with file and
+    line), the turn limit, what the database cannot keep, a document's JSON limits. 422 on
+    any; nothing is stored yet."""
+    limit = svc.settings.max_transcript_turns
+    tally = _Tally()
+    unkept: list[dict[str, Any]] = []
+    reader, transcripts = _stream(files)
+    for t in transcripts:
+        tally.turns += len(t.turns)
+        if tally.turns > limit:
+            if reader.failed:  # the file's own problems first: they are what to fix
+                break
+            raise ApiError(422, f"more than {limit} turns in this upload (transcript {t.id!r} "
+                           f"passes it; max_transcript_turns): split it into smaller sets",
+                           code="too_many_turns", pointer="/files")
+        data = t.to_json()
+        bad = unkeepable(data)
+        if bad is not None:
+            # the importer takes them, SQLite or PostgreSQL would not
+            unkept.append({"pointer": bad[0], "code": "bad_transcript", "file": t.source,
+                           "message": f"{t.source}: transcript {t.id!r} at {bad[0]}: {bad[1]}"})
+        elif not unkept and not reader.failed:
+            found = stored_json.problem(data)
+            if found is not None:
+                raise ApiError(422, f"transcript {t.id!r}: {found[1]} (as a document may be)",
+                               code="invalid", pointer=f"/transcripts/{tally.count}{found[0]}")
+        tally.labelled = tally.labelled or any(x.speaker == "system" and x.labelled
+                                               for x in t.turns)
+        tally.count += 1
+    try:
+        reader.finish()
+    except TranscriptError as exc:
+        raise _problems(exc) from None
+    if unkept:
+        raise ApiError(422, "bad transcripts", errors=unkept)
+    return tally
+
+
+def _store(svc: Svc, name: str, files: Upload, tally: _Tally) -> dict[str, Any]:
+    """The storing pass: the set and a row per transcript in one transaction (parsed again
+    from the spooled files, so the write lock is held for the inserts only)."""
+    with svc.db.write() as s, s.begin():
+        if s.scalars(select(TranscriptSet).where(TranscriptSet.name == name)).first():
+            raise ApiError(409, f"a transcript set named {name!r} exists", code="conflict",
+                           pointer="/name")
+        t = TranscriptSet(name=name, count=tally.count, turns=tally.turns,
+                          labelled=tally.labelled)
+        s.add(t)
+        s.flush()
+        _reader, transcripts = _stream(files)
+        stored = rows.add(s, t.id, (x.to_json() for x in transcripts))
+        if stored != tally.count:  # the files changed between the passes: keep nothing
+            raise ApiError(500, "the upload changed while it was stored", code="internal")
+        return _json(t)
+
+
+async def _files_of(request: Request, svc: Svc, stack: AsyncExitStack
+                    ) -> tuple[str | None, Upload, int]:
+    """``(name, files, bytes)`` from a multipart form (files spooled to disk by Starlette)
+    or a JSON body (bounded by the body limit)."""
     kind = request.headers.get("content-type", "")
     if kind.startswith(("multipart/form-data", "application/x-www-form-urlencoded")):
-        form = await request.form()
+        # A file holds at least one turn: the turn limit bounds the files too.
+        form = await request.form(max_files=svc.settings.max_transcript_turns)
+        stack.push_async_callback(form.close)
         name = form.get("name")
-        files = []
+        files: Upload = []
+        size = 0
         for key, value in form.multi_items():
             if isinstance(value, UploadFile):
-                files.append((PurePath(value.filename or key).name, await value.read()))
+                files.append((PurePath(value.filename or key).name, value.file))
+                size += value.size if value.size is not None else _size(value.file)
             elif key != "name":
                 raise ApiError(422, f"unexpected form field {key!r} (send files and a name)",
                                code="invalid", pointer=f"/{key}")
-        return (name if isinstance(name, str) else None), files
+        return (name if isinstance(name, str) else None), files, size
     try:
         body = parse_json(await request.body())
     except json.JSONDecodeError as exc:
@@ -140,33 +205,12 @@ async def _files_of(request: Request) -> tuple[str | None, list[tuple[str, bytes
     if name is not None and not isinstance(name, str):
         raise ApiError(422, "name must be a string", code="invalid", pointer="/name")
     data = json.dumps(body["transcripts"], ensure_ascii=False).encode()
-    return name, [("transcripts.json", data)]
+    return name, [("transcripts.json", io.BytesIO(data))], len(data)
 
 
-def _check_keepable(transcripts: list[Transcript]) -> None:
-    """422 for a text the database cannot keep (U+0000, a lone surrogate) or a number JSON
-    cannot hold, in any transcript: the importer takes them, SQLite or PostgreSQL would not."""
-    problems = []
-    for t in transcripts:
-        bad = unkeepable(t.to_json())
-        if bad is not None:
-            pointer, why = bad
-            problems.append({"pointer": pointer, "code": "bad_transcript", "file": t.source,
-                             "message": f"{t.source}: transcript {t.id!r} at {pointer}: {why}"})
-    if problems:
-        raise ApiError(422, "bad transcripts", errors=problems)
-
-
-def _store(svc: Svc, name: str, transcripts: list[Transcript]) -> dict[str, Any]:
-    data = _check_parsed(svc, transcripts)
-    with svc.db.write() as s, s.begin():
-        if s.scalars(select(TranscriptSet).where(TranscriptSet.name == name)).first():
-            raise ApiError(409, f"a transcript set named {name!r} exists", code="conflict",
-                           pointer="/name")
-        t = TranscriptSet(name=name, transcripts=data)
-        s.add(t)
-        s.flush()
-        return _json(t, False)
+def _size(stream: IO[bytes]) -> int:
+    stream.seek(0, io.SEEK_END)
+    return stream.tell()
 
 
 _UPLOAD = {"requestBody": {"required": True, "content": {
@@ -182,33 +226,29 @@ _UPLOAD = {"requestBody": {"required": True, "content": {
              response_model=TranscriptSetSummary, responses=errors(400, 401, 409, 413, 422, 429))
 async def create(request: Request, svc: Svc) -> dict[str, Any]:
     """Upload a transcript set (see the module's description for the two forms)."""
-    name, files = await _files_of(request)
-    if not files:
-        raise ApiError(422, "no transcript files given (form field 'files')", code="invalid",
-                       pointer="/files")
-    _check_upload(svc, files)
-    if name is not None and not 1 <= len(name.strip()) <= MAX_NAME:
-        raise ApiError(422, f"name must have 1 to {MAX_NAME} characters", code="invalid",
-                       pointer="/name")
-    for value, pointer in [(name, "/name"), *((f, "/files") for f, _ in files)]:
-        bad = unkeepable(value)
-        if bad is not None:
-            raise ApiError(422, f"{value!r}: {bad[1]}", code="invalid", pointer=pointer)
-    try:
-        transcripts = await svc.runtime.io(load_files, files)
-    except TranscriptError as exc:
-        raise _problems(exc) from None
-    if any(may_hold_unkeepable(data) for _, data in files):
-        await svc.runtime.io(_check_keepable, transcripts)
-    name = name.strip() if name else PurePath(files[0][0]).stem or "transcripts"
-    out: dict[str, Any] = await svc.runtime.io(_store, svc, name, transcripts)
-    return out
+    async with AsyncExitStack() as stack:
+        name, files, size = await _files_of(request, svc, stack)
+        if not files:
+            raise ApiError(422, "no transcript files given (form field 'files')", code="invalid",
+                           pointer="/files")
+        _check_upload(svc, size)
+        if name is not None and not 1 <= len(name.strip()) <= MAX_NAME:
+            raise ApiError(422, f"name must have 1 to {MAX_NAME} characters", code="invalid",
+                           pointer="/name")
+        for value, pointer in [(name, "/name"), *((f, "/files") for f, _ in files)]:
+            bad = unkeepable(value)
+            if bad is not None:
+                raise ApiError(422, f"{value!r}: {bad[1]}", code="invalid", pointer=pointer)
+        tally = await svc.runtime.io(_check, svc, files)
+        name = name.strip() if name else PurePath(files[0][0]).stem or "transcripts"
+        out: dict[str, Any] = await svc.runtime.io(_store, svc, name, files, tally)
+        return out
 
 
 @router.get("", response_model=list[TranscriptSetSummary], responses=errors(401))
 def list_sets(svc: Svc) -> list[dict[str, Any]]:
     with svc.db.read() as s:
-        return [_json(t, False) for t in s.scalars(select(TranscriptSet).order_by(TranscriptSet.id))]
+        return [_json(t) for t in s.scalars(select(TranscriptSet).order_by(TranscriptSet.id))]
 
 
 @router.get("/{set_id}", response_model=TranscriptSetDetail, responses=errors(401, 404, 422))
@@ -217,7 +257,10 @@ def get_set(set_id: Id, svc: Svc) -> dict[str, Any]:
         t = s.get(TranscriptSet, set_id)
         if t is None:
             raise not_found("transcript set", set_id)
-        return _json(t, True)
+        if t.problem is not None:
+            return _json(t, [])
+        return _json(t, [d for start in range(0, t.count, rows.PAGE)
+                         for d in rows.page(s, set_id, start)])
 
 
 @router.delete("/{set_id}", status_code=204, responses=errors(401, 404, 422))
@@ -226,5 +269,6 @@ def delete_set(set_id: Id, svc: Svc) -> Response:
         t = s.get(TranscriptSet, set_id)
         if t is None:
             raise not_found("transcript set", set_id)
+        rows.remove(s, set_id)
         s.delete(t)
     return Response(status_code=204)

@@ -149,13 +149,33 @@ class EventRow(Base):
 
 
 class TranscriptSet(Base):
-    """A named set of transcripts (input of synthesis)."""
+    """A named set of transcripts (input of synthesis); its transcripts are rows of
+    ``TranscriptRow``, and their figures are kept here so that a listing reads none of them."""
 
     __tablename__ = "transcript_sets"
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
     name: Mapped[str] = mapped_column(String(200), unique=True)
-    transcripts: Mapped[list[Any]] = mapped_column(JSON)
+    count: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    turns: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    labelled: Mapped[bool] = mapped_column(
+        Boolean, default=False, server_default=false(),
+        doc="Some system turn has a real label: there is something to learn or score.")
+    problem: Mapped[str | None] = mapped_column(
+        Text, nullable=True, doc="Why the set cannot be read (migrated from a JSON column "
+        "written before the upload's checks), or NULL.")
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class TranscriptRow(Base):
+    """One transcript of a set, in the core's JSON form; ``position`` keeps the upload's
+    order (the key that the job's pages follow)."""
+
+    __tablename__ = "transcripts"
+    set_id: Mapped[int] = mapped_column(
+        ForeignKey("transcript_sets.id", ondelete="CASCADE", name="fk_transcripts_set_id"),
+        primary_key=True)
+    position: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=False)
+    data: Mapped[dict[str, Any]] = mapped_column(JSON)
 
 
 class SynthesisJob(Base):
@@ -187,6 +207,7 @@ EVENTS: Table = EventRow.__table__  # type: ignore[assignment]
 SESSIONS: Table = SessionRow.__table__  # type: ignore[assignment]
 INPUTS: Table = InputRow.__table__  # type: ignore[assignment]
 JOBS: Table = SynthesisJob.__table__  # type: ignore[assignment]
+TRANSCRIPTS: Table = TranscriptRow.__table__  # type: ignore[assignment]
 
 
 class PolicyTest(Base):

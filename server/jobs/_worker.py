@@ -18,7 +18,6 @@ way raises ``Stopped`` as soon as it is done.
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import signal
@@ -41,11 +40,12 @@ from dmpl_core.synthesis import (
     PolicyReplayer,
     Transcript,
     evaluate,
-    parse_transcript_bytes,
     synthesize,
+    transcript_from_json,
 )
 from server._core import validate
 from server.db import policies as repo
+from server.db import transcripts as stored_rows
 from server.db.engine import Database
 from server.db.models import JOBS, SynthesisJob, TranscriptSet, utcnow
 from server.jobs._store import set_status
@@ -55,6 +55,7 @@ WRITE_EVERY = 0.25  # seconds between progress writes
 POLL_EVERY = 0.2  # seconds between looks at the job's row (cancel, interrupted)
 ORPHAN_POLL = 0.1  # seconds between looks at the parent process
 MAX_COSTS = 400  # best-cost points kept for the progress chart
+READ_SHARE = 0.05  # of the progress bar: reading the transcripts; the search ends at 0.95
 OPTION_NAMES = frozenset(f.name for f in fields(Options))
 
 
@@ -64,10 +65,9 @@ class Stopped(BaseException):
     ``except Exception`` on the way (in the search, say) may swallow it."""
 
 
-def transcripts_of(name: str, stored: Any) -> list[Transcript]:
-    """A stored set back in the core model (it was stored as the core's JSON)."""
-    data = json.dumps(stored, ensure_ascii=False).encode()
-    return parse_transcript_bytes(data, f"{name}.json")
+def transcripts_of(name: str, stored: list[dict[str, Any]]) -> list[Transcript]:
+    """A page of stored rows back in the core model (they were stored as the core's JSON)."""
+    return [transcript_from_json(d, f"{name}.json") for d in stored]
 
 
 def options_for(train: list[Transcript], given: dict[str, Any]) -> Options:
@@ -170,12 +170,16 @@ class _Job:
         self.costs.append(float(best_cost))
         if len(self.costs) > MAX_COSTS:
             self.costs = self.costs[::2]
-        # The search is most of the work; evaluation takes the last 5%.
-        self.fraction = 0.95 * min(1.0, iteration / self.total)
+        # The search is most of the work; reading takes the first 5%, evaluation the last.
+        self.fraction = READ_SHARE + (0.95 - READ_SHARE) * min(1.0, iteration / self.total)
+        self.report(f"searching: iteration {iteration} of {self.total}")
+
+    def report(self, message: str) -> None:
+        """Write the progress, at most every ``WRITE_EVERY`` seconds."""
         now = time.monotonic()
         if now - self._wrote >= WRITE_EVERY:
             self._wrote = now
-            self.write(f"searching: iteration {iteration} of {self.total}")
+            self.write(message)
 
     def write(self, message: str, **values: Any) -> None:
         with self.quiet(), self.db.write() as s, s.begin():
@@ -219,18 +223,23 @@ class _Job:
             if not set_status(s, self.id, "running", "reading transcripts", when="queued",
                               owned_by=self.owner, attempts=JOBS.c.attempts + 1):
                 return "taken over"
-            name = train_row.name
-            stored = (train_row.transcripts, None if test_row is None else
-                      (test_row.name, test_row.transcripts))
+            sets = [(train_row.id, train_row.name, train_row.count)]
+            if test_row is not None:
+                sets.append((test_row.id, test_row.name, test_row.count))
             base = self._base(s, params.get("base"))
         # Only now, committed: until then the watchdog still reads "queued", and must not
         # take it for a job put back in the queue under this worker.
         self.claimed = True
         self.computing = True
         try:
-            # Parsed outside the transaction: a large set takes a while; writers must not wait.
-            train = transcripts_of(name, stored[0])
-            test = transcripts_of(*stored[1]) if stored[1] is not None else None
+            # Read in pages outside the claim's transaction: a large set takes a while, and
+            # neither writers nor the whole set's JSON wait on it.
+            total = sum(n for _, _, n in sets)
+            read = [self._read(set_id, set_name, sum(n for _, _, n in sets[:i]), total)
+                    for i, (set_id, set_name, _n) in enumerate(sets)]
+            self.write("preparing the search")
+            name, train = sets[0][1], read[0]
+            test = read[1] if len(read) > 1 else None
             seed = int(params.get("seed", 0))
             opts = options_for(train, params.get("options", {}))
             found = synthesize(train, seed=seed, options=opts, progress=self.progress,
@@ -239,8 +248,8 @@ class _Job:
                 raise Stopped(self.stop_reason)
             self.fraction = 0.95
             self.write("evaluating against the 4-gram baseline")
-            rows, evaluation = scores(train, test if test is not None else train,
-                                      found.document, seed)
+            table, evaluation = scores(train, test if test is not None else train,
+                                       found.document, seed)
         finally:
             self.computing = False
         if self.stop_reason is not None:
@@ -253,7 +262,21 @@ class _Job:
             first = checked["errors"][0]
             raise DmplError(f"the synthesized policy is invalid at {first['pointer']}: "
                             f"{first['message']}")
-        return self._finish(name, found.document, rows, report)
+        return self._finish(name, found.document, table, report)
+
+    def _read(self, set_id: int, name: str, before: int, total: int) -> list[Transcript]:
+        """A set's transcripts, a page at a time; the progress counts the transcripts read
+        (``before`` of ``total`` were read from the sets before this one)."""
+        out: list[Transcript] = []
+        while True:
+            with self.quiet(), self.db.read() as s:
+                page = stored_rows.page(s, set_id, len(out))
+            if not page:
+                return out
+            out.extend(transcripts_of(name, page))
+            done = before + len(out)
+            self.fraction = READ_SHARE * min(1.0, done / max(1, total))
+            self.report(f"reading transcripts: {done} of {total}")
 
     def _base(self, s: Any, ref: dict[str, int] | None) -> dict[str, Any] | None:
         """The base policy's document (checked when the job was created), or None."""

@@ -10,6 +10,8 @@ from typing import Any
 
 import httpx
 
+from server.jobs._worker import READ_SHARE
+
 CAKE = Path(__file__).parent / "data" / "cake"
 TRAIN = [CAKE / f"cake-0{i}.tsv" for i in range(1, 6)]
 TEST = [CAKE / f"cake-0{i}.tsv" for i in (6, 7)]
@@ -34,7 +36,13 @@ async def wait_job(client: httpx.AsyncClient, job_id: int,
 
 
 def is_running(job: dict[str, Any]) -> bool:
-    return job["status"] == "running" and job["progress"] > 0
+    """Running and searching (the first ``READ_SHARE`` of the progress is the reading)."""
+    return job["status"] == "running" and job["progress"] > READ_SHARE
+
+
+def before_search(job: dict[str, Any]) -> bool:
+    """Running, and still reading the transcripts or preparing the search."""
+    return job["status"] == "running" and job["progress"] <= READ_SHARE
 
 
 # Long enough that the job is still running when the test acts on it.

@@ -12,7 +12,7 @@ from typing import Any
 import httpx
 import pytest
 from srv_helpers import AUTH, acts, check_log
-from srv_jobs import LONG, TRAIN, is_running, upload, wait_job
+from srv_jobs import LONG, TRAIN, before_search, is_running, upload, wait_job
 from srv_policies import ECHO, PLANNER, slow
 from srv_process import ServerProcess, descendants, wait_gone
 
@@ -257,7 +257,7 @@ async def test_sigkill_while_a_large_set_is_read_leaves_no_worker(db_url: str, t
             assert r.status_code == 201, r.text
             job_id = (await c.post("/api/synthesis", json={
                 "transcript_set_id": r.json()["id"], "options": LONG})).json()["id"]
-            await wait_job(c, job_id, lambda j: j["status"] == "running" and j["progress"] == 0)
+            await wait_job(c, job_id, before_search)
             workers = descendants(server.pid)
         server.kill()
         assert wait_gone(workers, 5.0) == []

@@ -105,13 +105,14 @@ def test_the_check_itself_has_no_depth_limit() -> None:
     assert problem({"a": [1, "x", None, True]}) is None
 
 
-@pytest.mark.parametrize("bad", ["not a list", [{"id": "t", "turns": [_nested(300)]}],
-                                 [{"id": "t", "turns": "none"}]])
-async def test_a_bad_transcript_set_row_breaks_no_read(running: Running, bad: Any) -> None:
+async def test_a_bad_transcript_set_row_breaks_no_read(running: Running) -> None:
+    # A set whose old JSON column was not a list of transcripts (stored before the checks)
+    # comes out of migration 0005 with no rows and a problem (test_migrations checks that).
     async with running() as (app, client):
         db = app.state.services.db
         with db.write() as s, s.begin():
-            row = TranscriptSet(name="old", transcripts=bad)
+            row = TranscriptSet(name="old", count=3, turns=9, labelled=True,
+                                problem="the stored set is not a list of transcripts")
             s.add(row)
             s.flush()
             set_id = row.id

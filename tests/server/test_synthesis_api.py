@@ -11,7 +11,7 @@ from typing import Any
 
 import httpx
 import pytest
-from srv_jobs import LONG, TEST, TRAIN, is_running, upload, wait_job
+from srv_jobs import LONG, READ_SHARE, TEST, TRAIN, before_search, is_running, upload, wait_job
 from srv_process import descendants
 
 from dmpl_core.synthesis import load_transcripts, synthesize
@@ -174,11 +174,11 @@ async def test_cancel_is_honoured_while_the_transcripts_are_read(running: Any) -
         assert r.status_code == 201, r.text
         job_id = (await c.post("/api/synthesis", json={"transcript_set_id": r.json()["id"],
                                                        "options": LONG})).json()["id"]
-        await wait_job(c, job_id, lambda j: j["status"] == "running" and j["progress"] == 0)
+        await wait_job(c, job_id, before_search)
         asked = time.monotonic()
         assert (await c.delete(f"/api/synthesis/{job_id}")).status_code == 202
         job = await wait_job(c, job_id, lambda j: j["status"] in FINAL, timeout=10)
-        assert job["status"] == "cancelled" and job["progress"] < 0.01, job
+        assert job["status"] == "cancelled" and job["progress"] <= READ_SHARE, job
         took = time.monotonic() - asked
         assert took < 5, took
 
