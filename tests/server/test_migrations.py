@@ -8,12 +8,14 @@ from pathlib import Path
 import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
-from sqlalchemy import inspect, text
+from sqlalchemy import JSON, inspect, select, text
+from sqlalchemy import column as sa_column
+from sqlalchemy import table as sa_table
 from sqlalchemy.exc import IntegrityError
 
 from server.db.engine import make_engine
 from server.db.migrate import downgrade, migrations_dir, upgrade
-from server.db.models import Base
+from server.db.models import TRANSCRIPTS, Base
 
 ROOT = Path(__file__).resolve().parents[2]
 NOW = datetime(2026, 1, 1, tzinfo=UTC)
@@ -112,5 +114,53 @@ def test_0003_adds_policy_tests_and_takes_them_away(db_url: str) -> None:
         upgrade(engine)
         with engine.connect() as conn:
             assert _count(conn, "policy_tests") == 0
+    finally:
+        engine.dispose()
+
+
+_OLD_SETS = sa_table("transcript_sets", sa_column("id"), sa_column("name"),
+                     sa_column("transcripts", JSON), sa_column("created_at"))
+_GOOD = [{"id": f"t{k}", "meta": {"k": k}, "turns": [
+    {"speaker": "user", "intent": None, "text": f"hi {k}"},
+    {"speaker": "system", "intent": "greet", "text": "hello"}]} for k in range(1203)]
+_UNLABELLED = [{"id": "u", "turns": [{"speaker": "user", "intent": None, "text": "hi"},
+                                     {"speaker": "system", "intent": "custom", "text": "?"}]}]
+
+
+def test_0005_moves_each_set_into_rows_and_back(db_url: str) -> None:
+    engine = make_engine(db_url)
+    try:
+        upgrade(engine, "0004_alloc_job_attempts")
+        old = {1: _GOOD, 2: _UNLABELLED, 3: "not a list", 4: [{"id": "t", "turns": "none"}]}
+        with engine.begin() as conn:
+            for set_id, data in old.items():
+                conn.execute(_OLD_SETS.insert().values(id=set_id, name=f"s{set_id}",
+                                                       transcripts=data, created_at=NOW))
+            conn.execute(text("INSERT INTO synthesis_jobs (id, transcript_set_id, status, params,"
+                              " created_at, updated_at) VALUES (1, 1, 'done', '{}', :t, :t)"),
+                         {"t": NOW})
+        upgrade(engine)
+        with engine.connect() as conn:
+            diff = compare_metadata(MigrationContext.configure(conn), Base.metadata)
+            assert [d for d in diff if "transcript" in repr(d)] == []
+            figures = conn.execute(text("SELECT id, count, turns, labelled, problem FROM"
+                                        " transcript_sets ORDER BY id")).all()
+            assert [(i, c, t, bool(lab), p) for i, c, t, lab, p in figures] == [
+                (1, 1203, 2406, True, None), (2, 1, 2, False, None),
+                (3, 0, 0, False, "the stored set is not a list of transcripts"),
+                (4, 0, 0, False, "the stored set is not a list of transcripts")]
+            rows = conn.execute(select(TRANSCRIPTS.c.set_id, TRANSCRIPTS.c.position,
+                                       TRANSCRIPTS.c.data).order_by(TRANSCRIPTS.c.set_id,
+                                                                    TRANSCRIPTS.c.position)).all()
+            assert [(s, p) for s, p, _ in rows] == [(1, k) for k in range(1203)] + [(2, 0)]
+            assert [d for _, _, d in rows] == _GOOD + _UNLABELLED
+            assert conn.execute(text("SELECT transcript_set_id FROM synthesis_jobs")).scalar() == 1
+        downgrade(engine, "0004_alloc_job_attempts")
+        with engine.connect() as conn:
+            back = conn.execute(select(_OLD_SETS.c.id, _OLD_SETS.c.transcripts)
+                                .order_by(_OLD_SETS.c.id)).all()
+            # An unreadable set comes back empty: its old value was not kept.
+            assert [tuple(r) for r in back] == [(1, _GOOD), (2, _UNLABELLED), (3, []), (4, [])]
+        assert "transcripts" not in inspect(engine).get_table_names()
     finally:
         engine.dispose()
