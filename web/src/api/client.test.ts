@@ -18,6 +18,23 @@ describe("API client", () => {
     expect((seen.init!.headers as Record<string, string>).Authorization).toBe("Bearer t0k");
     expect(JSON.parse(seen.init!.body as string)).toEqual({ name: "n", document: { "@act": "`hi`" } });
   });
+  it("uploads a transcript set as one JSON Lines file of a form", async () => {
+    const seen: { url?: string; init?: RequestInit } = {};
+    const api = new ApiClient({ token: "t0k", fetch: fakeFetch(201, { id: 3 }, seen) });
+    const transcripts = [{ id: "a", turns: [{ speaker: "user", intent: null, text: "hi\nthere" }] }, { id: "b", turns: [] }];
+    expect((await api.uploadTranscripts("logs", transcripts)).id).toBe(3);
+    expect(seen.url).toBe("/api/transcripts");
+    const headers = seen.init!.headers as Record<string, string>;
+    expect(headers["Content-Type"]).toBeUndefined();
+    expect(headers.Authorization).toBe("Bearer t0k");
+    const form = seen.init!.body as FormData;
+    expect(form.get("name")).toBe("logs");
+    const file = form.get("files") as File;
+    expect(file.name).toBe("transcripts.jsonl");
+    const lines = (await file.text()).split("\n");
+    expect(lines.length).toBe(3);
+    expect(lines.slice(0, 2).map((l) => JSON.parse(l))).toEqual(transcripts);
+  });
   it("turns a 422 into an error carrying the issues", async () => {
     const api = new ApiClient({ fetch: fakeFetch(422, { errors: [{ pointer: "/main", message: "bad" }] }) });
     const err = await api.createPolicy("n", {}).catch((e) => e);

@@ -105,12 +105,14 @@ export class ApiClient {
 
   async request<T>(method: string, path: string, body?: unknown, signal?: AbortSignal): Promise<T> {
     const headers: Record<string, string> = { Accept: "application/json" };
-    if (body !== undefined) headers["Content-Type"] = "application/json";
+    // A form's content type (with its boundary) is the browser's to write.
+    const form = body instanceof FormData;
+    if (body !== undefined && !form) headers["Content-Type"] = "application/json";
     if (this.token) headers.Authorization = `Bearer ${this.token}`;
     const response = await this.fetchFn(this.baseUrl + path, {
       method,
       headers,
-      body: body === undefined ? undefined : JSON.stringify(body),
+      body: body === undefined ? undefined : form ? body : JSON.stringify(body),
       signal,
     });
     const text = await response.text();
@@ -127,6 +129,17 @@ export class ApiClient {
       throw new ApiError(response.status, message, issues, parsed);
     }
     return parsed as T;
+  }
+
+  /** Store a transcript set: its transcripts go as one JSON Lines file of a multipart form, which
+   * the server spools to disk and reads a line at a time (a JSON body would be bounded by the
+   * general body limit, and held whole). */
+  uploadTranscripts(name: string, transcripts: unknown[]): Promise<{ id: number | string }> {
+    const lines = transcripts.map((t) => JSON.stringify(t) + "\n");
+    const form = new FormData();
+    form.append("name", name);
+    form.append("files", new Blob(lines, { type: "application/x-ndjson" }), "transcripts.jsonl");
+    return this.request<{ id: number | string }>("POST", "/api/transcripts", form);
   }
 
   listPolicies(): Promise<PolicySummary[]> {

@@ -70,7 +70,7 @@ export default function Learn() {
     for (let n = 1; ; n++) {
       const name = n === 1 ? base : `${base} (${n})`;
       try {
-        return (await api.request<{ id: number | string }>("POST", "/api/transcripts", { name, transcripts })).id;
+        return (await api.uploadTranscripts(name, transcripts)).id;
       } catch (e) {
         if (!(e instanceof ApiError && e.status === 409) || n >= 50) throw e;
       }
