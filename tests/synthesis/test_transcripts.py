@@ -1,12 +1,13 @@
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
 import pytest
 
 from dmpl_core.errors import TranscriptError
-from dmpl_core.synthesis.transcripts import load_files, load_transcripts
+from dmpl_core.synthesis.transcripts import TranscriptReader, load_files, load_transcripts
 
 HEADER = "agent\tintent\tutterance\n"
 
@@ -84,3 +85,33 @@ def test_missing_path_is_reported(tmp_path: Path) -> None:
     with pytest.raises(TranscriptError) as info:
         load_transcripts([tmp_path / "missing.tsv"])
     assert "no such file" in info.value.problems[0].reason
+
+
+def _line(tid: str) -> bytes:
+    return (json.dumps({"id": tid, "turns": [{"speaker": "user", "text": "hi"}]}) + "\n").encode()
+
+
+def test_a_json_lines_file_is_read_a_line_at_a_time() -> None:
+    stream = io.BytesIO(_line("a") + _line("b") + _line("c"))
+    reader = TranscriptReader()
+    transcripts = reader.read(stream, "log.jsonl")
+    assert next(transcripts).id == "a"
+    assert stream.tell() == len(_line("a"))  # nothing past the first line was read yet
+    assert [t.id for t in transcripts] == ["b", "c"]
+    reader.finish()
+
+
+def test_a_stream_reports_every_problem_by_file_and_line_and_duplicates_across_files() -> None:
+    bad = _line("x") + b'{"id": "y", "turns": [\n' + b'\xff{"id": "z"}\n' + _line("a")
+    reader = TranscriptReader()
+    ids = [t.id for t in reader.read(io.BytesIO(_line("a")), "one.jsonl")]
+    ids += [t.id for t in reader.read(io.BytesIO(bad), "two.jsonl")]
+    assert ids == ["a", "x"] and reader.failed
+    with pytest.raises(TranscriptError) as info:
+        reader.finish()
+    found = [(p.file, p.line, p.reason.split(" (")[0]) for p in info.value.problems]
+    assert found == [("two.jsonl", 2, "invalid JSON: Expecting value"),
+                     ("two.jsonl", 3, "not valid UTF-8"),
+                     ("two.jsonl", None, "duplicate transcript id 'a'")]
+    assert "(byte " + str(len(_line("x")) + len(b'{"id": "y", "turns": [\n')) + ")" in (
+        info.value.problems[1].reason)
