@@ -26,6 +26,7 @@ from fastapi import APIRouter, Depends, Request, Response
 from pydantic import Field
 from sqlalchemy import select
 from starlette.datastructures import UploadFile
+from starlette.responses import StreamingResponse
 
 from dmpl_core.errors import TranscriptError
 from dmpl_core.synthesis import Transcript, TranscriptReader
@@ -252,15 +253,28 @@ def list_sets(svc: Svc) -> list[dict[str, Any]]:
 
 
 @router.get("/{set_id}", response_model=TranscriptSetDetail, responses=errors(401, 404, 422))
-def get_set(set_id: Id, svc: Svc) -> dict[str, Any]:
+def get_set(set_id: Id, svc: Svc) -> Response:
+    """The set with its transcripts, streamed: written a page of rows at a time."""
     with svc.db.read() as s:
         t = s.get(TranscriptSet, set_id)
         if t is None:
             raise not_found("transcript set", set_id)
-        if t.problem is not None:
-            return _json(t, [])
-        return _json(t, [d for start in range(0, t.count, rows.PAGE)
-                         for d in rows.page(s, set_id, start)])
+        head = _json(t)
+        unreadable = t.problem is not None
+    return StreamingResponse(_detail(svc, set_id, head, unreadable), media_type="application/json")
+
+
+def _detail(svc: Svc, set_id: int, head: dict[str, Any], unreadable: bool) -> Iterator[bytes]:
+    """``head`` with its ``transcripts`` as JSON text, page by page (a page per read
+    transaction; a set's rows never change, so the pages are of one set)."""
+    yield json.dumps(head, ensure_ascii=False).encode()[:-1] + b', "transcripts": ['
+    if not unreadable:
+        first = True
+        for found in rows.pages(svc.db, set_id):
+            text = ", ".join(json.dumps(d, ensure_ascii=False) for d in found)
+            yield (text if first else ", " + text).encode()
+            first = False
+    yield b"]}"
 
 
 @router.delete("/{set_id}", status_code=204, responses=errors(401, 404, 422))

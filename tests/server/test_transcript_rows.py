@@ -24,7 +24,8 @@ TURNS = 10
 
 
 def _transcript(k: int) -> dict[str, Any]:
-    turns = [{"speaker": "user", "intent": None, "text": f"turn {i} of log {k}: " + "words " * 20}
+    text = "mots ça « ok » " * 10
+    turns = [{"speaker": "user", "intent": None, "text": f"turn {i} of log {k}: {text}"}
              if i % 2 == 0 else {"speaker": "system", "intent": f"act.{i % 3}", "text": "ok"}
              for i in range(TURNS)]
     return {"id": f"log-{k}", "meta": {"n": k}, "turns": turns}
@@ -67,7 +68,11 @@ async def test_a_large_upload_of_files_and_json_lines_is_stored_as_rows(
         cake_turns = sum(len(d.decode().strip().splitlines()) - 1 for _, d in cake)
         assert (made["count"], made["turns"]) == (1803, 1800 * TURNS + cake_turns)
         assert _count_rows(db_url) == 1803
-        one = (await c.get(f"/api/transcripts/{made['id']}")).json()
+        got = await c.get(f"/api/transcripts/{made['id']}")
+        # Streamed a page of rows at a time, and still one JSON document of the model.
+        assert got.status_code == 200 and got.headers["content-type"] == "application/json"
+        one = got.json()
+        assert {k: v for k, v in one.items() if k != "transcripts"} == made
         ids = [t["id"] for t in one["transcripts"]]
         # The upload's order: files as sent, a JSON Lines file's lines in order.
         assert ids == ([f"log-{k}" for k in range(600)] + ["cake-01", "cake-02", "cake-03"]
