@@ -137,3 +137,37 @@ async def test_a_job_reads_its_set_in_pages(running: Running, db_url: str) -> No
         assert done % stored_rows.PAGE in (0, 37) and progress == READ_SHARE * done / n
     finally:
         db.dispose()
+
+
+async def test_an_upload_past_its_body_limit_is_413_declared_or_streamed(running: Running,
+                                                                          db_url: str) -> None:
+    limit = upload_limit(3_000)
+    async with running(max_transcript_bytes=3_000, max_body_bytes=10_000) as (_app, c):
+        # Under the body limit but over max_transcript_bytes: the route's exact count.
+        r = await _upload(c, "logs", [("a.jsonl", _jsonl(0, 3))])
+        assert r.status_code == 413 and r.json()["errors"][0]["pointer"] == "/files"
+        # Declared past the body limit: refused before a byte is spooled.
+        r = await _upload(c, "logs", [("a.jsonl", _jsonl(0, 100))])
+        assert r.status_code == 413 and str(limit) in r.json()["errors"][0]["message"]
+
+        async def chunks() -> Any:  # no length declared: counted as it streams by
+            yield b'--b\r\nContent-Disposition: form-data; name="files"; filename="a.jsonl"\r\n\r\n'
+            for k in range(100):
+                yield _jsonl(k, 1)
+            yield b"\r\n--b--\r\n"
+
+        r = await c.post("/api/transcripts", content=chunks(),
+                         headers={"content-type": "multipart/form-data; boundary=b"})
+        assert r.status_code == 413 and str(limit) in r.json()["errors"][0]["message"]
+        assert (await c.get("/api/transcripts")).json() == [] and _count_rows(db_url) == 0
+        # A streamed upload within the limit goes through.
+        small = _jsonl(0, 1)
+
+        async def one() -> Any:
+            yield b'--b\r\nContent-Disposition: form-data; name="files"; filename="a.jsonl"\r\n\r\n'
+            yield small
+            yield b"\r\n--b--\r\n"
+
+        r = await c.post("/api/transcripts", content=one(),
+                         headers={"content-type": "multipart/form-data; boundary=b"})
+        assert r.status_code == 201 and r.json()["count"] == 1, r.text
