@@ -60,14 +60,13 @@ class TranscriptSetDetail(TranscriptSetSummary):
                                               "[{id, meta, turns: [{speaker, intent, text}]}].")
 
 
-def _json(t: TranscriptSet, transcripts: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+def _json(t: TranscriptSet) -> dict[str, Any]:
+    """The summary; the detail streams its transcripts after it (``_detail``)."""
     unreadable = t.problem is not None
     out: dict[str, Any] = {"id": t.id, "name": t.name, "count": 0 if unreadable else t.count,
                            "turns": 0 if unreadable else t.turns, "created_at": iso(t.created_at)}
     if unreadable:
         out["problem"] = t.problem
-    if transcripts is not None:
-        out["transcripts"] = transcripts
     return out
 
 
