@@ -337,7 +337,10 @@ export interface paths {
             path?: never;
             cookie?: never;
         };
-        /** Get Set */
+        /**
+         * Get Set
+         * @description The set with its transcripts, streamed: written a page of rows at a time.
+         */
         get: operations["get_set_api_transcripts__set_id__get"];
         put?: never;
         post?: never;
