@@ -97,7 +97,7 @@ def valid(adapter: TypeAdapter[Any], value: object) -> bool:
 
 
 def fast(reader: Fast) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
-    """Give an endpoint a fast reading (``ApiRoute`` looks for it)."""
+    """Give an endpoint a fast reading (``HotRoutes`` finds it on the endpoint)."""
 
     def mark(endpoint: Callable[..., Any]) -> Callable[..., Any]:
         endpoint.__dict__["fast_reader"] = reader
