@@ -160,7 +160,7 @@ async def _message(svc: Services, body: RestMessage, policy: str | None,
             sid = await _sender_session(svc, policy_id, body.sender)
             if sid is None:
                 # Only a new sender's first message starts a session: the limits are spent
-                # here, never on a turn; only by visitors (as in ``create_session``).
+                # here, never on a turn; only by visitors (as ``sessions._start`` does).
                 if not authorized:
                     spend(svc, "session_starts", client)
                 check_live_cap(svc, policy_id)
