@@ -174,12 +174,8 @@ def _compile_call(node: list[Any], pointer: str) -> Compiled:
             raise e
 
         return Compiled(bad_arity)
-    if op.name == "&&":
-        fs = [a.fn for a in args]
-        return Compiled(lambda m: all(truthy(f(m)) for f in fs))
-    if op.name == "||":
-        fs = [a.fn for a in args]
-        return Compiled(lambda m: any(truthy(f(m)) for f in fs))
+    if op.name in ("&&", "||"):
+        return Compiled(_logical(op.name == "&&", [a.fn for a in args]))
     if op.name not in CONTEXTUAL and all(a.is_const for a in args):
         try:
             v = op.fn(_FOLD, [a.const for a in args])
@@ -189,6 +185,19 @@ def _compile_call(node: list[Any], pointer: str) -> Compiled:
             if type(v) not in (list, str, dict) or len(v) <= _FOLD_LIMIT:
                 return _constant(v)
     return Compiled(_call(op, [a.fn for a in args], pointer))
+
+
+def _logical(conjunction: bool, fs: list[Expr]) -> Expr:
+    """``&&`` / ``||``: short-circuit, true or false. Two operands, the usual case in
+    conditions, skip the generator."""
+    if len(fs) == 2:
+        f0, f1 = fs
+        if conjunction:
+            return lambda m: truthy(f0(m)) and truthy(f1(m))
+        return lambda m: truthy(f0(m)) or truthy(f1(m))
+    if conjunction:
+        return lambda m: all(truthy(f(m)) for f in fs)
+    return lambda m: any(truthy(f(m)) for f in fs)
 
 
 def _call(op: BuiltinOp, fs: list[Expr], pointer: str) -> Expr:
@@ -279,6 +288,32 @@ def _fast_arith(py_op: Callable[[Any, Any], Any]) -> Callable[[Any, Expr, Expr, 
     return make
 
 
+def _fast_equality(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Expr, Expr, str], Expr]:
+    """``==`` / ``!=`` of two scalars without the general path: same-typed ints, strings or
+    booleans, or a null on either side (null equals only null, §2.6), as ``values.equal``
+    says; anything else (numbers of two types, lists, dictionaries) takes the general path."""
+
+    def make(fn: Any, a0: Expr, a1: Expr, pointer: str) -> Expr:
+        def equality(m: Machine) -> Any:
+            try:
+                x = a0(m)
+                y = a1(m)
+                t = type(x)
+                if t is type(y):
+                    if t is str or t is int or t is bool or x is None:
+                        return py_op(x, y)
+                elif x is None or y is None:
+                    return py_op(x is None, y is None)
+                return fn(m, [x, y])
+            except DmplRuntimeError as e:
+                _locate(e, pointer)
+                raise
+
+        return equality
+
+    return make
+
+
 def _fast_compare(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Expr, Expr, str], Expr]:
     """Comparisons of two ints or two strings without the general path."""
 
@@ -304,8 +339,8 @@ _FAST_BINARY: dict[str, Callable[[Any, Expr, Expr, str], Expr]] = {
     "+": _fast_arith(operator.add),
     "-": _fast_arith(operator.sub),
     "*": _fast_arith(operator.mul),
-    "==": _fast_compare(operator.eq),
-    "!=": _fast_compare(operator.ne),
+    "==": _fast_equality(operator.eq),
+    "!=": _fast_equality(operator.ne),
     "<": _fast_compare(operator.lt),
     "<=": _fast_compare(operator.le),
     ">": _fast_compare(operator.gt),

@@ -53,6 +53,20 @@ NEG_INF = -math.inf
 METER_POLL = 1 << 16
 
 
+class Situation:
+    """Where a simulated path found a value (§6.3): the variables there, and what each
+    utility rule of ``rules`` added there (``None`` without utility), kept so that the plan
+    trace's explanation does not evaluate the rules again."""
+
+    __slots__ = ("parts", "rules", "vars")
+
+    def __init__(self, vars: dict[str, Any], rules: list[UtilityRule] | None,
+                 parts: list[float] | None) -> None:
+        self.vars = vars
+        self.rules = rules
+        self.parts = parts
+
+
 class Frame:
     """A component activation: its root, the caller's saved variables, ``_args``, its path."""
 
@@ -171,8 +185,8 @@ class Machine:
         self.sim_error: str | None = None
         self.sim_pop: tuple[Stmt, Any] | None = None
         self.sim_pop_u = NEG_INF
-        self.sim_best_vars: dict[str, Any] | None = None  # the situation of the best pass end
-        self.sim_pop_vars: dict[str, Any] | None = None
+        self.sim_best_at: Situation | None = None  # the best pass end's situation
+        self.sim_pop_at: Situation | None = None
         self.sim_acts: list[Any] = []
         # §10.1: a planning fork's own model values situations for its whole simulation.
         self.model_rules: list[UtilityRule] | None = None
@@ -657,12 +671,13 @@ class Machine:
         self._end_of_pass_hides()
         again = frame.progress or self.force_pass
         if self.sim:
-            u = self._sim_utility()
+            parts = self._sim_contributions()
+            u = 0.0 if parts is None else sum(parts)
             self.sim_passes += 1
             if u > self.sim_best:
                 self.sim_best = u
                 self.sim_best_passes = self.sim_passes
-                self.sim_best_vars = dict(self.vars)
+                self.sim_best_at = self._situation(parts)
             if self.sim_passes >= self.sim_horizon or not again:
                 self._sim_finish("horizon" if again else "idle")
                 return
@@ -873,10 +888,11 @@ class Machine:
     def has_utility(self) -> bool:
         return self.model_rules is not None or self.program.has_utility
 
-    def _sim_utility(self) -> float:
-        if not self.has_utility():
-            return 0.0
-        return self.utility()
+    def _sim_contributions(self) -> list[float] | None:
+        return self.contributions() if self.has_utility() else None
+
+    def _situation(self, parts: list[float] | None) -> Situation:
+        return Situation(dict(self.vars), None if parts is None else self.utility_rules(), parts)
 
     def _sim_finish(self, kind: str) -> None:
         self.sim_kind = kind
@@ -884,8 +900,9 @@ class Machine:
 
     def _sim_pop_out(self, s: Stmt, value: Any) -> None:
         """§6.3: a pop out of the deciding frame (or a session end) is valued just before it."""
-        self.sim_pop_u = self._sim_utility()
-        self.sim_pop_vars = dict(self.vars)
+        parts = self._sim_contributions()
+        self.sim_pop_u = 0.0 if parts is None else sum(parts)
+        self.sim_pop_at = self._situation(parts)
         self.sim_pop = (s, value)
         self._sim_finish("pop" if len(self.frames) > 1 else "end")
 

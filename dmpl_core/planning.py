@@ -16,6 +16,7 @@ from .machine import (
     Interrupted,
     Machine,
     SimBudget,
+    Situation,
 )
 from .program import GREEDY, MCTS, RANDOM, Stmt
 from .values import truthy
@@ -36,7 +37,7 @@ class Outcome:
     error: str | None = None
     acts: list[Any] = field(default_factory=list)
     value: float = NEG_INF  # utility − the current utility
-    situation: dict[str, Any] | None = None  # the variables where the best value was found
+    situation: Situation | None = None  # where the best value was found
     gains: list[dict[str, Any]] = field(default_factory=list)  # which rules made the difference
 
     def rank(self) -> tuple[float, float, bool, int]:
@@ -80,8 +81,8 @@ def spawn(m: Machine, budget: SimBudget, horizon: int, depth: int, passes: int) 
     c.sim_error = None
     c.sim_pop = None
     c.sim_pop_u = NEG_INF
-    c.sim_best_vars = None
-    c.sim_pop_vars = None
+    c.sim_best_at = None
+    c.sim_pop_at = None
     c.sim_acts = []
     c.status = RUNNING
     return c
@@ -93,14 +94,14 @@ def _enter(c: Machine, s: Stmt, index: int) -> None:
     c.pending_skip = True
 
 
-def _total(c: Machine) -> tuple[float, float, dict[str, Any] | None]:
+def _total(c: Machine) -> tuple[float, float, Situation | None]:
     """A finished path's value, passes and situation: its best pass end, or the valued pop;
     −∞ for an error."""
     if c.sim_kind == "error":
         return NEG_INF, math.inf, None
-    best, passes, situation = c.sim_best, c.sim_best_passes, c.sim_best_vars
+    best, passes, situation = c.sim_best, c.sim_best_passes, c.sim_best_at
     if c.sim_kind in ("pop", "end") and c.sim_pop_u > best:
-        best, passes, situation = c.sim_pop_u, c.sim_passes + 1, c.sim_pop_vars
+        best, passes, situation = c.sim_pop_u, c.sim_passes + 1, c.sim_pop_at
     return best, passes, situation
 
 
@@ -258,16 +259,16 @@ def _decide_in_simulation(m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool
     return HANDLED
 
 
-def _merge_best(m: Machine, best: float, passes: float, situation: dict[str, Any] | None) -> None:
+def _merge_best(m: Machine, best: float, passes: float, situation: Situation | None) -> None:
     if best > m.sim_best:
-        m.sim_best, m.sim_best_passes, m.sim_best_vars = best, passes, situation
+        m.sim_best, m.sim_best_passes, m.sim_best_at = best, passes, situation
 
 
 def _adopt(m: Machine, child: Machine, shift: int) -> None:
     m.restore(child.snapshot().copy())
     m.sim_passes = child.sim_passes + shift
     m.sim_acts.extend(child.sim_acts)
-    _merge_best(m, child.sim_best, child.sim_best_passes + shift, child.sim_best_vars)
+    _merge_best(m, child.sim_best, child.sim_best_passes + shift, child.sim_best_at)
 
 
 # -- re-planning on input (§5.4) ----------------------------------------------------------------
@@ -463,12 +464,12 @@ def _plan_trace(
 ) -> dict[str, Any]:
     from .explain import explain
 
-    _attribute_gains(m, outcomes if continuing is None else [*outcomes, continuing])
+    now = _attribute_gains(m, outcomes if continuing is None else [*outcomes, continuing])
     entry: dict[str, Any] = {
         "type": "plan" if mode == "choose" else "replan",
         "pointer": s.pointer,
         "horizon": s.depth,
-        "utility_now": _num(_safe_utility(m)),
+        "utility_now": _num(_safe_utility(m) if now is None else sum(now)),
         "branches": [o.to_json() for o in sorted(outcomes, key=lambda o: o.index)],
         "chosen": None if chosen is None else chosen.index,
         "sim_steps": m.limits.max_sim_steps - max(budget.remaining, 0),
@@ -483,26 +484,31 @@ def _plan_trace(
     return entry
 
 
-def _attribute_gains(m: Machine, outcomes: list[Outcome]) -> None:
+def _attribute_gains(m: Machine, outcomes: list[Outcome]) -> list[float] | None:
     """For explanations: which utility rules change between now and each branch's best
-    situation, and by how much."""
+    situation, and by how much. What each rule adds now (``None``: no utility, or a rule
+    fails now)."""
     if not m.has_utility():
-        return
+        return None
     rules = m.utility_rules()
     try:
         now = m.contributions()
     except DmplRuntimeError:
-        return
+        return None
     saved = m.vars
     try:
         for o in outcomes:
-            if o.situation is None:
+            at = o.situation
+            if at is None:
                 continue
-            m.vars = o.situation
-            try:
-                later = m.contributions()
-            except DmplRuntimeError:
-                continue
+            if at.rules is rules and at.parts is not None:
+                later = at.parts  # valued by these rules when the simulation found it
+            else:
+                m.vars = at.vars
+                try:
+                    later = m.contributions()
+                except DmplRuntimeError:
+                    continue
             o.gains = [
                 {"rule": r.label, "pointer": r.pointer, "delta": b - a}
                 for r, a, b in zip(rules, now, later, strict=True)
@@ -510,3 +516,4 @@ def _attribute_gains(m: Machine, outcomes: list[Outcome]) -> None:
             ]
     finally:
         m.vars = saved
+    return now

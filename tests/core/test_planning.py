@@ -100,7 +100,9 @@ def test_transposition_table_changes_no_choice_on_lcm_and_gcd() -> None:
     for name, result in [("utility-lcm", 24), ("utility-gcd", 4)]:
         outcomes = []
         for merge in (True, False):
-            s = session(case_program(name))
+            # Without merging, lcm's search takes seconds: the time budget is not what this
+            # checks, and a loaded machine would end it first (result null).
+            s = session(case_program(name), max_ms=120_000)
             s.transpositions = merge
             turn = s.start()
             outcomes.append((s.result, [t["chosen"] for t in turn.trace if t["type"] == "plan"]))
