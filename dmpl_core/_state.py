@@ -99,13 +99,14 @@ class MachineState:
             self.force_pass,
         )
 
-    def to_json(self) -> dict[str, Any]:
-        """Plain JSON, in the fields of the persisted session format (``dmpl-session/1``)."""
+    def to_json(self, vars_json: Any = None) -> dict[str, Any]:
+        """Plain JSON, in the fields of the persisted session format (``dmpl-session/1``);
+        ``vars_json``: the variables already encoded (``Session`` remembers tables')."""
         from .machine import CURSOR_NAMES
 
         return {
             "rng": self.rng,
-            "vars": encode(self.vars),
+            "vars": encode(self.vars) if vars_json is None else vars_json,
             "frames": [
                 {
                     "component": f.component,

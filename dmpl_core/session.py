@@ -77,6 +77,7 @@ class Session(Machine):
         self.fork_chooser = fork_chooser
         self.replan_from = IDLE
         self._sizes: dict[int, tuple[Any, int]] = {}  # id → (value, its written size)
+        self._encodings: dict[int, tuple[Any, Any]] = {}  # id → (value, its encoding)
 
     # -- entry points ----------------------------------------------------------------------
 
@@ -293,13 +294,35 @@ class Session(Machine):
         count(total)
         return True
 
+    def _encoded_vars(self) -> Any:
+        """``encode(self.vars)``, with each table the state check measured (a list or
+        dictionary without operators: ``_sizes``) encoded once, not with every persisted
+        turn, since values are never changed in place (§2). The encodings are shared from
+        one state to the next: ``to_state``'s result is for writing out, not for changing."""
+        measured = self._sizes
+        known = self._encodings
+        kept: dict[int, tuple[Any, Any]] = {}
+        body: dict[str, Any] = {}
+        for name, value in self.vars.items():
+            key = id(value)
+            seen = measured.get(key)
+            if seen is None or seen[0] is not value:
+                body[name] = encode(value)
+                continue
+            hit = known.get(key)
+            encoded = hit[1] if hit is not None and hit[0] is value else encode(value)
+            kept[key] = (value, encoded)
+            body[name] = encoded
+        self._encodings = kept  # (only values still held: nothing else is kept alive)
+        return {"$dict": body} if any(k[:1] == "$" for k in body) else body
+
     def to_state(self) -> dict[str, Any]:
         """The whole session state as plain JSON."""
         return {
             "format": STATE_FORMAT,
             "status": self.status,
             "seed": self.seed,
-            **self.snapshot().to_json(),
+            **self.snapshot().to_json(self._encoded_vars()),
             "result": encode(self.result),
             "act_seq": self.act_seq,
             "replan": {"needed": self.replan_needed, "from": self.replan_from},

@@ -1,5 +1,6 @@
-"""The state check counts the variables from what earlier checks measured (values are never
-changed in place): its verdict is the one walk over the whole state would give."""
+"""The state check counts the variables from what earlier checks measured, and the state is
+written from the tables' earlier encodings (values are never changed in place): the verdict
+is the one walk over the whole state would give, and the state the one encoding would."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from dmpl_core._metered import written_size
 from dmpl_core.errors import DmplRuntimeError
 from dmpl_core.program import load_program
 from dmpl_core.session import Session
+from dmpl_core.values import encode
 
 _PROGRAM = load_program({"dmpl": "1.0", "main": {"await": ["input"], "@act": "`ok`"}})
 
@@ -55,6 +57,20 @@ def _size_of(s: Session) -> int:
     values += [[f.saved, f.args] for f in s.frames]
     written_size(values, add, closures=True)
     return total
+
+
+@settings(max_examples=150, deadline=None)
+@given(turns=st.lists(st.dictionaries(st.sampled_from("abcde$"), _values, max_size=4),
+                      min_size=1, max_size=4))
+def test_the_state_written_is_the_whole_encoding(turns: list[dict[str, Any]]) -> None:
+    s = Session(_PROGRAM)
+    s.start()
+    for changed in turns:  # a table kept from the last turn, replaced, or new
+        s.vars.update(changed)
+        assert s.state_problem(10**9) is None
+        written = s.to_state()
+        assert written["vars"] == encode(s.vars)
+        assert Session.from_state(_PROGRAM, written).vars == s.vars
 
 
 @settings(max_examples=150, deadline=None)
