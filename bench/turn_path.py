@@ -10,9 +10,12 @@ compared in seconds, alternating runs of two checkouts:
 - channel: the Rasa REST channel with `../shared/bench/greeter.json`'s dialogue shape, a
   fresh sender every four messages (each sender's first message starts its session);
 - input: `/api/sessions/{id}/input` with planet trivia and the cake vendor (a session
-  start, then the dialogue's inputs), as `chat_load.py` sends them.
+  start, then the dialogue's inputs), as `chat_load.py` sends them;
+- long: the same input path with the greeter, whose dialogue never ends, in 20 sessions that
+  each grow by ``turns / 20`` inputs a round: whether a turn costs more in a long conversation
+  (each round's figure is for sessions that many inputs longer).
 
-    python bench/turn_path.py [--turns 4000] [--repeat 3] [--paths channel,input] [--db URL]
+    python bench/turn_path.py [--turns 4000] [--repeat 3] [--paths channel,input,long] [--db URL]
 """
 
 from __future__ import annotations
@@ -132,6 +135,14 @@ async def inputs(post: Send, turns: int, policies: dict[str, int]) -> int:
     return done
 
 
+async def long_sessions(post: Send, turns: int, sids: list[str]) -> int:
+    for _ in range(max(1, turns // len(sids))):
+        for sid in sids:
+            status, body = await post(f"/api/sessions/{sid}/input", b'{"text": "hi"}')
+            assert status == 200, (status, body)
+    return max(1, turns // len(sids)) * len(sids)
+
+
 async def measure(path: str, turns: int, repeat: int, db: str | None = None) -> list[float]:
     with tempfile.TemporaryDirectory(prefix="dmpl-turn-path-") as tmp:
         greeter = Path(tmp) / "greeter.json"
@@ -151,10 +162,17 @@ async def measure(path: str, turns: int, repeat: int, db: str | None = None) -> 
             post = asgi_client(app)
             _, listed = await asgi_client(app, "GET")("/api/policies", b"")
             policies = {p["name"]: p["id"] for p in json.loads(listed)}
+            sids = []
+            if path == "long":
+                for _ in range(20):
+                    _, body = await post("/api/sessions", json.dumps(
+                        {"policy_id": policies["anchor-greeter"]}).encode())
+                    sids.append(json.loads(body)["id"])
             out = []
             for _ in range(repeat + 1):  # the first round warms up
                 t = time.process_time()
                 n = await (channel(post, turns) if path == "channel"
+                           else long_sessions(post, turns, sids) if path == "long"
                            else inputs(post, turns, policies))
                 out.append((time.process_time() - t) / n * 1000)
             return out[1:]

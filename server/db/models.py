@@ -12,6 +12,7 @@ from sqlalchemy import (
     DateTime,
     Float,
     ForeignKey,
+    Index,
     Integer,
     String,
     Table,
@@ -19,6 +20,7 @@ from sqlalchemy import (
     UniqueConstraint,
     false,
 )
+from sqlalchemy import text as sql_text
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 MAX_ID = 2**31 - 1
@@ -119,6 +121,12 @@ class InputRow(Base):
     """An input as received (committed before it is processed) and its outcome."""
 
     __tablename__ = "session_inputs"
+    # Each turn looks up its session's oldest pending input (migration 0006).
+    __table_args__ = (
+        Index("ix_session_inputs_pending", "session_id",
+              sqlite_where=sql_text("status = 'pending'"),
+              postgresql_where=sql_text("status = 'pending'")),
+    )
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
     session_id: Mapped[str] = mapped_column(
         ForeignKey("sessions.id", ondelete="CASCADE"), index=True

@@ -14,6 +14,7 @@ from sqlalchemy import table as sa_table
 from sqlalchemy.exc import IntegrityError
 
 from server.db.engine import make_engine
+from server.db.hot import HotSql
 from server.db.migrate import downgrade, migrations_dir, upgrade
 from server.db.models import TRANSCRIPTS, Base
 
@@ -192,5 +193,27 @@ def test_0005_moves_each_set_into_rows_and_back(db_url: str) -> None:
             # An unreadable set comes back empty: its old value was not kept.
             assert [tuple(r) for r in back] == [(1, _GOOD), (2, _UNLABELLED), (3, []), (4, [])]
         assert "transcripts" not in inspect(engine).get_table_names()
+    finally:
+        engine.dispose()
+
+
+def test_0006_indexes_the_pending_inputs_a_turn_looks_up(db_url: str) -> None:
+    engine = make_engine(db_url)
+    try:
+        upgrade(engine, "0005_scale_transcript_rows")
+        upgrade(engine)
+        with engine.connect() as conn:
+            diff = compare_metadata(MigrationContext.configure(conn), Base.metadata)
+            assert [d for d in diff if "session_inputs" in repr(d)] == []
+            indexes = {i["name"] for i in inspect(conn).get_indexes("session_inputs")}
+            assert "ix_session_inputs_pending" in indexes
+            if engine.dialect.name == "sqlite":  # the turn's own statement reads through it
+                plan = conn.execute(text("EXPLAIN QUERY PLAN " + HotSql(False)._row),
+                                    {"sid": "s"}).all()
+                assert any("ix_session_inputs_pending" in str(row) for row in plan), plan
+        downgrade(engine, "0005_scale_transcript_rows")
+        with engine.connect() as conn:
+            indexes = {i["name"] for i in inspect(conn).get_indexes("session_inputs")}
+            assert "ix_session_inputs_pending" not in indexes
     finally:
         engine.dispose()
