@@ -11,7 +11,7 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.orm import sessionmaker
 
 from server.db.hot import HotSql
-from server.db.inline import InlineConnection
+from server.db.inline import SQLITE_PRAGMAS, WAL_LIMIT_BYTES, InlineConnection
 
 
 def normalise_url(url: str) -> str:
@@ -49,9 +49,8 @@ def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:
     # We emit BEGIN ourselves (below), so that writers can take the lock up front.
     dbapi_conn.isolation_level = None
     cur = dbapi_conn.cursor()
-    cur.execute("PRAGMA journal_mode=WAL")
-    cur.execute("PRAGMA synchronous=NORMAL")
-    cur.execute("PRAGMA foreign_keys=ON")
+    for pragma in SQLITE_PRAGMAS:
+        cur.execute(pragma)
     cur.execute(f"PRAGMA busy_timeout={BUSY_TIMEOUT_MS}")
     cur.close()
 
@@ -125,10 +124,23 @@ class Database:
 
     def checkpoint(self) -> tuple[int, int, int]:
         """Copy SQLite's write-ahead log into the database file without blocking its
-        writers (``PASSIVE``); ``(busy, frames in the log, frames copied)``."""
+        writers (``PASSIVE``); ``(busy, frames in the log, frames copied)``.
+
+        Turns commit while it copies, so it ends behind them and the log goes on growing
+        (SQLite starts it over only when a write finds it all copied). Past
+        ``WAL_LIMIT_BYTES`` a second pass copies the rest with this process's writers held
+        back (a few milliseconds; the event loop's turns that cannot wait go to the pool),
+        and the next write starts the log over."""
         with self.engine.connect() as c:
             driver: Any = c.connection.driver_connection
             busy, frames, copied = driver.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchone()
+            page = int(driver.execute("PRAGMA page_size").fetchone()[0])
+            if frames * page > WAL_LIMIT_BYTES and self._writer_lock.acquire(timeout=1.0):
+                try:
+                    busy, frames, copied = driver.execute(
+                        "PRAGMA wal_checkpoint(PASSIVE)").fetchone()
+                finally:
+                    self._writer_lock.release()
         return int(busy), int(frames), int(copied)
 
     def dispose(self) -> None:

@@ -26,6 +26,20 @@ before the turn hands its commit to the pool."""
 CHECKPOINT_EVERY = 250
 """Inline commits between two background checkpoints (a turn writes a few pages)."""
 
+WAL_LIMIT_BYTES = 64 * 1024 * 1024
+"""The write-ahead log's bound. A checkpoint that runs while turns commit never catches up
+with them, and SQLite starts the log over only once it has: under steady load the log grew
+by about 33 KB a turn (228 MB in five seconds, measured). Past this size a checkpoint holds
+the writers back until it is done (``Database.checkpoint``), and the file is cut back to it."""
+
+SQLITE_PRAGMAS = (
+    "PRAGMA journal_mode=WAL",
+    "PRAGMA synchronous=NORMAL",
+    "PRAGMA foreign_keys=ON",
+    f"PRAGMA journal_size_limit={WAL_LIMIT_BYTES}",
+)
+"""Every connection's settings (the engine's and the event loop's)."""
+
 
 class InlineConnection:
     """Reads run without a transaction (each statement on its own, as the engine's
@@ -35,9 +49,8 @@ class InlineConnection:
                  wait_ms: int = INLINE_LOCK_WAIT_MS) -> None:
         # Made on whichever thread first needs it, used by the loop's thread only.
         self._raw = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
-        self._raw.execute("PRAGMA journal_mode=WAL")
-        self._raw.execute("PRAGMA synchronous=NORMAL")
-        self._raw.execute("PRAGMA foreign_keys=ON")
+        for pragma in SQLITE_PRAGMAS:
+            self._raw.execute(pragma)
         # Another process's writer is waited for as briefly as this process's are.
         self._raw.execute(f"PRAGMA busy_timeout={int(wait_ms)}")
         self._raw.execute("PRAGMA wal_autocheckpoint=0")

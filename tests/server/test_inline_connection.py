@@ -124,3 +124,43 @@ def test_inline_commits_leave_the_log_to_be_checkpointed(db: Database) -> None:
     busy, frames, copied = db.checkpoint()
     assert busy == 0 and frames > 1100 and copied == frames
     assert len(_rows(db)) == 1100
+
+
+def test_a_log_past_its_bound_is_started_over_while_turns_commit(
+        db: Database, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A checkpoint that runs beside committing turns ends behind them, and SQLite starts
+    the log over only when a write finds it all copied: past the bound the checkpoint
+    holds the writers back, so the next commit starts the log over."""
+    monkeypatch.setattr("server.db.engine.WAL_LIMIT_BYTES", 64 * 1024)
+    inline = db.inline()
+    assert inline is not None
+    stop = threading.Event()
+    commits = [0]
+
+    def turns() -> None:  # the event loop's commits, one after another
+        while not stop.is_set():
+            writer = inline.writer()
+            if writer is None:
+                continue
+            writer.cursor().execute("CREATE TABLE IF NOT EXISTS p (v TEXT)")
+            writer.cursor().execute("INSERT INTO p VALUES (?)", ("x" * 4000,))
+            writer.commit()
+            commits[0] += 1
+
+    def after(n: int) -> None:
+        goal = commits[0] + n
+        while commits[0] < goal:
+            threading.Event().wait(0.001)
+
+    thread = threading.Thread(target=turns)
+    thread.start()
+    try:
+        after(300)
+        _, before, _ = db.checkpoint()
+        after(20)
+        _, later, _ = db.checkpoint()
+    finally:
+        stop.set()
+        thread.join()
+    assert before > 300  # the log held the commits so far
+    assert later < before  # ... and was started over after the bounded checkpoint
