@@ -10,6 +10,7 @@ from ._scheme import NOT_CONSTANT, SchemeProblems, constant_value, is_expression
 from ._validation_names import EFFECT_ORDER
 from .errors import DmplError, DmplRuntimeError, Issue, ValidationError
 from .nlu import DEFAULT_THRESHOLD, ExampleClassifier, embeddings_allowed
+from .values import encode
 
 EFFECTS = EFFECT_ORDER
 ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK = range(9)
@@ -163,6 +164,7 @@ class Program:
         self.stmts: list[Stmt] = []
         self.by_pointer: dict[str, Stmt] = {}
         self.fluents: dict[str, Any] = dict(document.get("fluents") or {})
+        self._fluents_json: dict[str, Any] = {}
         self.intents: dict[str, list[str]] = dict(document.get("intents") or {})
         self.nlu_threshold: float = nlu_threshold(document)
         self.components: dict[str, Stmt] = {}
@@ -342,6 +344,14 @@ class Program:
         return variant
 
     # -- lookups -------------------------------------------------------------------------------
+
+    def fluent_json(self, name: str) -> Any:
+        """Fluent ``name``'s initial value as a session state writes it (``values.encode``),
+        encoded once for every session of the program that still holds it (a menu, say)."""
+        found = self._fluents_json.get(name)
+        if found is None:
+            found = self._fluents_json[name] = encode(self.fluents[name])
+        return found
 
     def stmt_at(self, pointer: str) -> Stmt:
         try:

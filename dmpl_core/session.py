@@ -297,13 +297,18 @@ class Session(Machine):
     def _encoded_vars(self) -> Any:
         """``encode(self.vars)``, with each table the state check measured (a list or
         dictionary without operators: ``_sizes``) encoded once, not with every persisted
-        turn, since values are never changed in place (§2). The encodings are shared from
+        turn, since values are never changed in place (§2); a fluent's initial table once
+        for the program. The encodings are shared from
         one state to the next: ``to_state``'s result is for writing out, not for changing."""
         measured = self._sizes
         known = self._encodings
+        initial = self.program.fluents
         kept: dict[int, tuple[Any, Any]] = {}
         body: dict[str, Any] = {}
         for name, value in self.vars.items():
+            if initial.get(name) is value and type(value) in (list, dict):
+                body[name] = self.program.fluent_json(name)  # shared by the sessions
+                continue
             key = id(value)
             seen = measured.get(key)
             if seen is None or seen[0] is not value:

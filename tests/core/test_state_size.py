@@ -107,3 +107,18 @@ def test_a_shared_table_is_measured_once_and_a_deep_one_is_still_refused() -> No
         doubling = [doubling, doubling]
     s.vars["huge"] = doubling
     assert s.state_problem(10**6) == "it would pass 1000000 characters of JSON"
+
+
+def test_a_fluents_initial_table_is_written_from_one_encoding_for_the_program() -> None:
+    menu = {"$special": ["soup", {"$price": 4}], "plain": [1, 2.5, None, True]}
+    program = load_program({"dmpl": "1.0", "fluents": {"menu": menu, "n": 0},
+                            "main": {"await": ["input"], "@set": "`n`", "val": ["+", "n", 1]}})
+    first, second = Session(program), Session(program)
+    for s in (first, second):
+        s.start()
+        s.input(text="hi")
+        assert s.state_problem(10**6) is None
+    written = [s.to_state()["vars"] for s in (first, second)]
+    assert written[0] == written[1] == encode({"menu": menu, "n": 1})
+    assert written[0]["menu"] is written[1]["menu"]  # one encoding, not one a session
+    assert Session.from_state(program, second.to_state()).vars["menu"] == menu
