@@ -266,85 +266,82 @@ def _call(op: BuiltinOp, fs: list[Expr], pointer: str) -> Expr:
 _INT_LIMIT = 1 << MAX_INT_BITS
 
 
-def _fast_arith(py_op: Callable[[Any, Any], Any]) -> Callable[[Any, Expr, Expr, str], Expr]:
-    """Integer arithmetic without the general path; anything unusual falls back to it."""
+_GENERAL = object()
+"""What a fast binary operation returns for operands it does not take."""
+
+
+def _fast_binary(fast: Callable[[Any, Any], Any]) -> Callable[[Any, Expr, Expr, str], Expr]:
+    """A binary operator whose common operands ``fast`` computes without the general path;
+    ``fast`` returns ``_GENERAL`` for the others, which the operator's own function takes."""
 
     def make(fn: Any, a0: Expr, a1: Expr, pointer: str) -> Expr:
-        def arith(m: Machine) -> Any:
+        def binary(m: Machine) -> Any:
             try:
                 x = a0(m)
                 y = a1(m)
-                if type(x) is int and type(y) is int:
-                    r = py_op(x, y)
-                    if -_INT_LIMIT < r < _INT_LIMIT:
-                        return r
-                return fn(m, [x, y])
+                r = fast(x, y)
+                return fn(m, [x, y]) if r is _GENERAL else r
             except DmplRuntimeError as e:
                 _locate(e, pointer)
                 raise
 
-        return arith
+        return binary
 
     return make
 
 
-def _fast_equality(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Expr, Expr, str], Expr]:
-    """``==`` / ``!=`` of two scalars without the general path: same-typed ints, strings or
-    booleans, or a null on either side (null equals only null, §2.6), as ``values.equal``
-    says; anything else (numbers of two types, lists, dictionaries) takes the general path."""
+def _arith(py_op: Callable[[Any, Any], Any]) -> Callable[[Any, Any], Any]:
+    """Integer arithmetic inside the integer bound."""
 
-    def make(fn: Any, a0: Expr, a1: Expr, pointer: str) -> Expr:
-        def equality(m: Machine) -> Any:
-            try:
-                x = a0(m)
-                y = a1(m)
-                t = type(x)
-                if t is type(y):
-                    if t is str or t is int or t is bool or x is None:
-                        return py_op(x, y)
-                elif x is None or y is None:
-                    return py_op(x is None, y is None)
-                return fn(m, [x, y])
-            except DmplRuntimeError as e:
-                _locate(e, pointer)
-                raise
+    def fast(x: Any, y: Any) -> Any:
+        if type(x) is int and type(y) is int:
+            r = py_op(x, y)
+            if -_INT_LIMIT < r < _INT_LIMIT:
+                return r
+        return _GENERAL
 
-        return equality
-
-    return make
+    return fast
 
 
-def _fast_compare(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Expr, Expr, str], Expr]:
-    """Comparisons of two ints or two strings without the general path."""
+def _equality(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Any], Any]:
+    """``==`` / ``!=`` of two scalars: same-typed ints, strings or booleans, or a null on
+    either side (null equals only null, §2.6), as ``values.equal`` says; numbers of two
+    types, lists and dictionaries take the general path."""
 
-    def make(fn: Any, a0: Expr, a1: Expr, pointer: str) -> Expr:
-        def compare(m: Machine) -> Any:
-            try:
-                x = a0(m)
-                y = a1(m)
-                t = type(x)
-                if (t is int or t is str) and type(y) is t:
-                    return py_op(x, y)
-                return fn(m, [x, y])
-            except DmplRuntimeError as e:
-                _locate(e, pointer)
-                raise
+    def fast(x: Any, y: Any) -> Any:
+        t = type(x)
+        if t is type(y):
+            if t is str or t is int or t is bool or x is None:
+                return py_op(x, y)
+        elif x is None or y is None:
+            return py_op(x is None, y is None)
+        return _GENERAL
 
-        return compare
+    return fast
 
-    return make
+
+def _ordering(py_op: Callable[[Any, Any], bool]) -> Callable[[Any, Any], Any]:
+    """Comparisons of two ints or two strings."""
+
+    def fast(x: Any, y: Any) -> Any:
+        t = type(x)
+        if (t is int or t is str) and type(y) is t:
+            return py_op(x, y)
+        return _GENERAL
+
+    return fast
 
 
 _FAST_BINARY: dict[str, Callable[[Any, Expr, Expr, str], Expr]] = {
-    "+": _fast_arith(operator.add),
-    "-": _fast_arith(operator.sub),
-    "*": _fast_arith(operator.mul),
-    "==": _fast_equality(operator.eq),
-    "!=": _fast_equality(operator.ne),
-    "<": _fast_compare(operator.lt),
-    "<=": _fast_compare(operator.le),
-    ">": _fast_compare(operator.gt),
-    ">=": _fast_compare(operator.ge),
+    "+": _fast_binary(_arith(operator.add)),
+    "-": _fast_binary(_arith(operator.sub)),
+    "*": _fast_binary(_arith(operator.mul)),
+    "==": _fast_binary(_equality(operator.eq)),
+    "!=": _fast_binary(_equality(operator.ne)),
+    "<": _fast_binary(_ordering(operator.lt)),
+    "<=": _fast_binary(_ordering(operator.le)),
+    ">": _fast_binary(_ordering(operator.gt)),
+    ">=": _fast_binary(_ordering(operator.ge)),
 }
 
 
