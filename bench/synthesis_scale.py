@@ -7,7 +7,8 @@ The users are ``dmpl simulate``'s, talking to a policy learned from the STAR tas
 transcripts (all of them: the richer the policy, the more varied the log). Each size is
 synthesized (``dmpl synth --seed 0``) in a fresh child process, so that its peak resident
 memory (``getrusage``: the process, plus the largest of the chains' worker processes) is its own; the held-out quality is the teacher-forced accuracy and
-alignment of the learned policy on 200 other simulated conversations (another seed).
+alignment (mean, and the median beside it) of the learned policy on 200 other simulated
+conversations (another seed).
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def main() -> None:
     test = load_transcripts([held_out])
     sizes = list(args.sizes) + ([10_000] if args.big else [])
     print(f"{'transcripts':>11} {'simulate':>9} {'synth':>8} {'cpu':>8} {'peak MiB':>9} {'rules':>6} "
-          f"{'paths':>6} {'held-out acc':>12} {'aln':>7} {'load':>5}")
+          f"{'paths':>6} {'held-out acc':>12} {'aln':>7} {'median':>7} {'load':>5}")
     for n in sizes:
         data = work / f"n{n}" / "simulated.jsonl"
         t0 = time.perf_counter()
@@ -88,11 +89,15 @@ def main() -> None:
         out = subprocess.run([sys.executable, __file__, "--child", str(data), str(policy)],
                              check=True, capture_output=True, text=True)
         fig = json.loads(out.stdout.strip().splitlines()[-1])
-        summary = evaluate(PolicyReplayer(load_program(json.loads(policy.read_text()))),
-                           test)["summary"]
+        report = evaluate(PolicyReplayer(load_program(json.loads(policy.read_text()))), test)
+        summary = report["summary"]
+        # the mean alignment is the metric; the median beside it shows whether a few
+        # transcripts (a policy repeating an act far longer than the log) move it
+        aligns = sorted(e["alignment"] for e in report["transcripts"] if e["alignment"] is not None)
+        median = aligns[len(aligns) // 2] if aligns else 0.0
         print(f"{n:>11} {made:>8.1f}s {fig['seconds']:>7.1f}s {fig['cpu']:>7.1f}s {fig['peak_mib']:>9.0f} "
               f"{fig['rules']:>6} {fig['distinct'] or '-':>6} {summary['accuracy']:>12.3f} "
-              f"{summary['alignment']:>+7.3f} {os.getloadavg()[0]:>5.1f}", flush=True)
+              f"{summary['alignment']:>+7.3f} {median:>+7.3f} {os.getloadavg()[0]:>5.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="chance a user turn skips what was asked (default 0.15)")
     p.add_argument("--change", type=float, default=0.1,
                    help="chance a user turn changes an earlier answer (default 0.1)")
+    p.add_argument("--patience", type=int, default=3,
+                   help="the user hangs up once the policy has said the same act this many "
+                   "times in a row (default 3; 0: never)")
     p.add_argument("--labelled", action="store_true",
                    help="keep the intent on user turns (a real log has only the words)")
     p.add_argument("--jsonl", action="store_true",
@@ -44,6 +47,9 @@ def run(args: argparse.Namespace) -> int:
         if not 0.0 <= getattr(args, name) <= 1.0:
             print(f"error: --{name} must be from 0 to 1", file=sys.stderr)
             return 2
+    if args.patience < 0:
+        print("error: --patience must be 0 or more", file=sys.stderr)
+        return 2
     try:
         program = load_program(read_document(args.policy))
     except DmplError as exc:
@@ -51,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
         return 2
     out = Path(args.output)
     out.mkdir(parents=True, exist_ok=True)
-    noise = Noise(skip=args.skip, change=args.change, labelled=args.labelled)
+    noise = Noise(skip=args.skip, change=args.change, labelled=args.labelled,
+                  patience=args.patience)
     with contextlib.ExitStack() as stack:
         stream = (stack.enter_context(open(out / "simulated.jsonl", "w", encoding="utf-8"))
                   if args.jsonl else None)

@@ -16,7 +16,10 @@ learned from transcripts holds the transcripts' real user turns there), so the t
 paraphrase of the label. After a system act whose intent names a query (``query``, as in
 the STAR convention of docs/synthesis.md) the backend answers with an event the policy
 listens for (``query_success`` three times out of four when both exist). The user hangs
-up when the policy ends the session or says goodbye (an act whose intent holds ``bye``).
+up when the policy ends the session or says goodbye (an act whose intent holds ``bye``), and
+when the policy has said the same thing ``patience`` times in a row with no user turn between
+(a loop: the user gets nothing new and gives up). The reason is
+the transcript's ``meta["end"]``.
 
 Each conversation has its own generator seeded from ``(seed, index)``: the set is
 deterministic per seed, and conversation *i* does not depend on how many come before it
@@ -57,6 +60,10 @@ class Noise:
     """Intents probed per user turn (the cost of a turn grows with it)."""
     success: float = 0.75
     """Chance a query's event is its success when both outcomes are known."""
+    patience: int = 3
+    """The user hangs up once the policy has said the same act (intent and words) this many
+    times in a row without the user getting a word in (a loop). A question asked again after
+    the user's answer is a repair, not a loop: the user answers on. 0: never."""
 
 
 def input_names(document: Any) -> set[str]:
@@ -115,6 +122,23 @@ def _system_turns(events: list[dict[str, Any]]) -> list[Turn]:
     return [t for t in out if t.intent is not None or t.text is not None]
 
 
+def _repeated(turns: list[Turn]) -> int:
+    """How many times in a row the policy has said its last act with no user turn between
+    (a backend event does not break the run: the user still has not had a word in)."""
+    run, last = 0, None
+    for t in reversed(turns):
+        if t.speaker == "user":
+            break
+        if t.speaker != "system":
+            continue
+        if last is None:
+            last = (t.intent, t.text)
+        elif (t.intent, t.text) != last:
+            break
+        run += 1
+    return run
+
+
 def simulate_one(program: Any, index: int, seed: int = 0, noise: Noise | None = None,
                  prefix: str = "sim") -> Transcript:
     """Conversation ``index`` of the set ``seed``: a transcript in the project's format."""
@@ -130,11 +154,21 @@ def simulate_one(program: Any, index: int, seed: int = 0, noise: Noise | None = 
     turns = _system_turns(session.start().events)
     said: list[str] = []
     users = 0
-    while session.status != "ended" and users < noise.max_turns and (spoken or events):
+    end = "turns"  # why the conversation ended (the transcript's meta["end"])
+    while True:
+        if session.status == "ended":
+            end = "policy"
+            break
+        if noise.patience and _repeated(turns) >= noise.patience:
+            end = "repeated"  # the policy loops: the user hangs up
+            break
+        if users >= noise.max_turns or not (spoken or events):
+            break
         users += 1
         last = next((t.intent for t in reversed(turns) if t.speaker == "system"), None)
         if users > 1 and last is not None and _CLOSING.search(last):
-            break  # the policy said goodbye: the user hangs up (learned policies never pop)
+            end = "goodbye"  # the policy said goodbye: the user hangs up (learned policies never pop)
+            break
         probe = _Probe(program, session.to_state())
         if events and last is not None and "query" in last:
             ok = [e for e in events if probe.understood(e)]
@@ -144,17 +178,16 @@ def simulate_one(program: Any, index: int, seed: int = 0, noise: Noise | None = 
                 turns.append(Turn("event", pick, None))
                 turns.extend(_system_turns(session.input(intent=pick).events))
                 continue
-        if not spoken:
-            break
-        intent = _choose(probe, spoken, said, rng, noise)
+        intent = _choose(probe, spoken, said, rng, noise) if spoken else None
         if intent is None:
-            break  # nothing the user could say moves the policy: the user hangs up
+            end = "stuck"  # nothing the user could say moves the policy: the user hangs up
+            break
         said.append(intent)
         text = rng.choice(examples[intent])
         turns.append(Turn("user", intent if noise.labelled else None, text))
         # the policy hears the words, as it would from a real user, and reads them itself
         turns.extend(_system_turns(session.input(text=text).events))
-    meta = {"source": "simulated", "seed": seed, "index": index}
+    meta = {"source": "simulated", "seed": seed, "index": index, "end": end}
     return Transcript(f"{prefix}-{seed}-{index:06d}", tuple(turns), meta, "")
 
 

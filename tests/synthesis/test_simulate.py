@@ -88,6 +88,10 @@ def test_cli_rejects_bad_counts(tmp_path: Path, capsys: pytest.CaptureFixture[st
     args = parser.parse_args(["simulate", "cake_vendor", "-n", "0", "-o", str(tmp_path)])
     assert args.func(args) == 2
     assert "--conversations" in capsys.readouterr().err
+    args = parser.parse_args(["simulate", "cake_vendor", "-n", "1", "-o", str(tmp_path),
+                              "--patience", "-1"])
+    assert args.func(args) == 2
+    assert "--patience" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not STAR.is_dir(), reason="the STAR dev subset is not present")
@@ -100,3 +104,39 @@ def test_a_policy_learned_from_star_talks_with_events() -> None:
     real = {x.text for t in train for x in t.turns if x.speaker == "user"}
     users = [x.text for t in ts for x in t.turns if x.speaker == "user"]
     assert users and all(u in real for u in users)  # paraphrases from the transcripts' own turns
+
+
+def _parrot(burst: int) -> object:
+    """A policy that answers every intent it knows with the same act, ``burst`` times."""
+    act = {"`intent`": "`inform`", "`text`": "`It is sunny.`"}
+    names = ["ask", "where", "when", "day", "thanks"]
+    body = {"@do": [{"@act": act}] * burst} if burst > 1 else {"@act": act}
+    return load_program({"dmpl": "1.0", "intents": {n: [f"{n} words"] for n in names},
+                         "main": {"@fork": [{"if": ["input", f"`{n}`"], **body} for n in names]}})
+
+
+def test_a_policy_that_loops_ends_its_conversation() -> None:
+    # the same act six times for one input: the user hangs up after it
+    looping = _parrot(6)
+    t = simulate_one(looping, 0, noise=Noise(labelled=True))
+    assert t.meta["end"] == "repeated"
+    assert [x.speaker for x in t.turns] == ["user"] + ["system"] * 6
+    # without patience the same user talks on, to the turn limit
+    endless = simulate_one(looping, 0, noise=Noise(labelled=True, patience=0))
+    assert endless.meta["end"] == "turns"
+    assert sum(1 for x in endless.turns if x.speaker == "system") == 6 * Noise().max_turns
+
+
+def test_an_answer_repeated_after_each_user_turn_is_not_a_loop() -> None:
+    # one act per input, the same each time: a re-asked question is a repair, and the user
+    # answers on (bounded by the turn limit, not hung up on)
+    t = simulate_one(_parrot(1), 0, noise=Noise(labelled=True))
+    assert t.meta["end"] == "turns"
+    assert [x.speaker for x in t.turns] == ["user", "system"] * Noise().max_turns
+
+
+def test_patience_changes_no_conversation_without_a_loop(cake: object) -> None:
+    default = [t.to_json() for t in simulate(cake, 8, seed=2)]
+    never = [t.to_json() for t in simulate(cake, 8, seed=2, noise=Noise(patience=0))]
+    assert [t["turns"] for t in default] == [t["turns"] for t in never]
+    assert {t["meta"]["end"] for t in default} <= {"policy", "turns", "goodbye", "stuck"}
