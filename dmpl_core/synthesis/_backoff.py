@@ -67,14 +67,16 @@ def contexts(graph: AndOrGraph, pg: ParseGraph) -> Iterator[Context]:
             continue
         if i in pg.after_gap:
             prev = last = GAP
-        if label is None:
-            key, said = NONE, None
-        elif label in graph.events:
-            key, said = f"in:{label}", None
-        else:
-            key, said = USER, (None if label == ANY_INPUT else label)
+        key, said = (NONE, None) if label is None else input_context(graph.events, label)
         yield Context(prev, last, key, said, int(value))
         prev, last, label = last, int(value), None
+
+
+def input_context(events: set[str], label: str) -> tuple[str, str | None]:
+    """(kind, label) of the context an input step gives the act after it."""
+    if label in events:
+        return f"in:{label}", None
+    return USER, (None if label == ANY_INPUT else label)
 
 
 def _at(p: Prev) -> str:
@@ -106,6 +108,29 @@ def _tally(rows: list[Context], key: Callable[[Context], object]) -> dict[object
     return out
 
 
+Counts = Sequence[int] | None
+"""How many transcripts each row of steps stands for (None: one each). Transcripts with the
+same steps make the same leave-one-out checks, so a log can be checked on its distinct
+steps, each once: the counts weigh the totals and the held-out results, while the held-out
+transcript's own counts (what leaving it out removes) stay one copy's."""
+
+
+def _ones(per: Sequence[object], counts: Counts) -> Sequence[int]:
+    return [1] * len(per) if counts is None else counts
+
+
+def _tally_all(per: Sequence[list[Context]], key: Callable[[Context], object],
+               counts: Sequence[int]) -> dict[object, Counter[int]]:
+    """``_tally`` of every row of ``per``, each counted ``counts`` times."""
+    out: dict[object, Counter[int]] = {}
+    for rows, n in zip(per, counts, strict=True):
+        for c in rows:
+            k = key(c)
+            if k is not None:
+                out.setdefault(k, Counter())[c.pattern] += n
+    return out
+
+
 def _label_key(c: Context) -> object:
     return None if c.label is None or c.last == GAP else (c.last, c.label)
 
@@ -120,15 +145,16 @@ def _two_key(c: Context) -> object:
 
 def gains(per: list[list[Context]], fine: Callable[[Context], object],
           coarse: Callable[[Context], object],
-          seen: Sequence[list[Context]] | None = None) -> Counter[object]:
+          seen: Sequence[list[Context]] | None = None, counts: Counts = None) -> Counter[object]:
     """Leave one transcript out: for each ``fine`` context, how many more of the held-out
     transcript's next patterns its majority predicts than its ``coarse`` context's does.
     ``seen`` are the same steps as ``per`` as the policy will see them (the labels its NLU
     gives): the held-out steps are looked up by those, the counts are those of ``per``."""
-    everything = [c for rows in per for c in rows]
-    all_fine, all_coarse = _tally(everything, fine), _tally(everything, coarse)
+    weights = _ones(per, counts)
+    all_fine, all_coarse = _tally_all(per, fine, weights), _tally_all(per, coarse, weights)
     out: Counter[object] = Counter()
     for k, held in enumerate(per):
+        n = weights[k]
         own_fine, own_coarse = _tally(held, fine), _tally(held, coarse)
         for c in (seen[k] if seen is not None else held):
             key = fine(c)
@@ -138,7 +164,7 @@ def gains(per: list[list[Context]], fine: Callable[[Context], object],
             if guess is not None:
                 back = coarse(c)
                 fallback = _majority(all_coarse.get(back), own_coarse.get(back))
-                out[key] += (guess == c.pattern) - (fallback == c.pattern)
+                out[key] += n * ((guess == c.pattern) - (fallback == c.pattern))
     return out
 
 
@@ -171,31 +197,37 @@ class _Checks:
 
 
 def _checks(seen: list[list[Context]], labelled: list[list[Context]],
-            said_gain: int | None = SAID_GAIN) -> _Checks:
+            said_gain: int | None = SAID_GAIN, counts: Counts = None) -> _Checks:
     """``seen``: the steps with the labels the NLU gives; ``labelled``: the same steps with
     the labels it is trained on."""
-    label_gain = gains(labelled, _label_key, _two_key, seen)
+    label_gain = gains(labelled, _label_key, _two_key, seen, counts)
+    unread_turns: Counter[Prev] = Counter()
+    for rows, n in zip(seen, _ones(seen, counts), strict=True):
+        for c in rows:
+            if _unread_key(c) is not None:
+                unread_turns[c.last] += n
     return _Checks(
         label_gain,
-        gains(seen, _unread_key, _two_key),
-        Counter(c.last for rows in seen for c in rows if _unread_key(c) is not None),
-        _said_gains(seen, labelled, label_gain) if said_gain is not None else Counter(),
+        gains(seen, _unread_key, _two_key, counts=counts),
+        unread_turns,
+        _said_gains(seen, labelled, label_gain, counts) if said_gain is not None else Counter(),
         said_gain,
     )
 
 
 def _said_gains(seen: list[list[Context]], labelled: list[list[Context]],
-                label_gain: Counter[object]) -> Counter[object]:
+                label_gain: Counter[object], counts: Counts = None) -> Counter[object]:
     """Leave one transcript out, per label: on the held-out user turns that layer 1 does
     not answer (no kept (``last_act``, reading) context in the other transcripts), how many
     more next patterns the reading's label-alone majority predicts than the history's
     ((``prev_act``, ``last_act``, kind), else (``last_act``, kind)). Turns whose history is
     new are not counted: there the label alone speaks anyway (layer 4)."""
-    everything = [c for rows in labelled for c in rows]
+    weights = _ones(labelled, counts)
     keys = (_label_key, _said_key, _three_key, _hist_two_key)
-    totals = [_tally(everything, key) for key in keys]
+    totals = [_tally_all(labelled, key, weights) for key in keys]
     out: Counter[object] = Counter()
     for k, held in enumerate(seen):
+        n = weights[k]
         own = [_tally(labelled[k], key) for key in keys]
 
         def guess(i: int, c: Context, own: list[dict[object, Counter[int]]] = own) -> int | None:
@@ -214,7 +246,7 @@ def _said_gains(seen: list[list[Context]], labelled: list[list[Context]],
                 back = guess(3, c)
             if said is None or back is None:
                 continue
-            out[c.label] += (said == c.pattern) - (back == c.pattern)
+            out[c.label] += n * ((said == c.pattern) - (back == c.pattern))
     return out
 
 
@@ -235,7 +267,7 @@ def _kind_key(c: Context) -> object:
 
 
 def loo_hits(seen: list[list[Context]], labelled: list[list[Context]],
-             said_gain: int | None = SAID_GAIN) -> int:
+             said_gain: int | None = SAID_GAIN, counts: Counts = None) -> int:
     """Leave one transcript out: how many held-out act steps the context back-off predicts.
 
     ``seen`` are the steps with the labels the NLU gives the held-out text, ``labelled`` the
@@ -245,8 +277,9 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]],
     reading, or (``last_act``, unread) for a turn the NLU cannot read (counted on ``seen``),
     each only when the list keeps it (the same leave-one-out checks as ``context_layers``);
     then (``prev_act``, ``last_act``, kind), (``last_act``, kind), the label alone, the kind
-    alone. This is how the policy's NLU threshold is chosen: it decides the readings."""
-    checks = _checks(seen, labelled, said_gain)
+    alone. This is how the policy's NLU threshold is chosen: it decides the readings.
+    ``counts``: how many transcripts each row stands for (``Counts``)."""
+    checks = _checks(seen, labelled, said_gain, counts)
 
     def kept_label(c: Context) -> object:
         key = _label_key(c)
@@ -263,9 +296,11 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]],
     layers = [fine_label, (kept_unread, seen), (kept_said, labelled), (_three_key, labelled),
               (lambda c: None if c.last == GAP else _two_key(c), labelled),
               (_said_key, labelled), (_kind_key, labelled)]
-    totals = [_tally([c for rows in src for c in rows], key) for key, src in layers]
+    weights = _ones(seen, counts)
+    totals = [_tally_all(src, key, weights) for key, src in layers]
     hits = 0
     for k, held in enumerate(seen):
+        n = weights[k]
         own = [_tally(src[k], key) for key, src in layers]
         for c in held:
             for (key, _), total, mine in zip(layers, totals, own, strict=True):
@@ -274,7 +309,7 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]],
                     continue
                 guess = _majority(total.get(at), mine.get(at))
                 if guess is not None:
-                    hits += guess == c.pattern
+                    hits += n * (guess == c.pattern)
                     break
     return hits
 

@@ -72,7 +72,8 @@ def _topic(turn: Turn, acts: Sequence[str]) -> str:
     return acts[0].split(".")[0].split("_")[0] or "dialogue"
 
 
-def _label(turns: Sequence[Turn], i: int, pseudo: bool) -> str:
+def turn_label(turns: Sequence[Turn], i: int, pseudo: bool) -> str:
+    """The input label of turn ``i`` in a parse graph."""
     turn = turns[i]
     if turn.intent and turn.intent != "custom":
         return turn.intent
@@ -102,7 +103,7 @@ def _runs(t: Transcript, pseudo: bool) -> list[tuple[str, object]]:
         if run:
             out.append(("run", run))
             run = []
-        out.append(("input", _label(t.turns, i, pseudo)))
+        out.append(("input", turn_label(t.turns, i, pseudo)))
     if run:
         out.append(("run", run))
     return out
@@ -128,12 +129,17 @@ def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) 
     graphs: list[ParseGraph] = []
     examples: dict[str, list[str]] = defaultdict(list)
     sources: dict[int, list[str]] = defaultdict(list)
+    # membership checks in sets: the lists keep first-seen order, but scanning them made a
+    # log of thousands quadratic (a common pattern's sources are most of the log)
+    known_texts: dict[str, set[str]] = defaultdict(set)
+    known_sources: dict[int, set[str]] = defaultdict(set)
     edges: Counter[tuple[int | None, str | None, int]] = Counter()
     for t in transcripts:
         for i, turn in enumerate(t.turns):
             if turn.speaker == "user" and turn.text:
-                label = _label(t.turns, i, pseudo_intents)
-                if label != ANY_INPUT and turn.text not in examples[label]:
+                label = turn_label(t.turns, i, pseudo_intents)
+                if label != ANY_INPUT and turn.text not in known_texts[label]:
+                    known_texts[label].add(turn.text)
                     examples[label].append(turn.text)
         g = ParseGraph(t.id)
         prev: int | None = None
@@ -155,7 +161,8 @@ def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) 
                     index[acts] = len(patterns)
                     patterns.append(Pattern(acts, tuple(x.text for x in chunk), _topic(chunk[0], acts)))
                 pid = index[acts]
-                if t.id not in sources[pid]:
+                if t.id not in known_sources[pid]:
+                    known_sources[pid].add(t.id)
                     sources[pid].append(t.id)
                 edges[(prev, pending_input, pid)] += 1
                 if gap:

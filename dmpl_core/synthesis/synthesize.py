@@ -17,6 +17,7 @@ from dmpl_core.synthesis._backoff import (
     loo_hits,
 )
 from dmpl_core.synthesis._model import Compiled, Rule, run
+from dmpl_core.synthesis._reread import distinct, reread_sites, reread_steps
 from dmpl_core.synthesis._utterances import typical_texts
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
@@ -192,7 +193,9 @@ def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
     leave-one-out NLU with those settings, and the context back-off predicts every held-out
     act step from the other transcripts' counts (``loo_hits``). The pair with the most
     correct predictions wins; ties go to the first reader listed, then to the threshold
-    nearest the default 0.3, then the lower. Returns the threshold, the reader, the
+    nearest the default 0.3, then the lower. ``labelled`` is ``build_graph(transcripts)``
+    (with pseudo-intents): each threshold's contexts are its own with the readings put in
+    (``_reread``), not a parse of the relabelled transcripts. Returns the threshold, the reader, the
     transcripts as the NLU reads them with them, and the hits of each pair (for the report;
     keyed by the threshold alone when only one reader is tried). Without unlabelled user
     turns the defaults are kept."""
@@ -200,22 +203,29 @@ def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
     if not any(per) or len(transcripts) < 2:
         return DEFAULT_THRESHOLD, readers[0], list(transcripts), {}
     per_labelled = context_steps(labelled)
+    # the relabelled graphs' contexts, without parsing the transcripts once per threshold
+    sites = reread_sites(transcripts, labelled, per)
+    paths: dict[tuple[object, ...], int] = {}
+    path_of = [paths.setdefault(tuple(steps), len(paths)) for steps in per_labelled]
     best: tuple[int, int, float, float] | None = None
-    chosen: list[Transcript] = []
+    best_readings: Readings = []
     hits: dict[str, int] = {}
     for rank, reader in enumerate(readers):
         readings = _readings(per, reader)
         for threshold in THRESHOLDS:
-            relabelled = _relabelled(transcripts, per, readings, threshold)
-            n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)),
-                         per_labelled, said_gain)
+            seen = reread_steps(per_labelled, sites, readings, threshold, labelled.events)
+            # each distinct pair of steps once, weighed by how many transcripts have it
+            reps, counts = distinct(seen, per_labelled, path_of)
+            n = loo_hits([seen[k] for k in reps], [per_labelled[k] for k in reps], said_gain,
+                         counts)
             hits[f"{threshold:g}" if len(readers) == 1
                  else "/".join(f"{x:g}" for x in (*reader, threshold))] = n
             key = (-n, rank, abs(threshold - DEFAULT_THRESHOLD), threshold)
             if best is None or key < best:
-                best, chosen = key, relabelled
+                best, best_readings = key, readings
     assert best is not None
-    return best[3], readers[best[1]], chosen, hits
+    return (best[3], readers[best[1]], _relabelled(transcripts, per, best_readings, best[3]),
+            hits)
 
 
 def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:

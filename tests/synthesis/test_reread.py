@@ -1,0 +1,96 @@
+"""The threshold choice reads the labelled graph's contexts with each threshold's readings
+instead of parsing the relabelled transcripts again: the same contexts, the same choice."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from dmpl_core import load_program
+from dmpl_core.synthesis import Options, load_transcripts, synthesize
+from dmpl_core.synthesis._backoff import context_steps, loo_hits
+from dmpl_core.synthesis._reread import reread_sites, reread_steps
+from dmpl_core.synthesis.andor import build_graph
+from dmpl_core.synthesis.simulate import simulate
+from dmpl_core.synthesis.synthesize import (
+    DEFAULT_THRESHOLD,
+    THRESHOLDS,
+    _choose_threshold,
+    _readings,
+    _relabelled,
+    _unlabelled_rows,
+)
+from dmpl_core.synthesis.transcripts import Transcript
+
+
+def _with_custom(ts: list[Transcript]) -> list[Transcript]:
+    """Each transcript's first unlabelled user turn marked ``custom``: a turn the NLU does not
+    read but the labelled graph gives a pseudo-intent."""
+    out = []
+    for t in ts:
+        turns = list(t.turns)
+        for i, turn in enumerate(turns):
+            if turn.speaker == "user" and not turn.intent:
+                turns[i] = replace(turn, intent="custom")
+                break
+        out.append(replace(t, turns=tuple(turns)))
+    return out
+
+
+def _sets(data_dir: Path) -> list[list[Transcript]]:
+    star = load_transcripts([data_dir / "star" / "train"])
+    return [star, _with_custom(star)]
+
+
+def _old_choice(ts: list[Transcript]) -> tuple[float, list[Transcript], dict[str, int]]:
+    """The choice as it was made before: a parse graph of the relabelled transcripts for
+    every threshold."""
+    labelled = build_graph(ts)
+    per = _unlabelled_rows(ts)
+    readings = _readings(per)
+    per_labelled = context_steps(labelled)
+    best, chosen, hits = None, [], {}
+    for threshold in THRESHOLDS:
+        relabelled = _relabelled(ts, per, readings, threshold)
+        n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)), per_labelled)
+        hits[f"{threshold:g}"] = n
+        key = (-n, abs(threshold - DEFAULT_THRESHOLD), threshold)
+        if best is None or key < best:
+            best, chosen = key, relabelled
+    assert best is not None
+    return best[2], chosen, hits
+
+
+@pytest.mark.parametrize("which", [0, 1])
+def test_reread_contexts_are_the_relabelled_parse(data_dir: Path, which: int) -> None:
+    ts = _sets(data_dir)[which]
+    labelled = build_graph(ts)
+    per = _unlabelled_rows(ts)
+    readings = _readings(per)
+    sites = reread_sites(ts, labelled, per)
+    assert any(sites)
+    for threshold in (0.0, *THRESHOLDS, 1.0):
+        parsed = context_steps(build_graph(_relabelled(ts, per, readings, threshold),
+                                           pseudo_intents=False))
+        assert reread_steps(context_steps(labelled), sites, readings, threshold,
+                            labelled.events) == parsed
+
+
+@pytest.mark.parametrize("which", [0, 1])
+def test_the_choice_is_the_one_made_by_parsing_every_threshold(data_dir: Path,
+                                                               which: int) -> None:
+    ts = _sets(data_dir)[which]
+    threshold, _, relabelled, hits = _choose_threshold(ts, build_graph(ts))
+    assert (threshold, relabelled, hits) == _old_choice(ts)
+
+
+def test_the_same_on_a_simulated_log_with_events(data_dir: Path) -> None:
+    # users simulated against a policy learned from STAR: backend events, repeated paths
+    star = load_transcripts([data_dir / "star" / "train"])
+    learned = synthesize(star, seed=0, options=Options(iterations=60, chains=1)).document
+    ts = list(simulate(load_program(learned), 40, seed=1))
+    assert any(x.speaker == "event" for t in ts for x in t.turns)
+    threshold, _, relabelled, hits = _choose_threshold(ts, build_graph(ts))
+    assert (threshold, relabelled, hits) == _old_choice(ts)
