@@ -21,7 +21,7 @@ from dmpl_core.synthesis._reread import distinct, reread_sites, reread_steps
 from dmpl_core.synthesis._utterances import typical_texts
 from dmpl_core.synthesis.alignment import nw_score
 from dmpl_core.synthesis.andor import AndOrGraph, build_graph
-from dmpl_core.synthesis.emit import emit_document, grouped
+from dmpl_core.synthesis.emit import MAX_EXAMPLES, emit_document, grouped
 from dmpl_core.synthesis.locked import base_locks, keep_locked
 from dmpl_core.synthesis.mcmc import Options, Progress, search
 from dmpl_core.synthesis.transcripts import Transcript, Turn
@@ -111,7 +111,7 @@ def _unlabelled_rows(transcripts: Sequence[Transcript]) -> Rows:
     return per
 
 
-def _readings(per: Rows, reader: Reader = DEFAULT_READER) -> Readings:
+def _readings(per: Rows, reader: Reader = DEFAULT_READER, cap: int | None = None) -> Readings:
     """Each unlabelled turn read by an NLU trained on the *other* transcripts' pseudo-intents
     (leave one out), as (nearest intent, score) before any threshold: a classifier with
     threshold 0 gives its nearest intent whenever anything is similar, and the score says
@@ -120,7 +120,8 @@ def _readings(per: Rows, reader: Reader = DEFAULT_READER) -> Readings:
     Past ``FOLDS`` transcripts, "the others" are the other folds (transcript *k* is in fold
     ``k % FOLDS``): one classifier per fold instead of one per transcript, so the cost grows
     linearly with the log rather than with its square, and each reading still comes from
-    an NLU that never saw the transcript."""
+    an NLU that never saw the transcript. ``cap``: each label's examples are its first
+    ``cap`` distinct texts, as the document keeps them (``emit.MAX_EXAMPLES``)."""
     from dmpl_core.synthesis._parallel import executor
 
     folds = min(len(per), FOLDS)
@@ -128,10 +129,10 @@ def _readings(per: Rows, reader: Reader = DEFAULT_READER) -> Readings:
     # the folds are independent: on the machine's cores (or a cluster) when it pays
     pool = executor(folds, 10 * sum(len(rows) for rows in per) * folds) if folds > 1 else None
     if pool is None:
-        parts = [_read_fold(per, folds, f, reader) for f in range(folds)]
+        parts = [_read_fold(per, folds, f, reader, cap) for f in range(folds)]
     else:
         with pool as running:
-            parts = list(running.map(_read_fold, *zip(*[(per, folds, f, reader)
+            parts = list(running.map(_read_fold, *zip(*[(per, folds, f, reader, cap)
                                                          for f in range(folds)], strict=True)))
     for f, part in enumerate(parts):
         for k, reading in zip(range(f, len(per), folds), part, strict=True):
@@ -139,14 +140,22 @@ def _readings(per: Rows, reader: Reader = DEFAULT_READER) -> Readings:
     return out
 
 
-def _read_fold(per: Rows, folds: int, f: int, reader: Reader = DEFAULT_READER) -> Readings:
+def _read_fold(per: Rows, folds: int, f: int, reader: Reader = DEFAULT_READER,
+               cap: int | None = None) -> Readings:
     """The readings of fold ``f``'s transcripts by an NLU trained on the other folds (with
     the policy's own reader settings: the search sees what the policy will read)."""
     examples: dict[str, list[str]] = {}
+    kept: dict[str, set[str]] = {}
     for j, rows in enumerate(per):
         if j % folds != f:
             for _, label, text in rows:
-                examples.setdefault(label, []).append(text)
+                if cap is None:
+                    examples.setdefault(label, []).append(text)
+                    continue
+                known = kept.setdefault(label, set())
+                if text not in known and len(known) < cap:
+                    known.add(text)
+                    examples.setdefault(label, []).append(text)
     embedding, char_weight, nearest_weight = reader
     nlu = ExampleClassifier(examples, threshold=0.0, embedding_weight=embedding,
                             char_weight=char_weight, nearest_weight=nearest_weight) \
@@ -208,10 +217,10 @@ def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
     paths: dict[tuple[object, ...], int] = {}
     path_of = [paths.setdefault(tuple(steps), len(paths)) for steps in per_labelled]
     best: tuple[int, int, float, float] | None = None
-    best_readings: Readings = []
     hits: dict[str, int] = {}
     for rank, reader in enumerate(readers):
-        readings = _readings(per, reader)
+        # the policy's NLU keeps each label's first MAX_EXAMPLES texts; read as it will
+        readings = _readings(per, reader, MAX_EXAMPLES)
         for threshold in THRESHOLDS:
             seen = reread_steps(per_labelled, sites, readings, threshold, labelled.events)
             # each distinct pair of steps once, weighed by how many transcripts have it
@@ -222,10 +231,12 @@ def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
                  else "/".join(f"{x:g}" for x in (*reader, threshold))] = n
             key = (-n, rank, abs(threshold - DEFAULT_THRESHOLD), threshold)
             if best is None or key < best:
-                best, best_readings = key, readings
+                best = key
     assert best is not None
-    return (best[3], readers[best[1]], _relabelled(transcripts, per, best_readings, best[3]),
-            hits)
+    # the search reads with every example of the other folds, as before (read with the
+    # document's examples it lost free-run alignment: docs/synthesis.md "Left (issue 15)")
+    reader = readers[best[1]]
+    return best[3], reader, _relabelled(transcripts, per, _readings(per, reader), best[3]), hits
 
 
 def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:

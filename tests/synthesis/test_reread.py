@@ -13,6 +13,7 @@ from dmpl_core.synthesis import Options, load_transcripts, synthesize
 from dmpl_core.synthesis._backoff import context_steps, loo_hits
 from dmpl_core.synthesis._reread import reread_sites, reread_steps
 from dmpl_core.synthesis.andor import build_graph
+from dmpl_core.synthesis.emit import MAX_EXAMPLES
 from dmpl_core.synthesis.simulate import simulate
 from dmpl_core.synthesis.synthesize import (
     DEFAULT_THRESHOLD,
@@ -49,18 +50,19 @@ def _old_choice(ts: list[Transcript]) -> tuple[float, list[Transcript], dict[str
     every threshold."""
     labelled = build_graph(ts)
     per = _unlabelled_rows(ts)
-    readings = _readings(per)
+    readings = _readings(per, cap=MAX_EXAMPLES)  # read as the document's NLU will
     per_labelled = context_steps(labelled)
-    best, chosen, hits = None, [], {}
+    best, hits = None, {}
     for threshold in THRESHOLDS:
         relabelled = _relabelled(ts, per, readings, threshold)
         n = loo_hits(context_steps(build_graph(relabelled, pseudo_intents=False)), per_labelled)
         hits[f"{threshold:g}"] = n
         key = (-n, abs(threshold - DEFAULT_THRESHOLD), threshold)
         if best is None or key < best:
-            best, chosen = key, relabelled
+            best = key
     assert best is not None
-    return best[2], chosen, hits
+    # the search reads with every example of the other folds
+    return best[2], _relabelled(ts, per, _readings(per), best[2]), hits
 
 
 @pytest.mark.parametrize("which", [0, 1])
@@ -84,6 +86,18 @@ def test_the_choice_is_the_one_made_by_parsing_every_threshold(data_dir: Path,
     ts = _sets(data_dir)[which]
     threshold, _, relabelled, hits = _choose_threshold(ts, build_graph(ts))
     assert (threshold, relabelled, hits) == _old_choice(ts)
+
+
+def test_the_threshold_is_chosen_with_the_documents_examples() -> None:
+    # a large log says the same words again and again: the other folds then hold the very
+    # text and read it perfectly, whatever the threshold; the document keeps a label's first
+    # examples only, and the threshold is chosen by how that NLU reads
+    texts = [f"what is the weather like in town number {k}" for k in range(30)]
+    per = [[(0, "user.query", texts[k % 30])] for k in range(60)]
+    full = [r for rows in _readings(per) for r in rows]
+    capped = [r for rows in _readings(per, cap=5) for r in rows]
+    assert all(label == "user.query" and score >= 0.999 for label, score in full)
+    assert sum(score < 0.999 for _, score in capped) > sum(score < 0.999 for _, score in full)
 
 
 def test_the_same_on_a_simulated_log_with_events(data_dir: Path) -> None:
