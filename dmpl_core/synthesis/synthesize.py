@@ -199,8 +199,10 @@ def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
 
     For each reader of ``readers`` (embedding weight, character weight, nearest-example
     weight) and each threshold of ``THRESHOLDS`` the unlabelled user turns are read by the
-    leave-one-out NLU with those settings, and the context back-off predicts every held-out
-    act step from the other transcripts' counts (``loo_hits``). The pair with the most
+    leave-one-out NLU with those settings, keeping each label's first ``MAX_EXAMPLES`` texts
+    as the document will (on a large log the other folds hold the very words, and every
+    threshold would read the same), and the context back-off predicts every held-out act
+    step from the other transcripts' counts (``loo_hits``). The pair with the most
     correct predictions wins; ties go to the first reader listed, then to the threshold
     nearest the default 0.3, then the lower. ``labelled`` is ``build_graph(transcripts)``
     (with pseudo-intents): each threshold's contexts are its own with the readings put in
