@@ -45,7 +45,7 @@ sys.setrecursionlimit(max(sys.getrecursionlimit(), 20_000))
 NEW, RUNNING, SUSPENDED, IDLE, ENDED, DONE = "new", "running", "suspended", "idle", "ended", "done"
 DO_C, FORK_C, RUN_C, AWAIT_C = 0, 1, 2, 3
 CURSOR_NAMES = ("do", "fork", "run", "await")
-UNKNOWN_INPUT: dict[str, Any] = {"text": None, "intent": None, "entities": {}}
+UNKNOWN_INPUT: dict[str, Any] = {"text": None, "intent": None, "entities": {}, "confidence": 0.0}
 _MISSING = object()
 _RESERVED = frozenset(BUILTINS) | READ_ONLY_SYMBOLS
 NEG_INF = -math.inf

@@ -122,12 +122,15 @@ class Session(Machine):
         seqs = sorted({int(s) for s in cancelled})
         if seqs:
             self.events.append({"type": "cancelled", "seqs": seqs})
+        confidence = 1.0  # an intent that came with the input is certain
         if intent is None and text is not None:
             reading = self.understand(text)
             intent = reading.intent
+            confidence = reading.confidence if intent is not None else 0.0
             # The trace says what was understood (intent, confidence, runner-up).
             self.trace.append({"type": "nlu", "text": text, **reading.to_json()})
-        self.inp = {"text": text, "intent": intent, "entities": dict(entities or {})}
+        self.inp = {"text": text, "intent": intent, "entities": dict(entities or {}),
+                    "confidence": confidence}
         self.input_norm = normalize_text(text) if text is not None else None
         self.input_consumed = False
         self.replan_from = self.status

@@ -20,6 +20,11 @@ user turn, or no input (a continuation). The layers, most specific first:
    nothing to say;
 5. kind of input alone (never for a continuation: a policy would babble).
 
+With ``sure`` labels (the pseudo-intents, when synthesis is asked to trust confident
+readings), a layer 0 comes first: a user turn read as one of them with a confidence of at
+least the graph's ``sure`` level → the patterns that followed that label. A right reading of
+``user.X`` is the act X by construction, and confident readings are mostly right.
+
 ``synthesize`` puts the searched rules between layers 4 and 5 (see ``layered``).
 
 Within a layer the most frequent pattern comes first (ties: the pattern seen more often
@@ -31,10 +36,10 @@ what came before it is not what the next act followed.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass
 
-from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, UNREAD, USER, Rule
+from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, SURE, UNREAD, USER, Rule
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph, ParseGraph
 
 GAP = -1  # the context after an unlabelled system turn: unknown
@@ -280,7 +285,8 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]],
 
 
 def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
-                   said_gain: int | None = SAID_GAIN) -> tuple[list[Rule], list[Rule]]:
+                   said_gain: int | None = SAID_GAIN,
+                   sure: Collection[str] = ()) -> tuple[list[Rule], list[Rule]]:
     """The context decision list in priority order, as (layers 1-4, layer 5).
 
     ``graph``'s user labels are those the policy's NLU will give (for STAR: each
@@ -288,7 +294,8 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     transcripts with the labels that NLU is trained on (the pseudo-intents), or ``graph``
     itself. The label layers count ``labelled``; a (``last_act``, label) rule is kept unless
     leaving transcripts out, with the held-out turns read as the NLU reads them, shows that
-    it predicts worse than (``last_act``, kind)."""
+    it predicts worse than (``last_act``, kind). Each label of ``sure`` also gets layer 0:
+    read with confidence (``SURE``), it speaks before everything else."""
     per = context_steps(graph)
     per_labelled = per if labelled is None else context_steps(labelled)
     if [[c.pattern for c in rows] for rows in per] != [[c.pattern for c in rows]
@@ -323,6 +330,9 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     def add(tier: int, n: int, pid: int, keys: set[str]) -> None:
         ranked.append(((tier, -n, -overall[pid], pid), Rule(pid, frozenset(keys))))
 
+    for (label, pid), n in by_said.items():
+        if label in sure:
+            add(-1, n, pid, {f"in:{label}", SURE})
     for (last, label, pid), n in by_label.items():
         if checks.keeps_label((last, label)):
             add(0, n, pid, {_at(last), f"in:{label}"})
@@ -347,9 +357,9 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
 
 
 def context_rules(graph: AndOrGraph, labelled: AndOrGraph | None = None,
-                  said_gain: int | None = SAID_GAIN) -> list[Rule]:
+                  said_gain: int | None = SAID_GAIN, sure: Collection[str] = ()) -> list[Rule]:
     """The context decision list, in priority order (``context_layers``, all five)."""
-    upper, lower = context_layers(graph, labelled, said_gain)
+    upper, lower = context_layers(graph, labelled, said_gain, sure)
     return [*upper, *lower]
 
 

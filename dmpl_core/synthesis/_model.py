@@ -21,6 +21,26 @@ ANY = "input:any"
 NONE = "input:none"
 USER = "input:user"  # an input that is not one of the graph's events
 UNREAD = "input:unread"  # a user input without a label: its NLU could not read the text
+SURE = "input:sure"  # the input's intent is held with a confidence of at least the graph's ``sure``
+
+
+class Read(str):
+    """An input label the NLU read from text, with its confidence (``_input.confidence``).
+    A plain ``str`` label came with its intent, or is a training example: confidence 1."""
+
+    confidence: float
+
+    def __new__(cls, label: str, confidence: float) -> Read:
+        out = super().__new__(cls, label)
+        out.confidence = confidence
+        return out
+
+
+def confidence(label: str) -> float:
+    """The confidence of an input label (``Read``'s; an unread input has none: 0)."""
+    if label == ANY_INPUT:
+        return 0.0
+    return label.confidence if isinstance(label, Read) else 1.0
 
 
 @dataclass(frozen=True)
@@ -58,7 +78,7 @@ class Compiled:
         keys += [f"prev:{i}" for i in range(n)]
         keys += [f"in:{x}" for x in labels] + [f"inp:{p}" for p in prefs]
         keys += [f"heard:{x}" for x in labels] + [f"heardp:{p}" for p in prefs]
-        keys.append(UNREAD)
+        keys += [UNREAD, SURE]
         self.keys = keys
         self.bit = {k: 1 << i for i, k in enumerate(keys)}
         self.at_all = sum(self.bit[f"at:{i}"] for i in range(n)) | self.bit[START]
@@ -78,6 +98,7 @@ class Compiled:
         self.labels = labels
         self.prefixes = prefs
         self.initial = self.bit[START] | self.bit[PREV_START]
+        self.sure = graph.sure
 
     def fire(self, state: int, pid: int) -> int:
         """The state after pattern ``pid`` fires: it becomes the step, the old step the previous."""
@@ -102,12 +123,14 @@ class Compiled:
         return sum(self.bit[k] for k in keys)
 
     def input_masks(self, label: str) -> tuple[int, int]:
-        """(visible-input bits, heard bits) for an input label unseen or seen in training."""
+        """(visible-input bits, heard bits) for an input label unseen or seen in training;
+        ``SURE`` when the graph has a ``sure`` level and the label's confidence reaches it."""
+        sure = self.bit[SURE] if self.sure is not None and confidence(label) >= self.sure else 0
         if label in self.in_mask:
-            return self.in_mask[label], self.heard_mask[label]
+            return self.in_mask[label] | sure, self.heard_mask[label]
         ps = [p for p in self.prefixes if matches_prefix(label, p)]
         vis = self.bit[ANY] | self.bit[USER] | sum(self.bit[f"inp:{p}"] for p in ps)
-        return vis, sum(self.bit[f"heardp:{p}"] for p in ps)
+        return vis | sure, sum(self.bit[f"heardp:{p}"] for p in ps)
 
 
 def run(

@@ -6,7 +6,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Mapping
 
-from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, UNREAD, USER, Rule
+from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, SURE, UNREAD, USER, Rule
 
 MAX_QUOTE = 48
 _WH = {"what", "which", "who", "whom", "whose", "where", "when", "why", "how", "whether", "if"}
@@ -48,6 +48,8 @@ def _input_phrase(key: str, events: set[str], example: Callable[[str], str | Non
         return "when the user says anything"
     if key == UNREAD:
         return "when the user says something the bot cannot read"
+    if key == SURE:
+        return "the bot is confident it read them right"
     if kind == "in" and arg in events:
         return f"when the backend reports {arg}"
     if kind == "in":
@@ -83,7 +85,7 @@ def rule_words(rule: Rule, step_act: Callable[[int], tuple[str, str | None]],
                 also.append("the bot has done at most one step")
         elif kind == "prev":
             also.append("before that, " + act_phrase(*step_act(int(arg))))
-        elif kind in ("in", "inp") or key in (ANY, NONE, USER, UNREAD):
+        elif kind in ("in", "inp") or key in (ANY, NONE, USER, UNREAD, SURE):
             when.append(_input_phrase(key, events, example))
         else:
             also.append(condition_name(key))

@@ -53,6 +53,9 @@ class AndOrGraph:
     # labels the policy's NLU can give that no input step has (the pseudo-intents that the
     # leave-one-out guesses never produced), so that the executor can test them
     nlu_labels: list[str] = field(default_factory=list)
+    # the confidence at which a reading is trusted by the confident-reading rules (``SURE``;
+    # docs/synthesis.md); None: the program has none
+    sure: float | None = None
 
     def labels(self) -> list[str]:
         """Every input label seen, in first-seen order, then the other ``nlu_labels``."""

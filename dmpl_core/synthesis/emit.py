@@ -30,6 +30,7 @@ from dmpl_core.synthesis._model import (
     NONE,
     PREV_START,
     START,
+    SURE,
     UNREAD,
     USER,
     Compiled,
@@ -131,6 +132,9 @@ def _condition(key: str, names: Names) -> Any:
         return ["&&", ["input"], ["==", KIND, lit(USER_KIND)]]
     if key == UNREAD:  # the user said something that the NLU did not read as any intent
         return ["&&", ["input"], ["==", ["get", lit("intent"), "_input"], None]]
+    if key == SURE:  # the input's intent is held with at least the graph's confidence
+        assert names.graph.sure is not None, "a confident-reading rule needs the graph's level"
+        return ["&&", ["input"], [">=", ["get", lit("confidence"), "_input"], names.graph.sure]]
     if kind == "at":
         return ["==", LAST, lit(names.step[int(arg)])]
     if kind == "prev":

@@ -22,6 +22,7 @@ from dmpl_core.synthesis._model import (
     ANY,
     NONE,
     START,
+    SURE,
     UNREAD,
     Compiled,
     Rule,
@@ -98,8 +99,8 @@ class _Problem:
             for st in states:
                 all_true &= st
                 any_true |= st
-            # an unread input is the context list's (``_backoff``), not the search's
-            keys = [k for k in c.keys if k != UNREAD]
+            # an unread or a confident input is the context list's (``_backoff``), not the search's
+            keys = [k for k in c.keys if k not in (UNREAD, SURE)]
             must[pid] = [k for k in keys if all_true & c.bit[k]]
             mustnot[pid] = [k for k in keys if not any_true & c.bit[k]]
         return must, mustnot

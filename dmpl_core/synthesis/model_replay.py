@@ -7,7 +7,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from dmpl_core.synthesis._model import Compiled, Rule, run_groups, run_segment
+from dmpl_core.synthesis._model import Compiled, Read, Rule, run_groups, run_segment
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph
 from dmpl_core.synthesis.evaluate import Prediction
 from dmpl_core.synthesis.forcing import MAX_RUNS, Call, Parse, Segment, force
@@ -65,9 +65,9 @@ class ModelReplayer:
         if turn.intent and turn.intent != "custom":
             return turn.intent
         if self.nlu is not None and turn.text:
-            intent, _ = self.nlu.classify(turn.text)
-            if intent:
-                return str(intent)
+            intent, score = self.nlu.classify(turn.text)
+            if intent:  # with the confidence the interpreter gives ``_input.confidence``
+                return Read(str(intent), float(score))
         return ANY_INPUT
 
     def free_run(self, t: Transcript) -> list[str | None]:

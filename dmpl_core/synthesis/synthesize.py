@@ -250,6 +250,7 @@ def synthesize(
     said_gain: int | None = SAID_GAIN,
     nlu_embedding: float | Sequence[float] = 0.0,
     nlu_blends: Sequence[tuple[float, float]] | None = None,
+    nlu_sure: float | None = None,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
@@ -265,6 +266,10 @@ def synthesize(
     of weights is chosen among leave one out, with the threshold (``_choose_threshold``).
     ``nlu_blends`` lists (character weight, nearest-example weight) pairs to choose among
     the same way (default: the classifier's 0.8 and 0.5 only).
+    ``nlu_sure`` (0 to 1) trusts confident readings: a user turn that the NLU reads as a
+    pseudo-intent with at least that confidence (``_input.confidence``) is answered by what
+    followed that pseudo-intent in training, before the history (``_backoff``, layer 0;
+    ``None``: no such rules).
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
@@ -286,6 +291,9 @@ def synthesize(
                 raise DmplError(f"NLU blend weights must be numbers from 0 to 1, not {x!r}")
     if not blends:
         raise DmplError("NLU blends: give at least one")
+    if nlu_sure is not None and (isinstance(nlu_sure, bool) or not isinstance(nlu_sure, int | float)
+                                 or not 0.0 <= nlu_sure <= 1.0):
+        raise DmplError(f"NLU confidence to trust must be a number from 0 to 1, not {nlu_sure!r}")
     readers: list[Reader] = [(float(w), float(c), float(n)) for w in weights for c, n in blends]
     reader = readers[0]
     started = time.perf_counter()
@@ -315,8 +323,12 @@ def synthesize(
     events = graph.events
     searched = _group_by_topic(graph, result.rules)
     # the label layers count the labels the NLU is trained on, which the executor must know
-    context = context_layers(graph, labelled, said_gain)
-    graph = replace(graph, nlu_labels=labelled.labels())
+    # the labels only the NLU gives (pseudo-intents) may be trusted when read confidently
+    sure = ({label for rows in _unlabelled_rows(transcripts) for _, label, _ in rows}
+            if pseudo_intents and nlu_sure is not None else set())
+    context = context_layers(graph, labelled, said_gain, sure)
+    graph = replace(graph, nlu_labels=labelled.labels(),
+                    sure=float(nlu_sure) if sure and nlu_sure is not None else None)
     # situations grouped for the reader: the same choices in every state (``grouped``)
     rules = grouped(layered(context, searched))
     doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold,
@@ -353,5 +365,6 @@ def synthesize(
         "nlu_embedding": embedding,
         "nlu_blend": [char_weight, nearest_weight],
         "threshold_hits": threshold_hits,
+        "nlu_sure": graph.sure,
     }
     return Synthesis(doc, graph, rules, report, warnings)
