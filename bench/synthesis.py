@@ -14,9 +14,12 @@ best mean accuracy on the *other* tasks, and that choice's score on the held-out
 setting chosen without the task would score on it (seed 0, the executor of ``_model.py``,
 which predicts exactly what the interpreter does). ``--skip-loto`` skips it. ``--loto
 embedding`` chooses among ``EMBEDDING_GRID`` instead (the sentence-embedding reader's
-weight, fixed or chosen per document; needs the ``embeddings`` extra).
+weight, fixed or chosen per document; needs the ``embeddings`` extra); ``--loto sure`` among
+``SURE_GRID`` (the confidence at which a reading of a pseudo-intent is trusted before the
+history, ``synthesize(nlu_sure=…)``).
 
-``--embedding W[,W…]`` runs every synthesis of the table with that reader weight (a list:
+``--sure C`` (or ``none``) runs every synthesis of the table trusting readings from that
+confidence (default: ``synthesize``'s). ``--embedding W[,W…]`` runs every synthesis of the table with that reader weight (a list:
 chosen per document, leave one out, with the threshold; docs/synthesis.md).
 
 Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` (default 3) makes
@@ -47,18 +50,21 @@ from dmpl_core.synthesis import (
     load_transcripts,
     synthesize,
 )
+from dmpl_core.synthesis.synthesize import SURE_CONFIDENCE
 
 EMBEDDING: Any = 0.0  # ``--embedding``: what every synthesis of the table reads with
+SURE: Any = SURE_CONFIDENCE  # ``--sure``: the confidence every synthesis of the table trusts
 
 
 def _timed(train: list[Transcript]) -> tuple[dict[str, Any], float, float]:
     """Wall time of an untraced run; peak Python heap from a second, traced run
     (tracing slows Python down several times, so it must not be timed)."""
     t0 = time.perf_counter()
-    doc = synthesize(train, seed=0, nlu_embedding=EMBEDDING).document
+    doc = synthesize(train, seed=0, nlu_embedding=EMBEDDING, nlu_sure=SURE).document
     seconds = time.perf_counter() - t0
     tracemalloc.start()
-    synthesize(train, seed=0, options=Options(iterations=50, chains=1), nlu_embedding=EMBEDDING)
+    synthesize(train, seed=0, options=Options(iterations=50, chains=1), nlu_embedding=EMBEDDING,
+               nlu_sure=SURE)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     return doc, seconds, peak
@@ -67,7 +73,7 @@ def _timed(train: list[Transcript]) -> tuple[dict[str, Any], float, float]:
 def _over_seeds(train: list[Transcript], test: list[Transcript], k: int) -> tuple[float, float]:
     accs, alns = [], []
     for seed in range(k):
-        doc = synthesize(train, seed=seed, nlu_embedding=EMBEDDING).document
+        doc = synthesize(train, seed=seed, nlu_embedding=EMBEDDING, nlu_sure=SURE).document
         s = evaluate(PolicyReplayer(load_program(doc)), test)["summary"]
         accs.append(s["accuracy"])
         alns.append(s["alignment"])
@@ -94,16 +100,22 @@ EMBEDDING_GRID: tuple[Any, ...] = (0.0, 0.5, 0.75, 1.0, (0.0, 0.75))
 chosen per document, leave one out)."""
 
 
-def loto(star: Path, knob: str = "said_gain") -> tuple[float, float]:
-    """Print and return the leave-one-task-out (accuracy, alignment) over the STAR tasks."""
-    grid = LOTO_GRID if knob == "said_gain" else EMBEDDING_GRID
+SURE_GRID: tuple[Any, ...] = (None, 0.5, 0.6, 0.7, 0.8)
+"""``synthesize(nlu_sure=…)`` settings ``--loto sure`` chooses among (None: never trusted)."""
+
+KNOBS = {"said_gain": ("said_gain", LOTO_GRID), "embedding": ("nlu_embedding", EMBEDDING_GRID),
+         "sure": ("nlu_sure", SURE_GRID)}
+
+
+def loto(star: Path, knob: str = "sure") -> tuple[float, float]:
+    """Print and return the leave-one-task-out (accuracy, alignment) over the STAR tasks; the
+    other settings are ``synthesize``'s defaults."""
+    arg, grid = KNOBS[knob]
     scores: dict[str, dict[Any, tuple[float, float]]] = {}
     for d in sorted(p for p in star.iterdir() if p.is_dir()):
         train, test = load_transcripts([d / "train"]), load_transcripts([d / "test"])
         for setting in grid:
-            kwargs: dict[str, Any] = ({"said_gain": setting} if knob == "said_gain"
-                                      else {"nlu_embedding": setting})
-            s = synthesize(train, seed=0, **kwargs)
+            s = synthesize(train, seed=0, **{arg: setting})
             nlu = load_program(s.document).classifier
             got = evaluate(ModelReplayer(s.graph, s.rules, nlu=nlu), test)["summary"]
             scores.setdefault(d.name, {})[setting] = (got["accuracy"], got["alignment"])
@@ -133,12 +145,15 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="skip the scaling runs")
     ap.add_argument("--seeds", type=int, default=3, help="average ours over seeds 0..K-1")
     ap.add_argument("--skip-loto", action="store_true", help="skip the leave-one-task-out summary")
-    ap.add_argument("--loto", choices=("said_gain", "embedding"), default="said_gain",
+    ap.add_argument("--loto", choices=tuple(KNOBS), default="sure",
                     help="the setting the leave-one-task-out summary chooses")
     ap.add_argument("--embedding", default="0",
                     help="the sentence-embedding reader's weight (a comma list: chosen per document)")
+    ap.add_argument("--sure", default=str(SURE_CONFIDENCE),
+                    help="the confidence from which readings are trusted ('none': never)")
     args = ap.parse_args()
-    global EMBEDDING
+    global EMBEDDING, SURE
+    SURE = None if args.sure.lower() == "none" else float(args.sure)
     weights = [float(w) for w in args.embedding.split(",")]
     EMBEDDING = weights[0] if len(weights) == 1 else weights
     readability.report(args.cake, args.star)

@@ -48,8 +48,8 @@ def _input_phrase(key: str, events: set[str], example: Callable[[str], str | Non
         return "when the user says anything"
     if key == UNREAD:
         return "when the user says something the bot cannot read"
-    if key == SURE:
-        return "the bot is confident it read them right"
+    if key == SURE:  # the reading's confidence is at least the policy's level
+        return "the bot is sure what they meant"
     if kind == "in" and arg in events:
         return f"when the backend reports {arg}"
     if kind == "in":
@@ -99,7 +99,9 @@ def rule_words(rule: Rule, step_act: Callable[[int], tuple[str, str | None]],
                                   else act_phrase(*step_act(int(key.partition(':')[2])))))
         else:
             also.append("not " + condition_name(key))
-    head = " and ".join(situation) or "in any situation"
+    # a confident reading decides whatever the history says (``_backoff``, layer 0)
+    head = " and ".join(situation) or ("whatever came before" if SURE in rule.must
+                                       else "in any situation")
     if also:
         head += " (" + "; ".join(also) + ")"
     return f"{head}: {' and '.join(when) or 'whenever it applies'} → {acts}"

@@ -87,6 +87,11 @@ def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
 THRESHOLDS: tuple[float, ...] = (0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
 """The classifier thresholds synthesis chooses from (``_choose_threshold``)."""
 
+SURE_CONFIDENCE = 0.6
+"""The confidence at which synthesis trusts a reading of a pseudo-intent before the history
+(``synthesize(nlu_sure=…)``): chosen leave one task out among 0.5, 0.6, 0.7, 0.8 and none
+(docs/synthesis.md, "Trusting confident readings")."""
+
 FOLDS = 20
 """Cross-reading folds (``_readings``): up to this many transcripts, leave one out."""
 
@@ -250,7 +255,7 @@ def synthesize(
     said_gain: int | None = SAID_GAIN,
     nlu_embedding: float | Sequence[float] = 0.0,
     nlu_blends: Sequence[tuple[float, float]] | None = None,
-    nlu_sure: float | None = None,
+    nlu_sure: float | None = SURE_CONFIDENCE,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
@@ -269,7 +274,7 @@ def synthesize(
     ``nlu_sure`` (0 to 1) trusts confident readings: a user turn that the NLU reads as a
     pseudo-intent with at least that confidence (``_input.confidence``) is answered by what
     followed that pseudo-intent in training, before the history (``_backoff``, layer 0;
-    ``None``: no such rules).
+    default ``SURE_CONFIDENCE``; ``None``: no such rules, the list as it was before).
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from dmpl_core.synthesis import ModelReplayer, build_graph
 from dmpl_core.synthesis._backoff import GAP, context_rules, contexts, gains
-from dmpl_core.synthesis._model import UNREAD, Compiled, Rule
+from dmpl_core.synthesis._model import SURE, UNREAD, Compiled, Read, Rule, run_groups
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 
@@ -173,3 +175,27 @@ def test_a_label_that_beats_the_history_leave_one_out_speaks_before_it() -> None
     # history's "after greet, a user turn → a"; other labels still follow the history
     assert rep.free_run(_t("n", "U:hi", "U:bye")) == ["greet", "goodbye"]
     assert rep.free_run(_t("m", "U:hi", "U:q")) == ["greet", "a"]
+
+
+def test_a_confident_reading_speaks_before_the_history() -> None:
+    # After "greet", the history says "a" (t1, t2); "bye" was only said after "a". Read with
+    # confidence, "bye" means goodbye wherever it comes; read unsure, the history decides.
+    train = [_t("t1", "U:hi", "greet", "U:q", "a", "U:bye", "goodbye"),
+             _t("t2", "U:hi", "greet", "U:q", "a", "U:q", "b")]
+    g = build_graph(train, pseudo_intents=False)
+    assert not any(SURE in r.must for r in context_rules(g))  # only when asked
+    rules = context_rules(g, sure={"bye"})
+    assert rules[0].must == frozenset({"in:bye", SURE})
+    rep = ModelReplayer(replace(g, sure=0.6), rules)
+    hi, bye = Read("hi", 1.0), Read("bye", 0.8)
+    assert rep.c.input_masks(bye)[0] & rep.c.bit[SURE]
+    assert not rep.c.input_masks(Read("bye", 0.5))[0] & rep.c.bit[SURE]
+
+    def acts(*labels: str) -> list[str]:
+        pats = g.patterns
+        return [pats[p].acts[0] for grp in run_groups(rep.c, rep.rules, list(labels)) for p in grp]
+
+    assert acts(hi, bye) == ["greet", "goodbye"]
+    assert acts(hi, Read("bye", 0.5)) == ["greet", "a"]
+    # a label that came with the input (a plain string) is certain
+    assert acts("hi", "bye") == ["greet", "goodbye"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,7 @@ from dmpl_core.synthesis import (
     load_transcripts,
     synthesize,
 )
+from dmpl_core.synthesis._model import SURE
 
 dmpl_core = pytest.importorskip("dmpl_core")
 if not hasattr(dmpl_core, "Session"):
@@ -29,8 +31,12 @@ def test_document_replays_like_the_model(data_dir: Path, folder: str) -> None:
     test = load_transcripts([root / "test"]) if folder == "star" else train
     s = synthesize(train, seed=1, options=Options(iterations=200, chains=1))
     assert validate(s.document).valid
-    if folder == "star":  # the history fluents are in play
+    if folder == "star":  # the history fluents are in play, and confident readings
         assert {"last_act", "prev_act", "last_input"} <= set(s.document["fluents"])
+        assert s.report["nlu_sure"] == 0.6 and any(SURE in r.must for r in s.rules)
+        assert '["get","`confidence`","_input"]' in json.dumps(s.document, separators=(",", ":"))
+    else:  # every user turn is labelled: no reading to trust
+        assert s.report["nlu_sure"] is None and not any(SURE in r.must for r in s.rules)
     real = PolicyReplayer(load_program(s.document))
     model = ModelReplayer(s.graph, s.rules, load_program(s.document).classifier)
     for data in (train, test):
@@ -58,3 +64,29 @@ def test_teacher_forcing_on_a_hand_written_policy() -> None:
     # after "no" the policy says "sorry" then "hello" again: "sorry" is its prediction
     assert [(i, p) for i, p, _ in preds] == [(0, "hello"), (2, "great"), (4, "sorry")]
     assert rep.free_run(t) == ["hello", "great", "hello", "sorry", "hello"]
+
+
+def test_confident_readings_are_trusted_only_when_asked(data_dir: Path) -> None:
+    """``nlu_sure=None`` is the list as it was before; a bad level is refused."""
+    from dmpl_core import load_program
+    from dmpl_core.errors import DmplError
+
+    root = data_dir / "star"
+    train = load_transcripts([root / "train"])[:4]
+    test = load_transcripts([root / "test"])
+    opts = Options(iterations=200, chains=1)
+    off = synthesize(train, seed=1, options=opts, nlu_sure=None)
+    on = synthesize(train, seed=1, options=opts)
+    assert off.report["nlu_sure"] is None and not any(SURE in r.must for r in off.rules)
+    assert [r for r in on.rules if SURE not in r.must] == off.rules  # only layer 0 is new
+    # its own training transcripts replay as before: their texts are examples, read as such
+    a = evaluate(PolicyReplayer(load_program(on.document)), train)["summary"]
+    b = evaluate(PolicyReplayer(load_program(off.document)), train)["summary"]
+    assert a["accuracy"] >= b["accuracy"]
+    for data in (train, test):
+        real = evaluate(PolicyReplayer(load_program(on.document)), data)
+        model = evaluate(ModelReplayer(on.graph, on.rules, load_program(on.document).classifier),
+                         data)
+        assert real["summary"] == model["summary"]
+    with pytest.raises(DmplError, match="confidence"):
+        synthesize(train, nlu_sure=1.5)

@@ -67,7 +67,12 @@ def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
     doc = synthesize(train, seed=0, options=FAST).document
     ids = {t.id for t in train}
     notes = [b["note"] for b in rules_of(doc)[:-1]]
-    first = notes[0]
+    # confident readings come first: they decide whatever the history says
+    sure = [n for n in notes if n.startswith("whatever came before: ")]
+    assert sure and notes[:len(sure)] == sure
+    assert all(re.match(r"whatever came before: when the user says something like “[^”]+” "
+                        r"and the bot is sure what they meant → ", n) for n in sure)
+    first = notes[len(sure)]
     assert first.startswith("at the start: when the user says something like “")
     assert " → " in first
     for note in notes:
@@ -86,7 +91,7 @@ def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
     assert doc["intents"]["query_success"] == []
     assert not [w for w in validate(doc).warnings if w.code == "input_not_intent"]
     # situations come in groups: within the situated rules a situation does not come back
-    situations = [re.match(r"(at the start|after [^:(]+)", n) for n in notes]
+    situations = [re.match(r"(at the start|after [^:(]+)", n) for n in notes[len(sure):]]
     seen: list[str] = []
     for s in situations:
         if s is None:
