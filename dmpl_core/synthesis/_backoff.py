@@ -21,7 +21,8 @@ user turn, or no input (a continuation). The layers, most specific first:
 5. kind of input alone (never for a continuation: a policy would babble).
 
 With ``sure`` labels (the pseudo-intents, when synthesis is asked to trust confident
-readings), a layer 0 comes first: a user turn read as one of them with a confidence of at
+readings), the confident layer comes right after the (``last_act``, label) rules of layer 1,
+before label first and the history: a user turn read as one of them with a confidence of at
 least the graph's ``sure`` level → the patterns that followed that label. A right reading of
 ``user.X`` is the act X by construction, and confident readings are mostly right.
 
@@ -294,8 +295,9 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     transcripts with the labels that NLU is trained on (the pseudo-intents), or ``graph``
     itself. The label layers count ``labelled``; a (``last_act``, label) rule is kept unless
     leaving transcripts out, with the held-out turns read as the NLU reads them, shows that
-    it predicts worse than (``last_act``, kind). Each label of ``sure`` also gets layer 0:
-    read with confidence (``SURE``), it speaks before everything else."""
+    it predicts worse than (``last_act``, kind). Each label of ``sure`` also gets the
+    confident layer: read with confidence (``SURE``), it speaks after the (``last_act``,
+    label) rules and before everything else."""
     per = context_steps(graph)
     per_labelled = per if labelled is None else context_steps(labelled)
     if [[c.pattern for c in rows] for rows in per] != [[c.pattern for c in rows]
@@ -330,30 +332,32 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     def add(tier: int, n: int, pid: int, keys: set[str]) -> None:
         ranked.append(((tier, -n, -overall[pid], pid), Rule(pid, frozenset(keys))))
 
-    for (label, pid), n in by_said.items():
-        if label in sure:
-            add(-1, n, pid, {f"in:{label}", SURE})
     for (last, label, pid), n in by_label.items():
         if checks.keeps_label((last, label)):
             add(0, n, pid, {_at(last), f"in:{label}"})
     for (last, pid), n in by_unread.items():
         if checks.keeps_unread(last):
             add(0, n, pid, {_at(last), UNREAD})
+    # confident readings right after layer 1, which already says what they would where it
+    # speaks: the outline still opens with the situated rules
+    for (label, pid), n in by_said.items():
+        if label in sure:
+            add(1, n, pid, {f"in:{label}", SURE})
     for (label, pid), n in by_said.items():
         if checks.keeps_said(label):
-            add(1, n, pid, {f"in:{label}"})
+            add(2, n, pid, {f"in:{label}"})
     for (prev, last, kind, pid), n in by_three.items():
-        add(2 if kind.startswith("in:") else 3, n, pid, {_prev(prev), _at(last), kind})
+        add(3 if kind.startswith("in:") else 4, n, pid, {_prev(prev), _at(last), kind})
     for (last, kind, pid), n in by_two.items():
-        add(4 if kind.startswith("in:") else 5, n, pid, {_at(last), kind})
+        add(5 if kind.startswith("in:") else 6, n, pid, {_at(last), kind})
     for (label, pid), n in by_said.items():
         if not checks.keeps_said(label):
-            add(6, n, pid, {f"in:{label}"})
+            add(7, n, pid, {f"in:{label}"})
     for (kind, pid), n in by_kind.items():
-        add(7 if kind.startswith("in:") else 8, n, pid, {kind})
+        add(8 if kind.startswith("in:") else 9, n, pid, {kind})
     ranked.sort(key=lambda x: x[0])
-    upper = [r for key, r in ranked if key[0] <= 6]
-    return upper, [r for key, r in ranked if key[0] > 6 and r not in upper]
+    upper = [r for key, r in ranked if key[0] <= 7]
+    return upper, [r for key, r in ranked if key[0] > 7 and r not in upper]
 
 
 def context_rules(graph: AndOrGraph, labelled: AndOrGraph | None = None,

@@ -99,7 +99,7 @@ def rule_words(rule: Rule, step_act: Callable[[int], tuple[str, str | None]],
                                   else act_phrase(*step_act(int(key.partition(':')[2])))))
         else:
             also.append("not " + condition_name(key))
-    # a confident reading decides whatever the history says (``_backoff``, layer 0)
+    # a confident reading decides whatever the history says (``_backoff``, the confident layer)
     head = " and ".join(situation) or ("whatever came before" if SURE in rule.must
                                        else "in any situation")
     if also:

@@ -185,7 +185,11 @@ def test_a_confident_reading_speaks_before_the_history() -> None:
     g = build_graph(train, pseudo_intents=False)
     assert not any(SURE in r.must for r in context_rules(g))  # only when asked
     rules = context_rules(g, sure={"bye"})
-    assert rules[0].must == frozenset({"in:bye", SURE})
+    # right after the (last_act, label) rules, before label first and the history
+    at = next(k for k, r in enumerate(rules) if SURE in r.must)
+    assert rules[at].must == frozenset({"in:bye", SURE})
+    assert all(any(k.startswith("at:") for k in r.must) and r.must & {"in:bye", "in:hi", "in:q"}
+               for r in rules[:at])
     rep = ModelReplayer(replace(g, sure=0.6), rules)
     hi, bye = Read("hi", 1.0), Read("bye", 0.8)
     assert rep.c.input_masks(bye)[0] & rep.c.bit[SURE]

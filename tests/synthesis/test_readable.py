@@ -67,13 +67,13 @@ def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
     doc = synthesize(train, seed=0, options=FAST).document
     ids = {t.id for t in train}
     notes = [b["note"] for b in rules_of(doc)[:-1]]
-    # confident readings come first: they decide whatever the history says
-    sure = [n for n in notes if n.startswith("whatever came before: ")]
-    assert sure and notes[:len(sure)] == sure
-    assert all(re.match(r"whatever came before: when the user says something like “[^”]+” "
-                        r"and the bot is sure what they meant → ", n) for n in sure)
-    first = notes[len(sure)]
+    first = notes[0]
     assert first.startswith("at the start: when the user says something like “")
+    # confident readings decide whatever the history says, in one block
+    sure = [k for k, n in enumerate(notes) if n.startswith("whatever came before: ")]
+    assert sure and sure == list(range(sure[0], sure[0] + len(sure)))
+    assert all(re.match(r"whatever came before: when the user says something like “[^”]+” "
+                        r"and the bot is sure what they meant → ", notes[k]) for k in sure)
     assert " → " in first
     for note in notes:
         m = re.search(r" — held (\d+) of (\d+) times in training \(([^)]*)\)$", note)
@@ -91,7 +91,7 @@ def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
     assert doc["intents"]["query_success"] == []
     assert not [w for w in validate(doc).warnings if w.code == "input_not_intent"]
     # situations come in groups: within the situated rules a situation does not come back
-    situations = [re.match(r"(at the start|after [^:(]+)", n) for n in notes[len(sure):]]
+    situations = [re.match(r"(at the start|after [^:(]+)", n) for n in notes]
     seen: list[str] = []
     for s in situations:
         if s is None:
