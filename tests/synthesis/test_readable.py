@@ -69,6 +69,11 @@ def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
     notes = [b["note"] for b in rules_of(doc)[:-1]]
     first = notes[0]
     assert first.startswith("at the start: when the user says something like “")
+    # confident readings decide whatever the history says, in one block
+    sure = [k for k, n in enumerate(notes) if n.startswith("whatever came before: ")]
+    assert sure and sure == list(range(sure[0], sure[0] + len(sure)))
+    assert all(re.match(r"whatever came before: when the user says something like “[^”]+” "
+                        r"and the bot is sure what they meant → ", notes[k]) for k in sure)
     assert " → " in first
     for note in notes:
         m = re.search(r" — held (\d+) of (\d+) times in training \(([^)]*)\)$", note)
