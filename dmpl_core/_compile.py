@@ -98,6 +98,8 @@ def _compile_string(s: str) -> Compiled:
         return Compiled(lambda m: m.input_view())
     if s == "_nlu":
         return Compiled(_nlu)
+    if s == "_confidence":
+        return Compiled(lambda m: m.input_confidence())
     if s == "_return":
         return Compiled(lambda m: m.ret_value if m.ret_visible else None)
     name = s

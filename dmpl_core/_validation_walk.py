@@ -40,7 +40,7 @@ COMPONENT = 4  # the component of @run/@use
 FLUENT = 5  # the variable of a points utility rule
 
 _SCALARS = (int, bool, type(None))
-_READS_INPUT = frozenset({"_input", "_nlu"})  # symbols that read the visible input
+READS_INPUT = frozenset({"_confidence", "_input", "_nlu"})  # symbols that read the visible input
 _EFFECT_LIST = ", ".join(EFFECT_ORDER)
 FLAG_KEYS = FLAGS | META
 # effect -> every key a statement with that effect may have
@@ -437,7 +437,7 @@ class Walker:
             if not (len(e) > 1 and e[0] == "`" and e[-1] == "`"):
                 if e not in PREDEFINED:
                     self.uses.append((e, parent, key, role))
-                elif e in _READS_INPUT:
+                elif e in READS_INPUT:
                     self.facts.reads_input = True
         elif t is list:
             self.call(e, f"{parent}/{key}", level)
@@ -483,7 +483,7 @@ class Walker:
                 if x[-1:] != "`" or x[:1] != "`" or len(x) < 2:
                     if x not in PREDEFINED:
                         uses.append((x, ptr, i, VALUE))
-                    elif x in _READS_INPUT:
+                    elif x in READS_INPUT:
                         self.facts.reads_input = True
             elif tx is list:
                 self.call(x, f"{ptr}/{i}", level + 1)

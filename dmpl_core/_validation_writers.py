@@ -17,6 +17,7 @@ import json
 from typing import Any
 
 from dmpl_core._validation_names import esc, is_literal
+from dmpl_core._validation_walk import READS_INPUT
 from dmpl_core.errors import Issue
 
 _CONTAINERS = ("@do", "@fork")
@@ -108,7 +109,7 @@ class _Walk:
 
 
 def _reads_input(e: Any) -> bool:
-    if e == "_input":
+    if type(e) is str and e in READS_INPUT:
         return True
     if isinstance(e, list):
         return (len(e) > 0 and e[0] == "input") or any(_reads_input(x) for x in e)

@@ -300,7 +300,22 @@ class Machine:
         return equal(self.ret_value, x) if with_arg else True
 
     def input_view(self) -> Any:
-        return self.inp
+        """``_input`` (§2.7): the visible input's text, intent and entities, or null."""
+        inp = self.inp
+        if inp is None:
+            return None
+        return {"text": inp["text"], "intent": inp["intent"], "entities": inp["entities"]}
+
+    def input_confidence(self) -> Any:
+        """``_confidence``: how sure the reading of the visible input's intent is (1 for an
+        intent that came with it, 0 for none), or null without a visible input."""
+        inp = self.inp
+        if inp is None:
+            return None
+        found = inp.get("confidence")
+        if found is None:  # (a state written before the reading kept it)
+            return 1.0 if inp.get("intent") is not None else 0.0
+        return found
 
     def unbound(self, name: str) -> None:
         if not self.sim and name not in self.warned:

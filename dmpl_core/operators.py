@@ -503,7 +503,7 @@ BUILTINS["exists"] = BuiltinOp("exists", _exists, (1, 1))
 
 # Operators whose result depends on more than their arguments: never folded at compile time.
 CONTEXTUAL = frozenset({"input", "return", "?", "exists", "pick", "shuffle", "map", "foldl"})
-READ_ONLY_SYMBOLS = frozenset({"_args", "_input", "_nlu", "_return"})
+READ_ONLY_SYMBOLS = frozenset({"_args", "_confidence", "_input", "_nlu", "_return"})
 BUILTIN_NAMES = frozenset(BUILTINS)
 
 __all__ = [

@@ -12,6 +12,7 @@ from typing import Any
 
 from dmpl_core.dms._lexer import Token
 from dmpl_core.errors import TextSyntaxError
+from dmpl_core.operators import READ_ONLY_SYMBOLS
 
 MAX_NESTING = 200
 STATEMENT_WORDS = frozenset({"if", "else", "fork", "input", "await", "once", "act", "hop", "pop",
@@ -308,7 +309,7 @@ class Parser:
 
     def _target(self) -> tuple[str, list[Any]]:
         t = self.name("the name of a variable to set")
-        if t.value in ("_args", "_nlu", "_input", "_return"):
+        if t.value in READ_ONLY_SYMBOLS:
             raise self.fail(f"{t.text!r} is set by the runtime and cannot be assigned", t)
         keys: list[Any] = []
         while self.at("[") and not self.tok.spaced:

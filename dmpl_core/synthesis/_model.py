@@ -25,7 +25,7 @@ SURE = "input:sure"  # the input's intent is held with a confidence of at least 
 
 
 class Read(str):
-    """An input label the NLU read from text, with its confidence (``_input.confidence``).
+    """An input label the NLU read from text, with its confidence (``_confidence``).
     A plain ``str`` label came with its intent, or is a training example: confidence 1."""
 
     confidence: float

@@ -134,7 +134,7 @@ def _condition(key: str, names: Names) -> Any:
         return ["&&", ["input"], ["==", ["get", lit("intent"), "_input"], None]]
     if key == SURE:  # the input's intent is held with at least the graph's confidence
         assert names.graph.sure is not None, "a confident-reading rule needs the graph's level"
-        return ["&&", ["input"], [">=", ["get", lit("confidence"), "_input"], names.graph.sure]]
+        return ["&&", ["input"], [">=", "_confidence", names.graph.sure]]
     if kind == "at":
         return ["==", LAST, lit(names.step[int(arg)])]
     if kind == "prev":

@@ -66,7 +66,7 @@ class ModelReplayer:
             return turn.intent
         if self.nlu is not None and turn.text:
             intent, score = self.nlu.classify(turn.text)
-            if intent:  # with the confidence the interpreter gives ``_input.confidence``
+            if intent:  # with the confidence the interpreter gives ``_confidence``
                 return Read(str(intent), float(score))
         return ANY_INPUT
 

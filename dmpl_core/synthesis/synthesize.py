@@ -295,7 +295,7 @@ def synthesize(
     ``nlu_blends`` lists (character weight, nearest-example weight) pairs to choose among
     the same way (default: the classifier's 0.8 and 0.5 only).
     ``nlu_sure`` (0 to 1) trusts confident readings: a user turn that the NLU reads as a
-    pseudo-intent with at least that confidence (``_input.confidence``) is answered by what
+    pseudo-intent with at least that confidence (``_confidence``) is answered by what
     followed that pseudo-intent in training, before the history (``_backoff``, the confident layer;
     default ``SURE_CONFIDENCE``; ``None``: no such rules, the list as it was before).
     """

@@ -102,19 +102,26 @@ def test_the_cli_trace_says_what_was_understood() -> None:
 
 
 def test_the_visible_input_carries_the_confidence_of_its_intent() -> None:
-    """``_input.confidence``: the NLU's confidence in the intent it read, 1 for an intent that
-    came with the input, 0 when there is no intent (a policy can trust only sure readings)."""
+    """``_confidence``: the NLU's confidence in the intent it read, 1 for an intent that came
+    with the input, 0 when there is no intent (a policy can trust only sure readings), null
+    with no input; ``_input`` keeps its three fields (§2.7)."""
     doc: dict[str, Any] = {
         "dmpl": "1.0",
         "intents": SIZES,
-        "main": {"@do": [{"@act": "`Which size?`"},
-                         {"await": ["input"], "@act": ["get", "`confidence`", "_input"]}]},
+        "main": {"@do": [{"@act": ["", "`Which size?`", "_confidence"]},
+                         {"await": ["input"], "@act": ["", "_confidence", "_input"]}]},
     }
     s = Session(load_program(doc), seed=0)
-    s.start()
+    assert s.start().acts[0] == ["Which size?", None]
     reading = ExampleClassifier(SIZES).understand("a large one please")
     assert reading.intent == "size.large" and 0.3 <= reading.confidence < 1.0
-    assert s.input("a large one please").acts[0] == reading.confidence
-    assert s.input("large").acts[0] == 1.0  # an example word for word is certain
-    assert s.input("purple").acts[0] == 0.0  # not read: no intent, no confidence
-    assert s.input("whatever", intent="size.small").acts[0] == 1.0
+    def seen(text: str, intent: str | None) -> dict[str, Any]:
+        return {"text": text, "intent": intent, "entities": {}}
+
+    assert s.input("a large one please").acts[0] == [reading.confidence,
+                                                     seen("a large one please", "size.large")]
+    assert s.input("large").acts[0] == [1.0, seen("large", "size.large")]  # word for word
+    assert s.input("purple").acts[0] == [0.0, seen("purple", None)]  # no intent, no confidence
+    assert s.input("whatever", intent="size.small").acts[0] == [1.0, seen("whatever",
+                                                                          "size.small")]
+

@@ -34,7 +34,7 @@ def test_document_replays_like_the_model(data_dir: Path, folder: str) -> None:
     if folder == "star":  # the history fluents are in play, and confident readings
         assert {"last_act", "prev_act", "last_input"} <= set(s.document["fluents"])
         assert s.report["nlu_sure"] == 0.6 and any(SURE in r.must for r in s.rules)
-        assert '["get","`confidence`","_input"]' in json.dumps(s.document, separators=(",", ":"))
+        assert '[">=","_confidence",0.6]' in json.dumps(s.document, separators=(",", ":"))
     else:  # every user turn is labelled: no reading to trust
         assert s.report["nlu_sure"] is None and not any(SURE in r.must for r in s.rules)
     real = PolicyReplayer(load_program(s.document))

@@ -27,7 +27,7 @@ describe("plain words", () => {
     expect(wordsToString(exprWords(["!=", ["get", "`flavor`", "order"], null]))).toBe("order’s flavor is known");
     expect(wordsToString(exprWords(["==", "cavities", null]))).toBe("cavities is not known yet");
     expect(wordsToString(exprWords(["!=", "cavities", 3]))).toBe("cavities is not 3");
-    expect(wordsToString(exprWords([">=", ["get", "`confidence`", "_input"], 0.6]))).toBe(
+    expect(wordsToString(exprWords([">=", "_confidence", 0.6]))).toBe(
       "how sure the bot is of the user’s intent is at least 0.6",
     );
   });

@@ -37,6 +37,8 @@ function code(v: Json): Seg {
 
 const SYMBOL_WORDS: Record<string, string> = {
   _input: "what the user said",
+  // the NLU's confidence in the intent it read (1 when the input named it; docs/language.md)
+  _confidence: "how sure the bot is of the user’s intent",
   _return: "the returned value",
   _args: "the arguments",
 };
@@ -91,8 +93,6 @@ export function exprWords(e: Json | undefined, depth = 0): Words {
       if (args[1] === "_input" && (args[0] === "`text`" || args[0] === "`intent`")) {
         return [{ t: args[0] === "`text`" ? "the user’s words" : "the user’s intent" }];
       }
-      // the NLU's confidence in the intent it read (1 when the input named it; docs/language.md)
-      if (args[1] === "_input" && args[0] === "`confidence`") return [{ t: "how sure the bot is of the user’s intent" }];
       const key: Words = isLiteral(args[0]) ? [{ t: literalText(args[0]), k: "n" }] : sub(args[0]);
       return [...sub(args[1]), { t: "’s " }, ...key];
     }
