@@ -12,7 +12,9 @@ import gc
 
 
 def settle(collect: bool = False) -> None:
-    """Freeze what is alive now (after collecting garbage first when ``collect``)."""
+    """Freeze what is alive now (after collecting garbage first when ``collect``), and let
+    the collector run from now on (``dmpl serve`` starts with it off)."""
     if collect:
         gc.collect()
     gc.freeze()
+    gc.enable()

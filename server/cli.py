@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 from importlib import resources
@@ -56,6 +57,10 @@ def settings_from(args: argparse.Namespace) -> Settings:
 
 
 def run(args: argparse.Namespace) -> int:
+    # What is imported and built before the first request lives as long as the process:
+    # the collector's passes over it (three full ones, about 0.2 s of a 1.3 s start,
+    # measured) find nothing. It is off until the app has started (``server._gc.settle``).
+    gc.disable()
     import uvicorn
 
     from server._loader import LoadError
