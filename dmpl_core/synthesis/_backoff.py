@@ -26,6 +26,14 @@ before label first and the history: a user turn read as one of them with a confi
 least the graph's ``sure`` level → the patterns that followed that label. A right reading of
 ``user.X`` is the act X by construction, and confident readings are mostly right.
 
+Waiting is an outcome too. Wherever the system could act with no new input (after an act,
+or at the start) and the transcript shows it waiting instead (the user or the backend speaks
+next, or the conversation ends: ``ParseGraph.waits``), layers 2 and 3 count ``WAIT`` for that
+continuation context; where it is the majority the list gets a rule that waits, which
+also keeps the searched rules (after layer 4) from speaking there. Counting only the acts
+that follow an act made an act said in the same burst now and then the rule for a point
+where the logs mostly leave the turn to the user.
+
 ``synthesize`` puts the searched rules between layers 4 and 5 (see ``layered``).
 
 Within a layer the most frequent pattern comes first (ties: the pattern seen more often
@@ -40,7 +48,17 @@ from collections import Counter
 from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass
 
-from dmpl_core.synthesis._model import ANY, NONE, PREV_START, START, SURE, UNREAD, USER, Rule
+from dmpl_core.synthesis._model import (
+    ANY,
+    NONE,
+    PREV_START,
+    START,
+    SURE,
+    UNREAD,
+    USER,
+    WAIT,
+    Rule,
+)
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph, ParseGraph
 
 GAP = -1  # the context after an unlabelled system turn: unknown
@@ -76,6 +94,23 @@ def contexts(graph: AndOrGraph, pg: ParseGraph) -> Iterator[Context]:
         key, said = (NONE, None) if label is None else input_context(graph.events, label)
         yield Context(prev, last, key, said, int(value))
         prev, last, label = last, int(value), None
+
+
+def wait_contexts(pg: ParseGraph) -> Iterator[Context]:
+    """The context of every point where the system waited (``ParseGraph.waits``), as a
+    continuation whose outcome is ``WAIT``: after an act (or at the start) with no new input,
+    the bot either acts again or waits for the user, and both are counted."""
+    prev: Prev = None
+    last: Prev = None
+    for i, (kind, value) in enumerate(pg.steps):
+        if i in pg.waits:
+            yield Context(prev, last, NONE, None, WAIT)
+        if kind == "act":
+            if i in pg.after_gap:
+                prev = last = GAP
+            prev, last = last, int(value)
+    if len(pg.steps) in pg.waits:
+        yield Context(prev, last, NONE, None, WAIT)
 
 
 def input_context(events: set[str], label: str) -> tuple[str, str | None]:
@@ -349,7 +384,11 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     by_two: Counter[tuple[Prev, str, int]] = Counter()
     by_kind: Counter[tuple[str, int]] = Counter()
     overall: Counter[int] = Counter()
-    for c in (c for rows in per_labelled for c in rows):
+    # the points where the system waited count as continuations too (history layers only:
+    # they have no input, so no label or kind-alone context): a continuation that the logs
+    # mostly leave to the user becomes a rule that waits, not the act said now and then
+    waited = [c for pg in (labelled or graph).graphs for c in wait_contexts(pg)]
+    for c in (c for rows in [*per_labelled, waited] for c in rows):
         overall[c.pattern] += 1
         if c.label is not None:
             by_said[(c.label, c.pattern)] += 1
@@ -391,6 +430,15 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     for (kind, pid), n in by_kind.items():
         add(8 if kind.startswith("in:") else 9, n, pid, {kind})
     ranked.sort(key=lambda x: x[0])
+    # a rule that waits matters only where it comes first: behind an act of the same
+    # context it is never reached, and waiting is always a choice of the document anyway
+    first: set[frozenset[str]] = set()
+    kept: list[tuple[tuple[int, int, int, int], Rule]] = []
+    for key, r in ranked:
+        if r.pattern != WAIT or r.must not in first:
+            kept.append((key, r))
+        first.add(r.must)
+    ranked = kept
     upper = [r for key, r in ranked if key[0] <= 7]
     return upper, [r for key, r in ranked if key[0] > 7 and r not in upper]
 

@@ -3,8 +3,9 @@
 Each parse graph is walked as the executor walks it (``_model.run_segment``): an input makes
 its label visible to the first pass after it and sets the heard fluents; each observed act
 step fires its pattern. Before every observed act step, a rule whose conditions hold was
-*applicable*; it *held* when the observed pattern is its own. Steps where the system stayed
-silent are not counted: the notes say what the bot did when it did something.
+*applicable*; it *held* when the observed pattern is its own. The points where the system
+waited (``ParseGraph.waits``) count too: a rule that applied there held only if it waits, so
+"held 46 of 47 times" no longer hides the 60 times the logs left the turn to the user.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from dmpl_core.synthesis._model import Compiled, Rule
+from dmpl_core.synthesis._model import WAIT, Compiled, Rule
 from dmpl_core.synthesis.andor import AndOrGraph
 
 MAX_SOURCES = 8
@@ -38,7 +39,10 @@ def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> l
     out = [Evidence() for _ in rules]
     seen: list[set[str]] = [set() for _ in rules]
     for g in walked.graphs:
-        for pid, s in compiled.situations(g.steps):
+        # each observed act step, then each point where the system waited (pattern WAIT)
+        points = [*compiled.situations(g.steps),
+                  *((WAIT, s) for s in compiled.waits(g.steps, g.waits))]
+        for pid, s in points:
             for k, ((must, mustnot), rule, ev) in enumerate(zip(masks, rules, out, strict=True)):
                 if s & must == must and not s & mustnot:
                     ev.applicable += 1

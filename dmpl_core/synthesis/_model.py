@@ -9,12 +9,15 @@ passes repeat while they make progress, at most ``MAX_BURST`` rule firings per i
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 from dmpl_core.synthesis.andor import ANY_INPUT, AndOrGraph
 
 MAX_BURST = 8
+WAIT = -1
+"""The pattern of a rule that waits: when it is the first that applies, the pass does nothing
+(as the document's last branch), so the rules after it do not speak there."""
 START = "at:start"
 PREV_START = "prev:start"
 ANY = "input:any"
@@ -119,6 +122,21 @@ class Compiled:
             yield pid, state | (vis if vis else none_bit)
             state, vis = self.fire(state, pid), 0
 
+    def waits(self, steps: Sequence[tuple[str, str | int]],
+              waits: Collection[int]) -> Iterator[int]:
+        """The state (``NONE`` visible) at each point of ``steps`` where the system waited
+        (``ParseGraph.waits``: the index of the step after the wait)."""
+        state, none_bit = self.initial, self.bit[NONE]
+        for i, (kind, value) in enumerate(steps):
+            if i in waits:
+                yield state | none_bit
+            if kind == "input":
+                state |= self.input_masks(str(value))[1]
+            else:
+                state = self.fire(state, int(value))
+        if len(steps) in waits:
+            yield state | none_bit
+
     def mask(self, keys: frozenset[str]) -> int:
         return sum(self.bit[k] for k in keys)
 
@@ -192,7 +210,7 @@ def run_segment(
                         if s & must == must and not s & mustnot]
             eligible.append(len(rules))  # the last branch waits: it changes nothing
             pick = choose(eligible, eligible[0], fired)
-        if pick is not None and pick < len(rules):
+        if pick is not None and pick < len(rules) and rules[pick][0] != WAIT:
             pid = rules[pick][0]
             fired.append(pid)
             state = compiled.fire(state, pid)

@@ -38,6 +38,10 @@ class ParseGraph:
     # indexes of act steps that follow an unlabelled system turn (said since the last act):
     # what came before that turn is not their context
     after_gap: set[int] = field(default_factory=set)
+    # where the system waited: indexes of the steps (an input; ``len(steps)``: the end) that
+    # came right after the start or an act with no system turn between. Waiting is an outcome
+    # of "what does the bot do next, with no new input" as much as an act is
+    waits: set[int] = field(default_factory=set)
 
 
 @dataclass
@@ -148,12 +152,16 @@ def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) 
         prev: int | None = None
         pending_input: str | None = None
         gap = False
+        could_act = True  # at the start or right after an act: the system may act unprompted
         for kind, value in _runs(t, pseudo_intents):
             if kind == "gap":
                 gap = True
                 continue
             if kind == "input":
                 assert isinstance(value, str)
+                if could_act and not gap:
+                    g.waits.add(len(g.steps))
+                could_act = False
                 g.steps.append(("input", value))
                 pending_input = value
                 continue
@@ -173,6 +181,9 @@ def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) 
                     gap = False
                 g.steps.append(("act", pid))
                 prev, pending_input = pid, None
+                could_act = True
+        if g.steps and could_act and not gap:
+            g.waits.add(len(g.steps))  # the conversation ended with the system silent
         graphs.append(g)
     events = {x.intent for t in transcripts for x in t.turns if x.speaker == "event" and x.intent}
     return AndOrGraph(patterns, graphs, dict(examples), dict(sources), edges, events)

@@ -33,6 +33,7 @@ from dmpl_core.synthesis._model import (
     SURE,
     UNREAD,
     USER,
+    WAIT,
     Compiled,
     Rule,
 )
@@ -255,6 +256,12 @@ def emit_document(
 
     branches = []
     for r, ev in zip(rules, proofs, strict=True):
+        if r.pattern == WAIT:  # a branch that does nothing, where the logs wait for the user
+            words = rule_words(r, step_act, fluent_name, "wait for the user", events,
+                               graph.examples)
+            branches.append({"note": f"{words} — {_evidence_words(ev)}",
+                             "if": _conjunction(r, names), "@do": []})
+            continue
         p = graph.patterns[r.pattern]
         said = [act_text(a, texts, t) for a, t in zip(p.acts, p.texts, strict=True)]
         body: list[dict[str, Any]] = [_act(a, t) for a, t in zip(p.acts, said, strict=True)]

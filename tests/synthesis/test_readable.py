@@ -53,6 +53,9 @@ def test_bookkeeping_lives_before_and_after_the_rules(data_dir: Path) -> None:
     assert "inputs" not in doc["fluents"]  # no counter of inputs: a received input is progress
     for branch in rules_of(doc)[:-1]:
         body = branch["@do"]
+        if not body:  # a rule that waits where the transcripts wait: it says and sets nothing
+            assert "→ wait for the user" in branch["note"] and "if" in branch
+            continue
         acts = _acts(branch)
         # what the rule says, the step it did, and at most its one meaningful fluent
         assert body[:len(acts)] == [{"@act": a} for a in acts]
