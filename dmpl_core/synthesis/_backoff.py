@@ -420,7 +420,17 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     for (label, pid), n in by_said.items():
         if checks.keeps_said(label):
             add(2, n, pid, {f"in:{label}"})
+    # a wait two acts back says nothing the wait one act back does not, when nothing but
+    # waiting followed there: only the (``last_act``) rule is kept, for a readable policy
+    top_two: dict[tuple[Prev, str], tuple[int, int, int]] = {}
+    for (last, kind, pid), n in by_two.items():
+        rank = (-n, -overall[pid], pid)
+        top_two[(last, kind)] = min(top_two.get((last, kind), rank), rank)
+    acted = {(prev, last, kind) for (prev, last, kind, pid) in by_three if pid != WAIT}
     for (prev, last, kind, pid), n in by_three.items():
+        if (pid == WAIT and (prev, last, kind) not in acted
+                and top_two.get((last, kind), (0, 0, 0))[2] == WAIT):
+            continue
         add(3 if kind.startswith("in:") else 4, n, pid, {_prev(prev), _at(last), kind})
     for (last, kind, pid), n in by_two.items():
         add(5 if kind.startswith("in:") else 6, n, pid, {_at(last), kind})

@@ -57,6 +57,11 @@ def test_the_back_off_waits_where_the_log_mostly_waits() -> None:
     assert Rule(WAIT, frozenset({f"at:{ask}", "input:none"})) in rules
     # at the start nobody waits for the bot: every log opens with the user
     assert Rule(WAIT, frozenset({"at:start", "input:none"})) in rules
+    # after the forecast nothing but waiting followed: one rule says it, not one per prev_act
+    query, inform = (next(i for i, p in enumerate(g.patterns) if p.acts == (a,))
+                     for a in ("query", "inform"))
+    assert Rule(WAIT, frozenset({f"at:{inform}", "input:none"})) in rules
+    assert Rule(WAIT, frozenset({f"prev:{query}", f"at:{inform}", "input:none"})) not in rules
     rep = ModelReplayer(g, rules)
     assert rep.free_run(_t("n", "U:weather")) == ["ask"]
     assert rep.free_run(_t("n", "U:weather", "U:city", "E:ok")) == ["ask", "query", "inform"]
