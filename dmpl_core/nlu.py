@@ -183,13 +183,18 @@ class ExampleClassifier:
         self.nearest_weight = _checked_weight(nearest_weight, "nearest-example weight")
         self.labels: tuple[str, ...] = tuple(sorted(intents))
         self._exact: dict[str, str] = {}
+        # An example written under several intents (a log's "yes" or "hello", read as
+        # different pseudo-intents) is no certain reading: its owners past the first.
+        self._shared: dict[str, list[str]] = {}
         texts: list[str] = []
         owners: list[int] = []
         for index, label in enumerate(self.labels):
             for example in dict.fromkeys(normalize_text(e) for e in intents[label]):
                 if not example:
                     continue
-                self._exact.setdefault(example, label)
+                owner = self._exact.setdefault(example, label)
+                if owner != label:
+                    self._shared.setdefault(example, []).append(label)
                 texts.append(example)
                 owners.append(index)
         # Intents with no examples (a backend's events) are never read from words: they are
@@ -223,12 +228,13 @@ class ExampleClassifier:
                                                                           strict=True)}
 
     def classify(self, text: str) -> tuple[str | None, float]:
-        """``(intent, 1.0)`` for an exact example; else the nearest intent if it clears the
-        threshold, or ``(None, best score)``."""
+        """``(intent, 1.0)`` for an exact example (``1 / k`` for one that ``k`` intents
+        share; the intent is the one that sorts first); else the nearest intent if it clears
+        the threshold, or ``(None, best score)``."""
         norm = self._normalized(text)
         exact = self._exact.get(norm)
         if exact is not None:
-            return exact, 1.0
+            return exact, self._exact_confidence(norm)
         if self._index is None or not norm:
             return None, 0.0
         intent, score, _best, _second = self._nearest(norm)
@@ -241,13 +247,21 @@ class ExampleClassifier:
         norm = self._normalized(text)
         exact = self._exact.get(norm)
         if exact is not None:
-            # An example word for word is certain; it is not scored (the fast path classify
-            # takes), so it has no runner-up.
-            return Reading(exact, 1.0, exact, exact=True, threshold=self.threshold)
+            # An example word for word is certain, unless other intents have it too (then
+            # they share the certainty, and the next of them is the runner-up); it is not
+            # scored (the fast path classify takes).
+            shared = self._shared.get(norm)
+            confidence = self._exact_confidence(norm)
+            return Reading(exact, confidence, exact, None if shared is None else shared[0],
+                           0.0 if shared is None else confidence, True, self.threshold)
         if self._index is None or not norm:
             return Reading(None, 0.0, threshold=self.threshold)
         intent, score, best, second = self._nearest(norm)
         return Reading(intent, score, best[0], second[0], second[1], False, self.threshold)
+
+    def _exact_confidence(self, norm: str) -> float:
+        shared = self._shared.get(norm)
+        return 1.0 if shared is None else 1.0 / (1 + len(shared))
 
     def _nearest_uncached(self, norm: str) -> tuple[str | None, float, tuple[str, float],
                                                      tuple[str | None, float]]:

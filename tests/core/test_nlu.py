@@ -121,7 +121,14 @@ def test_threshold_bounds() -> None:
 def test_exact_tie_goes_to_the_label_that_sorts_first_in_any_table_order() -> None:
     forward = ExampleClassifier({"b.hello": ["hello"], "a.hello": ["hello", "hi"]})
     backward = ExampleClassifier({"a.hello": ["hi", "hello"], "b.hello": ["hello"]})
-    assert forward.classify("HELLO") == backward.classify("hello") == ("a.hello", 1.0)
+    # An example two intents share is no certain reading: they share the certainty.
+    assert forward.classify("HELLO") == backward.classify("hello") == ("a.hello", 0.5)
+    reading = forward.understand("hello")
+    assert (reading.intent, reading.confidence, reading.exact) == ("a.hello", 0.5, True)
+    assert (reading.runner_up, reading.runner_up_confidence) == ("b.hello", 0.5)
+    assert forward.classify("hi") == ("a.hello", 1.0)  # its own example alone: certain
+    three = ExampleClassifier({"c": ["ok"], "a": ["ok"], "b": ["ok"]}, threshold=0.9)
+    assert three.classify("ok") == ("a", pytest.approx(1 / 3))  # read even below the threshold
 
 
 def test_similarity_tie_goes_to_the_label_that_sorts_first() -> None:
