@@ -75,7 +75,9 @@ def _reading(t: dict[str, Any]) -> str:
     def pct(v: Any) -> str:
         return f"{round(float(v) * 100)}%"
     if t.get("intent") is not None:
-        text = f"{t['intent']} ({'exact example' if t.get('exact') else pct(t['confidence'])})"
+        exact = "exact example" if float(t["confidence"]) >= 1.0 else (
+            f"an example other intents share, {pct(t['confidence'])}")
+        text = f"{t['intent']} ({exact if t.get('exact') else pct(t['confidence'])})"
     elif t.get("best") is not None:
         text = f"no intent (nearest {t['best']} at {pct(t['confidence'])}, below the threshold)"
     else:
