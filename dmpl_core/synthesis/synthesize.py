@@ -16,7 +16,7 @@ from dmpl_core.synthesis._backoff import (
     layered,
     loo_hits,
 )
-from dmpl_core.synthesis._model import Compiled, Rule, run
+from dmpl_core.synthesis._model import Compiled, Read, Rule, run
 from dmpl_core.synthesis._reread import distinct, reread_sites, reread_steps
 from dmpl_core.synthesis._utterances import typical_texts
 from dmpl_core.synthesis.alignment import nw_score
@@ -67,11 +67,26 @@ def _train_scores(graph: AndOrGraph, rules: Sequence[Rule]) -> list[int]:
     compiled = [(r.pattern, c.mask(r.must), c.mask(r.mustnot)) for r in rules]
     out = []
     for g in graph.graphs:
-        inputs = [str(v) for k, v in g.steps if k == "input"]
+        # (a label read from text keeps its confidence: a ``Read``)
+        inputs = [v if isinstance(v, Read) else str(v) for k, v in g.steps if k == "input"]
         obs = [a for k, v in g.steps if k == "act" for a in graph.patterns[int(v)].acts]
         syn = [a for pid in run(c, compiled, inputs) for a in graph.patterns[pid].acts]
         out.append(nw_score(syn, obs))
     return out
+
+
+def _trusted(graph: AndOrGraph, labelled: AndOrGraph, said_gain: int | None,
+             sure: set[str], level: float, context: tuple[list[Rule], list[Rule]],
+             searched: list[Rule]) -> tuple[tuple[list[Rule], list[Rule]], set[str]]:
+    """The confident layer, kept only when it replays the training transcripts better than
+    the list without it, their user turns read as the policy would read them (each by a
+    classifier that never saw it): ``(context, sure)``, or the list without it and no label.
+    A log whose users say one sentence before different acts (a contact centre's "yes",
+    "thanks") reads it confidently and is answered by the label alone; there it loses."""
+    plain = context_layers(graph, labelled, said_gain, set())
+    with_layer = sum(_train_scores(replace(graph, sure=level), grouped(layered(context, searched))))
+    without = sum(_train_scores(graph, grouped(layered(plain, searched))))
+    return (context, sure) if with_layer > without else (plain, set())
 
 
 def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
@@ -355,8 +370,11 @@ def synthesize(
     sure = ({label for rows in _unlabelled_rows(transcripts) for _, label, _ in rows}
             if pseudo_intents and nlu_sure is not None else set())
     context = context_layers(graph, labelled, said_gain, sure)
-    graph = replace(graph, nlu_labels=labelled.labels(),
-                    sure=float(nlu_sure) if sure and nlu_sure is not None else None)
+    graph = replace(graph, nlu_labels=labelled.labels(), sure=None)
+    if sure and nlu_sure is not None:
+        context, sure = _trusted(graph, labelled, said_gain, sure, float(nlu_sure), context,
+                                 searched)
+    graph = replace(graph, sure=float(nlu_sure) if sure and nlu_sure is not None else None)
     # situations grouped for the reader: the same choices in every state (``grouped``)
     rules = grouped(layered(context, searched))
     doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold,

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
-from dmpl_core.synthesis import ModelReplayer, build_graph
+from dmpl_core.synthesis import ModelReplayer, Options, build_graph, load_transcripts
 from dmpl_core.synthesis._backoff import GAP, context_rules, contexts, gains
 from dmpl_core.synthesis._model import SURE, UNREAD, Compiled, Read, Rule, run_groups
 from dmpl_core.synthesis.transcripts import Transcript, Turn
@@ -203,3 +204,20 @@ def test_a_confident_reading_speaks_before_the_history() -> None:
     assert acts(hi, Read("bye", 0.5)) == ["greet", "a"]
     # a label that came with the input (a plain string) is certain
     assert acts("hi", "bye") == ["greet", "goodbye"]
+
+
+def test_the_confident_layer_is_kept_only_where_it_replays_the_training_better() -> None:
+    """One sentence said before different acts (a log's "yes"): answered by its label alone,
+    the layer loses to the history on the training transcripts, so the policy leaves it out;
+    where a reading settles what the history cannot, it is kept."""
+    from dmpl_core.synthesis import synthesize
+
+    opts = Options(iterations=100, chains=1)
+    shared = [_t(f"t{k}", "U:hi", "greet", "U:yes please", "a", "U:what now", "b",
+                 "U:yes please", "c") for k in range(4)]
+    assert synthesize(shared, seed=0, options=opts).report["nlu_sure"] is None
+    # Three STAR bank-balance conversations, where confident readings of the account
+    # details and the thanks replay better than the history.
+    bank = load_transcripts([Path(__file__).parent / "data" / "star-bank"])
+    s = synthesize(bank, seed=0)
+    assert s.report["nlu_sure"] == 0.6 and any(SURE in r.must for r in s.rules)

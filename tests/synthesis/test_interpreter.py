@@ -23,6 +23,7 @@ if not hasattr(dmpl_core, "Session"):
 
 
 @pytest.mark.parametrize("folder", ["cake", "star"])
+@pytest.mark.usefixtures("keep_confident_layer")  # the interpreter's `_confidence` is tested
 def test_document_replays_like_the_model(data_dir: Path, folder: str) -> None:
     from dmpl_core import load_program, validate
 

@@ -65,6 +65,7 @@ def test_bookkeeping_lives_before_and_after_the_rules(data_dir: Path) -> None:
         assert not any(s.get("@set") in ("`last_act`", "`prev_act`", "`burst`") for s in body)
 
 
+@pytest.mark.usefixtures("keep_confident_layer")  # its notes are read here too
 def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
     train = _star(data_dir)
     doc = synthesize(train, seed=0, options=FAST).document
