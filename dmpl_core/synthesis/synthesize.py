@@ -312,7 +312,8 @@ def synthesize(
     ``nlu_sure`` (0 to 1) trusts confident readings: a user turn that the NLU reads as a
     pseudo-intent with at least that confidence (``_confidence``) is answered by what
     followed that pseudo-intent in training, before the history (``_backoff``, the confident layer;
-    default ``SURE_CONFIDENCE``; ``None``: no such rules, the list as it was before).
+    default ``SURE_CONFIDENCE``; ``None``: no such rules, the list as it was before), when that
+    replays the training transcripts better than the list without it (``_trusted``).
     """
     if not transcripts:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
