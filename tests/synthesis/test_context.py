@@ -8,25 +8,11 @@ from pathlib import Path
 from dmpl_core.synthesis import ModelReplayer, Options, build_graph, load_transcripts
 from dmpl_core.synthesis._backoff import GAP, context_rules, contexts, gains
 from dmpl_core.synthesis._model import SURE, UNREAD, Compiled, Read, Rule, run_groups
-from dmpl_core.synthesis.transcripts import Transcript, Turn
+from dmpl_core.synthesis.transcripts import Transcript
 
+from ._spec import spec_transcript
 
-def _t(tid: str, *spec: str) -> Transcript:
-    """``a`` = system act ``a``, ``U`` = unlabelled user, ``U:x`` = user ``x``, ``E:x`` = event
-    ``x``, ``?`` = an unlabelled (custom) system turn."""
-    turns = []
-    for s in spec:
-        if s == "U":
-            turns.append(Turn("user", None, "hm"))
-        elif s.startswith("U:"):
-            turns.append(Turn("user", s[2:], s[2:]))
-        elif s.startswith("E:"):
-            turns.append(Turn("event", s[2:], None))
-        elif s == "?":
-            turns.append(Turn("system", "custom", "free text"))
-        else:
-            turns.append(Turn("system", s, s))
-    return Transcript(tid, tuple(turns))
+_t = spec_transcript
 
 
 def test_firing_moves_the_step_into_prev_act() -> None:

@@ -9,25 +9,14 @@ from dmpl_core.synthesis._backoff import context_layers, context_rules, layered
 from dmpl_core.synthesis._model import WAIT, Rule
 from dmpl_core.synthesis.emit import rules_of
 from dmpl_core.synthesis.mcmc import Options
-from dmpl_core.synthesis.transcripts import Transcript, Turn
+from dmpl_core.synthesis.transcripts import Transcript
+
+from ._spec import spec_transcript
 
 FAST = Options(iterations=300, chains=2)
 
 
-def _t(tid: str, *spec: str) -> Transcript:
-    """``a`` = system act ``a``, ``U:x`` = user ``x``, ``E:x`` = event ``x``, ``?`` = an
-    unlabelled (custom) system turn."""
-    turns = []
-    for s in spec:
-        if s.startswith("U:"):
-            turns.append(Turn("user", s[2:], s[2:]))
-        elif s.startswith("E:"):
-            turns.append(Turn("event", s[2:], None))
-        elif s == "?":
-            turns.append(Turn("system", "custom", "free text"))
-        else:
-            turns.append(Turn("system", s, s))
-    return Transcript(tid, tuple(turns))
+_t = spec_transcript
 
 
 def _log() -> list[Transcript]:
