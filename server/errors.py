@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import sqlite3
 from collections.abc import Awaitable, Callable
 from typing import Any
 
@@ -126,7 +127,8 @@ async def _integrity(_request: Request, _exc: IntegrityError) -> JSONResponse:
     )
 
 
-async def _db_down(_request: Request, exc: OperationalError) -> JSONResponse:
+async def _db_down(_request: Request, exc: OperationalError | sqlite3.OperationalError,
+                   ) -> JSONResponse:
     log.error("database error: %s", exc)
     return JSONResponse(
         {"errors": [{"pointer": "", "message": "the database is unavailable; retry",
@@ -151,6 +153,7 @@ HANDLERS: dict[type[Exception], Handler] = {
     StarletteHTTPException: _http_error,
     IntegrityError: _integrity,
     OperationalError: _db_down,
+    sqlite3.OperationalError: _db_down,  # the event loop's own connection (server.db.inline)
     Exception: _unexpected,
 }
 """Every exception's answer, by class (the nearest class in the exception's MRO wins)."""

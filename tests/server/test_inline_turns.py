@@ -129,3 +129,27 @@ async def test_the_log_is_checkpointed_off_the_loop(running: Running) -> None:
         busy, frames, copied = calls[0]
         assert busy == 0 and frames > 0 and copied == frames  # the whole log, at once
         assert inline.commits < CHECKPOINT_EVERY
+
+
+@pytest.mark.parametrize("db_url", ["sqlite"], indirect=True)
+async def test_a_full_disk_on_the_loops_connection_is_a_503_and_keeps_nothing(
+    running: Running,
+) -> None:
+    """The event loop's own connection raises ``sqlite3``'s errors, not SQLAlchemy's:
+    a turn that cannot be written is answered as the database being unavailable."""
+    async with running() as (app, client):
+        s = await make_session(client, await make_policy(client, ECHO))
+        inline = app.state.services.db.inline()
+        assert inline is not None
+        pages = inline.cursor().execute("PRAGMA page_count").fetchone()[0]
+        inline.cursor().execute(f"PRAGMA max_page_count = {pages}")  # no room to grow
+        r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "x" * 9000})
+        assert r.status_code == 503, r.text
+        assert r.json()["errors"][0]["code"] == "unavailable"
+        inline.cursor().execute("PRAGMA max_page_count = 1073741823")
+        r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "again"})
+        assert r.status_code == 200 and acts(r.json()["events"]) == ["you said: again",
+                                                                     "say something"]
+        log = (await client.get(f"/api/sessions/{s['id']}/events")).json()["events"]
+        assert [e["text"] for e in log if e["type"] == "input"] == ["again"]
+        check_log(log)
