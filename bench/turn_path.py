@@ -15,7 +15,8 @@ compared in seconds, alternating runs of two checkouts:
   each grow by ``turns / 20`` inputs a round: whether a turn costs more in a long conversation
   (each round's figure is for sessions that many inputs longer).
 
-    python bench/turn_path.py [--turns 4000] [--repeat 3] [--paths channel,input,long] [--db URL]
+    python bench/turn_path.py [--turns 4000] [--repeat 3] [--paths channel,input,long]
+                              [--senders 1] [--db URL]
 """
 
 from __future__ import annotations
@@ -103,14 +104,15 @@ def asgi_client(app: Any, method: str = "POST") -> Send:
     return post
 
 
-async def channel(post: Send, turns: int) -> int:
+async def channel(post: Send, turns: int, tag: int = 0) -> int:
     done = 0
     sender = 0
     while done < turns:
         sender += 1
         for text in GREETINGS[sender % 2]:
+            body = {"sender": f"s{tag}-{sender}", "message": text}
             status, _ = await post("/webhooks/rest/webhook?policy=anchor-greeter",
-                                   json.dumps({"sender": f"s{sender}", "message": text}).encode())
+                                   json.dumps(body).encode())
             assert status == 200, status
             done += 1
     return done
@@ -143,7 +145,8 @@ async def long_sessions(post: Send, turns: int, sids: list[str]) -> int:
     return max(1, turns // len(sids)) * len(sids)
 
 
-async def measure(path: str, turns: int, repeat: int, db: str | None = None) -> list[float]:
+async def measure(path: str, turns: int, repeat: int, db: str | None = None,
+                  senders: int = 1) -> list[float]:
     with tempfile.TemporaryDirectory(prefix="dmpl-turn-path-") as tmp:
         greeter = Path(tmp) / "greeter.json"
         greeter.write_text(json.dumps(GREETER))
@@ -171,9 +174,13 @@ async def measure(path: str, turns: int, repeat: int, db: str | None = None) -> 
             out = []
             for _ in range(repeat + 1):  # the first round warms up
                 t = time.process_time()
-                n = await (channel(post, turns) if path == "channel"
-                           else long_sessions(post, turns, sids) if path == "long"
-                           else inputs(post, turns, policies))
+                if path == "long":
+                    n = await long_sessions(post, turns, sids)
+                else:  # ``senders`` conversations at once, as a loaded server has them
+                    share = max(1, turns // senders)
+                    n = sum(await asyncio.gather(*(
+                        channel(post, share, k) if path == "channel"
+                        else inputs(post, share, policies) for k in range(senders))))
                 out.append((time.process_time() - t) / n * 1000)
             return out[1:]
 
@@ -183,13 +190,16 @@ def main() -> int:
     ap.add_argument("--turns", type=int, default=4000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--paths", default="channel,input")
+    ap.add_argument("--senders", type=int, default=1,
+                    help="conversations sent at once on the channel and input paths (their "
+                    "turns meet in the event loop's passes, and share its commits)")
     ap.add_argument("--db", help="a database URL (a new, empty PostgreSQL database, say) "
                     "instead of SQLite in a temporary directory")
     a = ap.parse_args()
     print(f"app CPU per turn, in process (no HTTP server), {a.turns} turns a round, "
-          f"{a.repeat} rounds after a warm-up")
+          f"{a.repeat} rounds after a warm-up, {a.senders} sender(s) at once")
     for path in a.paths.split(","):
-        rounds = asyncio.run(measure(path, a.turns, a.repeat, a.db))
+        rounds = asyncio.run(measure(path, a.turns, a.repeat, a.db, a.senders))
         print(f"{path:8s} median {statistics.median(rounds):.3f} min {min(rounds):.3f} ms/turn  "
               f"(rounds: {', '.join(f'{r:.3f}' for r in rounds)})", flush=True)
     return 0
