@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
 from sqlalchemy import Connection, Engine, create_engine, event
 from sqlalchemy.engine import make_url
+from sqlalchemy.exc import DisconnectionError
 from sqlalchemy.orm import sessionmaker
 
 from server.db.hot import HotSql
@@ -42,7 +44,39 @@ def make_engine(url: str, writer_lock: threading.Lock | None = None) -> Engine:
         event.listen(engine, "connect", _sqlite_pragmas)
         _serialise_sqlite_writers(engine, writer_lock or threading.Lock())
         return engine
-    return create_engine(url, pool_size=10, max_overflow=40, pool_pre_ping=True)
+    engine = create_engine(url, pool_size=10, max_overflow=40)
+    _ping_when_idle(engine)
+    return engine
+
+
+PING_IDLE_S = 1.0
+"""A pooled PostgreSQL connection idle longer than this is pinged before it is handed out."""
+
+
+def _ping_when_idle(engine: Engine) -> None:
+    """SQLAlchemy's ``pool_pre_ping``, for connections that sat idle only.
+
+    A ping is a round trip, and a PostgreSQL turn checks a connection out twice: pinging
+    every checkout was two of its dozen round trips. A connection in steady use has just
+    answered; one that sat idle may have been cut off (a server restart, a proxy), and a
+    failed ping makes the pool replace it before anyone uses it, as ``pool_pre_ping`` does.
+    """
+
+    def checkout(dbapi_conn: Any, record: Any, _proxy: Any) -> None:
+        if time.monotonic() - record.info.get("checked_in", 0.0) <= PING_IDLE_S:
+            return
+        try:
+            alive = engine.dialect.do_ping(dbapi_conn)
+        except Exception as exc:
+            raise DisconnectionError(str(exc)) from exc
+        if not alive:
+            raise DisconnectionError("the connection did not answer its ping")
+
+    def checkin(_dbapi_conn: Any, record: Any) -> None:
+        record.info["checked_in"] = time.monotonic()
+
+    event.listen(engine, "checkout", checkout)
+    event.listen(engine, "checkin", checkin)
 
 
 def _sqlite_pragmas(dbapi_conn: Any, _record: Any) -> None:

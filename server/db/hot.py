@@ -10,8 +10,10 @@ column types would write them, so every other reader sees the same rows.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import re
+from contextlib import AbstractContextManager
 from datetime import UTC, datetime
 from typing import Any, Protocol
 
@@ -71,6 +73,7 @@ class HotSql:
                else f", ({pending}) FROM sessions WHERE id = :sid")
         )
         self._oldest = q(pending)
+        self._notify = q("SELECT pg_notify(:channel, :payload)")
         self._counters = q(
             "SELECT last_event, ack_mode, last_act_seq, settled_seq, status "
             "FROM sessions WHERE id = :sid"
@@ -92,6 +95,8 @@ class HotSql:
             ":last_event, :now, :now)"
         )
         self._state = q("SELECT state FROM sessions WHERE id = :sid")
+        self._status = q("SELECT status FROM sessions WHERE id = :sid")
+        self._order_lock = q("SELECT pg_advisory_xact_lock(:ns, hashtext(:sid))")
         self._pending_seqs = q(
             "SELECT seq FROM session_events WHERE session_id = :sid AND type = 'act' "
             "AND seq > :settled ORDER BY seq"
@@ -240,12 +245,36 @@ class HotSql:
         })
         return int(cur.fetchone()[0])
 
+    def locked_status(self, conn: Conn, sid: str, lock: int | None) -> str | None:
+        """The session's status (``None``: no such session), after taking the advisory
+        lock ``(lock, sid)`` when given (PostgreSQL), in one round trip."""
+        cur = self._cursor(conn)
+        with self.pipeline(conn):
+            if lock is not None:
+                self._cursor(conn).execute(self._order_lock, {"ns": lock, "sid": sid})
+            cur.execute(self._status, {"sid": sid})
+        found = cur.fetchone()
+        return None if found is None else str(found[0])
+
     def insert_events(self, conn: Conn, rows: list[Params], now: Any = None) -> None:
         now = now or self.now()
         for r in rows:
             r["data"] = _dumps(r["data"])
             r["created_at"] = now
         self._cursor(conn).executemany(self._insert_events, rows)
+
+    def notify(self, conn: Conn, channel: str, payload: str) -> None:
+        """``NOTIFY`` at commit (PostgreSQL), on the driver's cursor so that it can be
+        pipelined with the turn's writes."""
+        self._cursor(conn).execute(self._notify, {"channel": channel, "payload": payload})
+
+    def pipeline(self, conn: Conn) -> AbstractContextManager[Any]:
+        """On PostgreSQL, the statements sent inside go in one round trip (psycopg's
+        pipeline mode: their errors are raised at the latest on leaving the block);
+        elsewhere nothing changes."""
+        if self.postgres and isinstance(conn, Connection):
+            return conn.connection.dbapi_connection.pipeline()  # type: ignore[union-attr]
+        return contextlib.nullcontext()
 
     def update_session(self, conn: Conn, sid: str, *, last_event: int, last_act: int,
                        settled: int, status: str, turns: int, state: Any,

@@ -5,12 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 from sqlalchemy import Connection, delete, select
-from sqlalchemy import text as text_sql
 from sqlalchemy.orm import Session
 
 from server.db.engine import Database
-from server.db.models import EVENTS, INPUTS, EventRow, InputRow, SessionRow, utcnow
-from server.runtime.notify import announce_input, announce_log
+from server.db.hot import HotSql
+from server.db.models import EVENTS, EventRow, InputRow, SessionRow, utcnow
+from server.runtime.notify import CHANNEL, announce_log, input_notice
 
 Entry = dict[str, Any]
 Conn = Session | Connection  # the turn path runs on Core connections
@@ -65,10 +65,10 @@ _INPUT_ORDER_LOCK = 0x646D706C  # "dmpl"
 def insert_input(db: Database, session_id: str, text: str | None, intent: str | None) -> int:
     """Record an input as received (before processing) and return its id."""
     with db.write_conn() as s, s.begin():
-        return store_input(s, db.postgres, session_id, text, intent)
+        return store_input(s, db.hot, session_id, text, intent)
 
 
-def store_input(s: Connection, postgres: bool, session_id: str, text: str | None,
+def store_input(s: Connection, hot: HotSql, session_id: str, text: str | None,
                 intent: str | None) -> int:
     """Insert a pending input in ``s``'s open transaction and return its id.
 
@@ -77,26 +77,19 @@ def store_input(s: Connection, postgres: bool, session_id: str, text: str | None
     session could commit them in the other order and a turn could run the younger
     first. On PostgreSQL the insert therefore waits for a per-session lock held until
     commit: a session's ids are committed in id order. (SQLite has one writer.)
-    On PostgreSQL the other processes are told of the input at commit (barge-in).
+    On PostgreSQL the other processes are told of the input at commit (barge-in), and
+    the statements go in three round trips: the lock with the status, the insert, and
+    the notice with the commit (``s``'s, when the caller's block ends).
     """
-    if postgres:
-        s.execute(text_sql("SELECT pg_advisory_xact_lock(:ns, hashtext(:sid))"),
-                  {"ns": _INPUT_ORDER_LOCK, "sid": session_id})
-    status = s.scalar(select(SessionRow.status).where(SessionRow.id == session_id))
+    status = hot.locked_status(s, session_id, _INPUT_ORDER_LOCK if hot.postgres else None)
     if status is None:
         raise SessionGone(session_id)
     if status == "ended":
         raise SessionEnded(session_id)
-    new_id = s.scalar(
-        INPUTS.insert()
-        .values(session_id=session_id, text=text, intent=intent, status="pending",
-                received_at=utcnow())
-        .returning(INPUTS.c.id)
-    )
-    assert new_id is not None
-    if postgres:
-        announce_input(s, session_id, int(new_id))
-    return int(new_id)
+    new_id = hot.insert_input(s, session_id, text, intent, hot.stamp(utcnow()))
+    if hot.postgres:
+        hot.notify(s, CHANNEL, input_notice(session_id, new_id))
+    return new_id
 
 
 def pending_seqs(s: Conn, session_id: str, settled: int) -> list[int]:

@@ -40,7 +40,7 @@ from server.runtime._store import (
     insert_input,
     number_entries,
 )
-from server.runtime.notify import announce_log
+from server.runtime.notify import LOG_CHANNEL, log_notice
 
 TRACE_TYPES = frozenset({"plan", "replan", "warning"})
 RESPONSE_TYPES = frozenset({"act", "cancelled", "error", "diagnostic", "end"}) | TRACE_TYPES
@@ -169,6 +169,7 @@ class TurnWork:
     _input: Arrived | None = None
     _entries: list[Entry] = field(default_factory=list)
     _cancelled: list[int] = field(default_factory=list)
+    _counters: tuple[Any, ...] | None = None  # the locked row's, from ``begin``
     _started = False
     _ran = False  # the machine finished the turn; only the commit is left
     _rejected = False
@@ -187,6 +188,8 @@ class TurnWork:
                 raise SessionGone(self.session_id)
             status, turns, settled, last_act, policy_id, version, document_hash = row[:7]
             oldest = row[9]
+            if db.postgres:  # locked until the commit: its counters cannot change meanwhile
+                self._counters = (row[7], row[8], last_act, settled, status)
             if oldest is None or oldest > self.target:
                 # Processed meanwhile (by another server process): report it from the log.
                 self._close(s)
@@ -369,7 +372,7 @@ class TurnWork:
         try:
             if isinstance(s, Connection) and not s.in_transaction():
                 s.begin()
-            row = hot.counters(s, self.session_id)
+            row = self._counters or hot.counters(s, self.session_id)
             if row is None:
                 raise SessionGone(self.session_id)
             last_event, ack_mode, last_act, settled, status = row
@@ -382,7 +385,6 @@ class TurnWork:
                     last_event + len(entries), now)
                 closing["input_id"] = input_id
             rows = number_entries(self.session_id, entries, last_event, input_id)
-            hot.insert_events(s, rows, now)
             cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
             acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
             turns = self.cache.turns
@@ -395,15 +397,18 @@ class TurnWork:
             settled = max(settled, *cancelled) if cancelled else settled
             if not ack_mode and status != "running":
                 settled = max(settled, last_act)
-            hot.update_session(s, self.session_id, last_event=rows[-1]["id"],
-                               last_act=last_act, settled=settled, status=status,
-                               turns=turns, state=state, now=now)
-            if self.arrival is None:
-                hot.mark_done(s, input_id, outcome, entries[0]["id"], entries[-1]["id"], now)
-            if isinstance(s, Connection) and self.db.postgres:
-                # Streams in other processes read the turn at commit.
-                announce_log(s, self.session_id, rows[-1]["id"])
-            s.commit()
+            with hot.pipeline(s):  # (PostgreSQL: the writes and the commit, one round trip)
+                hot.insert_events(s, rows, now)
+                hot.update_session(s, self.session_id, last_event=rows[-1]["id"],
+                                   last_act=last_act, settled=settled, status=status,
+                                   turns=turns, state=state, now=now)
+                if self.arrival is None:
+                    hot.mark_done(s, input_id, outcome, entries[0]["id"], entries[-1]["id"],
+                                  now)
+                if self.db.postgres:
+                    # Streams in other processes read the turn at commit.
+                    hot.notify(s, LOG_CHANNEL, log_notice(self.session_id, rows[-1]["id"]))
+                s.commit()
             self.cache.turns = turns
             if oversized:
                 self.cache = None  # memory is ahead of the kept state: reload it next turn

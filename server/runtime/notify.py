@@ -46,16 +46,20 @@ OnLog = Callable[[str, int], None]
 _NOTIFY = text_sql("SELECT pg_notify(:channel, :payload)")
 
 
-def announce_input(s: Connection, session_id: str, input_id: int) -> None:
-    """Notify the other processes, at ``s``'s commit, that an input was stored."""
-    s.execute(_NOTIFY, {"channel": CHANNEL, "payload": f"{session_id} {input_id} {ORIGIN}"})
+def input_notice(session_id: str, input_id: int) -> str:
+    """The payload saying that input ``input_id`` of the session was stored."""
+    return f"{session_id} {input_id} {ORIGIN}"
+
+
+def log_notice(session_id: str, last_event: int) -> str:
+    """The payload saying that the session's log now ends at ``last_event``."""
+    return f"{session_id} {last_event} {ORIGIN}"
 
 
 def announce_log(s: Connection | Session, session_id: str, last_event: int) -> None:
     """Notify the other processes, at ``s``'s commit, that the session's log now ends
     at ``last_event`` (``0``: the session was deleted)."""
-    s.execute(_NOTIFY, {"channel": LOG_CHANNEL,
-                        "payload": f"{session_id} {last_event} {ORIGIN}"})
+    s.execute(_NOTIFY, {"channel": LOG_CHANNEL, "payload": log_notice(session_id, last_event)})
 
 
 def announce_policy(s: Connection | Session) -> None:

@@ -88,7 +88,7 @@ async def test_input_ids_are_committed_in_order(running: Running) -> None:
             seen["older visible"] = committed(first)
 
         with db.write_conn() as conn, conn.begin():
-            first = store_input(conn, db.postgres, s["id"], "first", None)
+            first = store_input(conn, db.hot, s["id"], "first", None)
             other = threading.Thread(target=second)
             other.start()
             other.join(timeout=0.5)  # it must not finish while ``first`` is uncommitted
