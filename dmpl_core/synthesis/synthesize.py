@@ -16,6 +16,7 @@ from dmpl_core.synthesis._backoff import (
     layered,
     loo_hits,
 )
+from dmpl_core.synthesis._kinds import kinds_seen
 from dmpl_core.synthesis._model import Compiled, Read, Rule, run
 from dmpl_core.synthesis._reread import distinct, reread_sites, reread_steps
 from dmpl_core.synthesis._utterances import typical_texts
@@ -365,7 +366,8 @@ def synthesize(
         on_plan(iterations * max(1, opts.chains))
     result = search(graph, seed=seed, options=opts, progress=progress, should_stop=should_stop)
     events = graph.events
-    searched = _group_by_topic(graph, result.rules)
+    # a rule the search learned from user turns does not answer a backend event (``_kinds``)
+    searched = _group_by_topic(graph, kinds_seen(graph, result.rules))
     # the label layers count the labels the NLU is trained on, which the executor must know
     # the labels only the NLU gives (pseudo-intents) may be trusted when read confidently
     sure = ({label for rows in _unlabelled_rows(transcripts) for _, label, _ in rows}
