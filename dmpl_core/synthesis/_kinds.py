@@ -27,20 +27,21 @@ def kinds_seen(graph: AndOrGraph, rules: Sequence[Rule]) -> list[Rule]:
     if not graph.events:
         return list(rules)
     c = Compiled(graph)
-    user, any_bit, none_bit = c.bit[USER], c.bit[ANY], c.bit[NONE]
+    user, none_bit = c.bit[USER], c.bit[NONE]
     events = [c.in_mask[e] for e in sorted(graph.events) if e in c.in_mask]
     # the bits an input makes visible (the rest are the state's: steps, done, heard)
     input_bits = sum(b for k, b in c.bit.items()
                      if k in (ANY, NONE, USER, UNREAD, SURE) or k.startswith(("in:", "inp:")))
-    points = [s for g in graph.graphs for _pid, s in c.situations(g.steps)]
-    points += [s for g in graph.graphs for s in c.waits(g.steps, g.waits)]
+    # every state before an observed act or a wait (a set: a log repeats its paths)
+    points = {s for g in graph.graphs for _pid, s in c.situations(g.steps)}
+    points |= {s for g in graph.graphs for s in c.waits(g.steps, g.waits)}
     out = []
     for r in rules:
         must, mustnot = c.mask(r.must), c.mask(r.mustnot)
         # the rule's input conditions, against each event's visible bits
         inputs = must & input_bits
         answers_event = r.pattern != WAIT and USER not in r.must | r.mustnot and any(
-            inputs & ~(vis | any_bit) == 0 and not mustnot & vis for vis in events)
+            inputs & ~vis == 0 and not mustnot & vis for vis in events)
         if not answers_event:
             out.append(r)
             continue
