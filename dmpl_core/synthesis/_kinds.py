@@ -40,7 +40,11 @@ def kinds_seen(graph: AndOrGraph, rules: Sequence[Rule]) -> list[Rule]:
         must, mustnot = c.mask(r.must), c.mask(r.mustnot)
         # the rule's input conditions, against each event's visible bits
         inputs = must & input_bits
-        answers_event = r.pattern != WAIT and USER not in r.must | r.mustnot and any(
+        # a rule that tests nothing but an input comes after the layer of each kind of input
+        # alone (``_backoff.layered``), which answers every event of training by its own
+        # evidence: it stays there
+        bare = r.must <= {ANY, NONE} and not r.mustnot
+        answers_event = not bare and r.pattern != WAIT and USER not in r.must | r.mustnot and any(
             inputs & ~vis == 0 and not mustnot & vis for vis in events)
         if not answers_event:
             out.append(r)
