@@ -43,12 +43,13 @@ Reader = tuple[str, float]  # (mode, its weight)
 
 READERS: tuple[Reader, ...] = (
     ("plain", 0.0), ("restrict", 0.0), ("restrict_any", 0.0), ("restrict_or_plain", 0.0),
-    ("prior", 0.05), ("prior", 0.1), ("prior", 0.15), ("prior", 0.25),
+    ("plain_or_restrict", 0.0), ("prior", 0.05), ("prior", 0.1), ("prior", 0.15), ("prior", 0.25),
     ("bonus", 0.05), ("bonus", 0.1), ("bonus", 0.2), ("unexpected_unread", 0.0),
 )
 """plain: today's reading. restrict: the best label among those seen after the last act (at
 the threshold); restrict_any: the same whatever its score; restrict_or_plain: the restricted
-label when it clears the threshold, else today's. prior b: the best score + b × P(label | last
+label when it clears the threshold, else today's; plain_or_restrict: today's reading, else (unread)
+the restricted label whatever its score. prior b: the best score + b × P(label | last
 act), its confidence the label's own score; bonus b: score + b for a label seen after the act;
 unexpected_unread: today's reading, dropped when its label never followed the act."""
 
@@ -108,6 +109,8 @@ def read(nlu: ExampleClassifier, counts: Counter[str] | None, text: str, reader:
         return plain
     if mode == "unexpected_unread":
         return plain if plain[0] in counts else (None, plain[1])
+    if mode == "plain_or_restrict" and plain[0] is not None:
+        return plain
     reading = nlu.understand(text)
     if reading.exact:
         owners = [x for x in (reading.intent, reading.runner_up) if x is not None]
@@ -116,7 +119,7 @@ def read(nlu: ExampleClassifier, counts: Counter[str] | None, text: str, reader:
             return (expected or owners)[0], reading.confidence
     scores = nlu.scores(text)
     total = sum(counts.values())
-    if mode.startswith("restrict"):
+    if mode.startswith("restrict") or mode == "plain_or_restrict":
         key = {x: s for x, s in scores.items() if x in counts} or scores
     elif mode == "prior":
         key = {x: s + b * counts.get(x, 0) / total for x, s in scores.items()}
@@ -124,7 +127,7 @@ def read(nlu: ExampleClassifier, counts: Counter[str] | None, text: str, reader:
         key = {x: s + (b if x in counts else 0.0) for x, s in scores.items()}
     best = max(sorted(key), key=lambda x: key[x])  # ties: the label that sorts first
     score = scores[best]
-    if score > 0.0 and (score >= threshold or mode == "restrict_any"):
+    if score > 0.0 and (score >= threshold or mode in ("restrict_any", "plain_or_restrict")):
         return best, score
     if mode == "restrict_or_plain":
         return plain
