@@ -33,6 +33,7 @@ from dmpl_core.synthesis import (
     evaluate,
     force,
     load_transcripts,
+    pseudo_intent,
     synthesize,
 )
 from dmpl_core.synthesis.model_replay import ModelSegment
@@ -66,16 +67,6 @@ def last_act(turns: Sequence[Turn], i: int) -> str | None:
     for turn in reversed(turns[:i]):
         if turn.speaker == "system":
             return turn.intent if turn.labelled and turn.intent else GAP
-    return None
-
-
-def pseudo_intent(turns: Sequence[Turn], i: int) -> str | None:
-    """``user.<next act>``, as synthesis labels the turn (``_pseudo_label``)."""
-    for nxt in turns[i + 1:]:
-        if nxt.speaker != "system":
-            return None
-        if nxt.labelled and nxt.intent:
-            return f"user.{nxt.intent}"
     return None
 
 

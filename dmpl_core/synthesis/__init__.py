@@ -9,7 +9,7 @@ from dmpl_core.synthesis.mcmc import Options
 from dmpl_core.synthesis.model_replay import ModelReplayer
 from dmpl_core.synthesis.ngram import NGramModel, NGramReplayer
 from dmpl_core.synthesis.replay import PolicyReplayer
-from dmpl_core.synthesis.synthesize import Synthesis, synthesize
+from dmpl_core.synthesis.synthesize import Synthesis, pseudo_intent, synthesize
 from dmpl_core.synthesis.transcripts import (
     Transcript,
     TranscriptReader,
@@ -43,6 +43,7 @@ __all__ = [
     "nw_score",
     "observed_acts",
     "parse_transcript_bytes",
+    "pseudo_intent",
     "synthesize",
     "transcript_from_json",
 ]

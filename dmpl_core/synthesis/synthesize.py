@@ -125,7 +125,7 @@ def _unlabelled_rows(transcripts: Sequence[Transcript]) -> Rows:
         rows = []
         for i, turn in enumerate(t.turns):
             if turn.speaker == "user" and not turn.intent and turn.text:
-                label = _pseudo_label(t.turns, i)
+                label = pseudo_intent(t.turns, i)
                 if label is not None:
                     rows.append((i, label, turn.text))
         per.append(rows)
@@ -262,7 +262,9 @@ def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
     return best[3], reader, _relabelled(transcripts, per, _readings(per, reader), best[3]), hits
 
 
-def _pseudo_label(turns: Sequence[Turn], i: int) -> str | None:
+def pseudo_intent(turns: Sequence[Turn], i: int) -> str | None:
+    """The label synthesis gives the unlabelled user turn ``i``: ``user.<next act>``, the
+    system's next labelled act before the user speaks again (``None`` when there is none)."""
     for nxt in turns[i + 1 :]:
         if nxt.speaker != "system":
             return None
