@@ -7,10 +7,10 @@ state, measured"). Nothing of it is in the language: this measures what it would
 
 Per STAR task, the policy is synthesized with today's settings and scored by the executor of
 ``_model.py`` (the interpreter's predictions) with each reader of ``READERS``: ``test:`` rows
-read so at test time only; ``both:`` rows also in synthesis's leave-one-out cross-readings
-(which the threshold choice, the search and the context layers see), each fold's table
-counted on the other folds: what a built version would learn from. Then the
-leave-one-task-out summary (each task scored by the reader the other five score best with).
+read so at test time. (The seventh session also read so in synthesis's cross-readings, the
+``both:`` rows of docs/synthesis.md; since synthesis reads its log as a stream, a fold reads
+each distinct text once whatever it answered, and that variant is gone with the list it
+patched.) Then the leave-one-task-out summary (each task scored by the reader the other five score best with).
 ``--reading`` prints the reading alone instead (top-1 against each test turn's
 pseudo-intent, no policy) and how today's misreadings split.
 """
@@ -18,7 +18,6 @@ pseudo-intent, no policy) and how today's misreadings split.
 from __future__ import annotations
 
 import argparse
-import importlib
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -53,14 +52,6 @@ label when it clears the threshold, else today's; plain_or_restrict: today's rea
 the restricted label whatever its score. prior b: the best score + b × P(label | last
 act), its confidence the label's own score; bonus b: score + b for a label seen after the act;
 unexpected_unread: today's reading, dropped when its label never followed the act."""
-
-BOTH: tuple[Reader, ...] = (
-    ("restrict", 0.0), ("restrict_any", 0.0), ("prior", 0.1), ("prior", 0.15),
-    ("bonus", 0.05), ("bonus", 0.1), ("bonus", 0.2), ("unexpected_unread", 0.0),
-)
-"""The readers also used in the cross-readings (restrict_or_plain needs the threshold, which
-the cross-readings do not know yet: it is left out)."""
-
 
 def last_act(turns: Sequence[Turn], i: int) -> str | None:
     """The system act the user turn ``i`` answers (None at the start, ``GAP`` unlabelled)."""
@@ -164,76 +155,12 @@ class StateReplayer(ModelReplayer):
         return out
 
 
-class _Text(str):
-    """A cross-read text that knows the act it answered (for the patched ``_read_fold``)."""
-
-    last: str | None
-
-
-def cross_read_with(reader: Reader | None) -> None:
-    """Make synthesis's leave-one-out cross-readings state-aware (``reader``), in this process
-    only; ``None`` puts the originals back."""
-    mod: Any = importlib.import_module("dmpl_core.synthesis.synthesize")
-    originals = getattr(cross_read_with, "originals", None)
-    if originals is None:
-        originals = (mod._unlabelled_rows, mod._read_fold)
-        cross_read_with.originals = originals  # type: ignore[attr-defined]
-    rows_of, read_fold = originals
-    if reader is None:
-        mod._unlabelled_rows, mod._read_fold = rows_of, read_fold
-        return
-
-    def rows(transcripts: Sequence[Transcript]) -> Any:
-        per = rows_of(transcripts)
-        for t, here in zip(transcripts, per, strict=True):
-            for k, (i, label, text) in enumerate(here):
-                tagged = _Text(text)
-                tagged.last = last_act(t.turns, i)
-                here[k] = (i, label, tagged)
-        return per
-
-    def fold(per: Any, folds: int, f: int, settings: Any = mod.DEFAULT_READER,
-             cap: int | None = None) -> Any:
-        examples: dict[str, list[str]] = {}
-        kept: dict[str, set[str]] = {}
-        expected: Table = {}
-        for j, here in enumerate(per):
-            if j % folds == f:
-                continue
-            for _, label, text in here:
-                expected.setdefault(text.last, Counter())[label] += 1
-                known = kept.setdefault(label, set())
-                if cap is None or (text not in known and len(known) < cap):
-                    known.add(text)
-                    examples.setdefault(label, []).append(text)
-        if not examples:
-            return [[(None, 0.0) for _ in per[k]] for k in range(f, len(per), folds)]
-        embedding, char_weight, nearest_weight = settings
-        nlu = ExampleClassifier(examples, threshold=0.0, embedding_weight=embedding,
-                                char_weight=char_weight, nearest_weight=nearest_weight)
-        out = []
-        for k in range(f, len(per), folds):
-            part = []
-            for _, _, text in per[k]:
-                label, score = read(nlu, expected.get(text.last), text, reader, 0.0)
-                if reader[0] == "restrict_any" and label is not None:
-                    # read at every threshold of the grid (0.5 is its top), below the sure
-                    # level 0.6 unless the score itself is: as the test-time reader
-                    score = max(score, 0.5)
-                part.append((label, score))
-            out.append(part)
-        return out
-
-    mod._unlabelled_rows, mod._read_fold = rows, fold
-
-
-def name(reader: Reader, both: bool) -> str:
+def name(reader: Reader) -> str:
     mode, b = reader
-    return ("both:" if both else "test:") + mode + (f" {b:g}" if b else "")
+    return "test:" + mode + (f" {b:g}" if b else "")
 
 
-QUICK: tuple[tuple[Reader, ...], tuple[Reader, ...]] = (
-    (("plain", 0.0), ("prior", 0.1), ("bonus", 0.1)), (("prior", 0.1), ("bonus", 0.1)))
+QUICK: tuple[Reader, ...] = (("plain", 0.0), ("prior", 0.1), ("bonus", 0.1))
 """``--quick``: today's reader and the two best of each kind at seed 0 (for other seeds)."""
 
 
@@ -244,21 +171,14 @@ def policies(star: Path, seed: int, quick: bool = False
         train, test = load_transcripts([d / "train"]), load_transcripts([d / "test"])
         expected = table(user_rows(train))
         row: dict[str, tuple[float, float]] = {}
-        tested, both = QUICK if quick else (READERS, BOTH)
-        runs: list[tuple[Reader | None, Sequence[Reader]]] = [(None, tested)]
-        runs += [(r, (r,)) for r in both]
-        for cross, readers in runs:
-            cross_read_with(cross)
-            s = synthesize(train, seed=seed)
-            cross_read_with(None)
-            nlu = load_program(s.document).classifier
-            for r in readers:
-                got = evaluate(StateReplayer(s, StateNlu(nlu, expected, r)), test)["summary"]
-                key = "today" if r == ("plain", 0.0) else name(r, cross is not None)
-                row[key] = (got["accuracy"], got["alignment"])
-            if cross is None:  # the simulation reproduces the executor to the digit
-                plain = evaluate(ModelReplayer(s.graph, s.rules, nlu=nlu), test)["summary"]
-                assert (plain["accuracy"], plain["alignment"]) == row["today"]
+        s = synthesize(train, seed=seed)
+        nlu = load_program(s.document).classifier
+        for r in QUICK if quick else READERS:
+            got = evaluate(StateReplayer(s, StateNlu(nlu, expected, r)), test)["summary"]
+            row["today" if r == ("plain", 0.0) else name(r)] = (got["accuracy"], got["alignment"])
+        # the simulation reproduces the executor to the digit
+        plain = evaluate(ModelReplayer(s.graph, s.rules, nlu=nlu), test)["summary"]
+        assert (plain["accuracy"], plain["alignment"]) == row["today"]
         scores[d.name] = row
         print(d.name, flush=True)
     return scores
@@ -273,10 +193,7 @@ def summary(scores: dict[str, dict[str, tuple[float, float]]]) -> None:
         aln = sum(scores[t][k][1] for t in tasks) / len(tasks)
         print(f"| {k} | " + " | ".join(f"{scores[t][k][0]:.3f}" for t in tasks)
               + f" | {acc:.3f} / {aln:+.3f} |")
-    for label, pick in (("all", lambda k: True), ("test only", lambda k: not k.startswith("both")),
-                        ("both only", lambda k: not k.startswith("test"))):
-        grid = [k for k in keys if pick(k)]
-        loto(scores, grid, label)
+    loto(scores, keys, "all")
 
 
 def loto(scores: dict[str, dict[str, tuple[float, float]]], grid: list[str], label: str) -> None:
@@ -369,7 +286,7 @@ def turns(star: Path, seed: int, reader: Reader) -> None:
                     r1 == truth and r0 != truth and before == actual)
                 c["newly right reading, prediction fixed"] += (
                     r1 == truth and r0 != truth and before != actual and after == actual)
-    print(f"{name(reader, False)}, seed {seed}: " + ", ".join(f"{k} {v}" for k, v in c.items()))
+    print(f"{name(reader)}, seed {seed}: " + ", ".join(f"{k} {v}" for k, v in c.items()))
 
 
 class LoggedNlu(StateNlu):

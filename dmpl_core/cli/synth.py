@@ -41,15 +41,20 @@ class _Bar:
         sys.stderr.flush()
 
 
+def _problems(exc: TranscriptError) -> int:
+    for p in exc.problems:
+        print(f"error: {p.location()}: {p.reason}", file=sys.stderr)
+    return 2
+
+
 def run(args: argparse.Namespace) -> int:
-    from dmpl_core.synthesis import Options, load_transcripts, synthesize
+    from dmpl_core.synthesis import Options, TranscriptFiles, synthesize
 
     try:
-        transcripts = load_transcripts(args.paths)
+        # read as a stream, a file at a time, once per pass of the synthesis
+        transcripts = TranscriptFiles(args.paths)
     except TranscriptError as exc:
-        for p in exc.problems:
-            print(f"error: {p.location()}: {p.reason}", file=sys.stderr)
-        return 2
+        return _problems(exc)
     base = None
     if args.base:
         try:
@@ -65,6 +70,10 @@ def run(args: argparse.Namespace) -> int:
     except ValidationError as exc:
         report(exc, args.base, sys.stderr)
         return 2
+    except TranscriptError as exc:
+        if bar is not None:
+            sys.stderr.write("\n")
+        return _problems(exc)
     except DmplError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -76,6 +85,6 @@ def run(args: argparse.Namespace) -> int:
                                  encoding="utf-8")
     if args.report:
         Path(args.report).write_text(json.dumps(result.report, indent=1) + "\n", encoding="utf-8")
-    print(f"wrote {args.output}: {result.report['rules']} rules from {len(transcripts)} "
+    print(f"wrote {args.output}: {result.report['rules']} rules from {result.report['transcripts']} "
           f"transcripts in {result.report['seconds']:.2f}s", file=sys.stderr)
     return 0

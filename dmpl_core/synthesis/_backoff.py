@@ -373,11 +373,14 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     if [[c.pattern for c in rows] for rows in per] != [[c.pattern for c in rows]
                                                         for rows in per_labelled]:
         raise ValueError("the labelled graph must have the same act steps")
-    checks = _checks(per, per_labelled, said_gain)
+    # each parse graph stands for ``count`` transcripts (a log merged by path: ``_log``)
+    counts = [pg.count for pg in graph.graphs]
+    checks = _checks(per, per_labelled, said_gain, counts)
     by_unread: Counter[tuple[Prev, int]] = Counter()
-    for c in (c for rows in per for c in rows):
-        if _unread_key(c) is not None:
-            by_unread[(c.last, c.pattern)] += 1
+    for rows, n in zip(per, counts, strict=True):
+        for c in rows:
+            if _unread_key(c) is not None:
+                by_unread[(c.last, c.pattern)] += n
     by_label: Counter[tuple[Prev, str, int]] = Counter()
     by_said: Counter[tuple[str, int]] = Counter()
     by_three: Counter[tuple[Prev, Prev, str, int]] = Counter()
@@ -387,20 +390,21 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     # the points where the system waited count as continuations too (history layers only:
     # they have no input, so no label or kind-alone context): a continuation that the logs
     # mostly leave to the user becomes a rule that waits, not the act said now and then
-    waited = [c for pg in (labelled or graph).graphs for c in wait_contexts(pg)]
-    for c in (c for rows in [*per_labelled, waited] for c in rows):
-        overall[c.pattern] += 1
+    waited = [(c, pg.count) for pg in (labelled or graph).graphs for c in wait_contexts(pg)]
+    steps = ((c, n) for rows, n in zip(per_labelled, counts, strict=True) for c in rows)
+    for c, n in (*steps, *waited):
+        overall[c.pattern] += n
         if c.label is not None:
-            by_said[(c.label, c.pattern)] += 1
+            by_said[(c.label, c.pattern)] += n
         if c.kind != NONE:
-            by_kind[(c.kind, c.pattern)] += 1
+            by_kind[(c.kind, c.pattern)] += n
         if c.last == GAP:
             continue
-        by_two[(c.last, c.kind, c.pattern)] += 1
+        by_two[(c.last, c.kind, c.pattern)] += n
         if c.prev != GAP:
-            by_three[(c.prev, c.last, c.kind, c.pattern)] += 1
+            by_three[(c.prev, c.last, c.kind, c.pattern)] += n
         if c.label is not None:
-            by_label[(c.last, c.label, c.pattern)] += 1
+            by_label[(c.last, c.label, c.pattern)] += n
     ranked: list[tuple[tuple[int, int, int, int], Rule]] = []
 
     def add(tier: int, n: int, pid: int, keys: set[str]) -> None:

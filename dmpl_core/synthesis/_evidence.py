@@ -34,23 +34,42 @@ class Evidence:
 
 def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> list[Evidence]:
     """One ``Evidence`` per rule, counted on ``walked``'s parse graphs (its patterns must be
-    ``compiled``'s: graphs built from the same transcripts share them)."""
+    ``compiled``'s: graphs built from the same transcripts share them). A graph that stands
+    for several transcripts (``ParseGraph.count``) counts as each of them."""
     masks = [(compiled.mask(r.must), compiled.mask(r.mustnot)) for r in rules]
     out = [Evidence() for _ in rules]
-    seen: list[set[str]] = [set() for _ in rules]
-    for g in walked.graphs:
+    held_in: list[list[int]] = [[] for _ in rules]  # the graphs each rule held in
+    for at, g in enumerate(walked.graphs):
         # each observed act step, then each point where the system waited (pattern WAIT)
         points = [*compiled.situations(g.steps),
                   *((WAIT, s) for s in compiled.waits(g.steps, g.waits))]
         for pid, s in points:
             for k, ((must, mustnot), rule, ev) in enumerate(zip(masks, rules, out, strict=True)):
                 if s & must == must and not s & mustnot:
-                    ev.applicable += 1
+                    ev.applicable += g.count
                     if rule.pattern == pid:
-                        ev.held += 1
-                        if g.transcript not in seen[k]:
-                            seen[k].add(g.transcript)
-                            ev.transcripts += 1
-                            if len(ev.sources) < MAX_SOURCES:
-                                ev.sources.append(g.transcript)
+                        ev.held += g.count
+                        if not held_in[k] or held_in[k][-1] != at:
+                            held_in[k].append(at)
+    for ev, graphs in zip(out, held_in, strict=True):
+        ev.transcripts, ev.sources = _named(walked, graphs)
     return out
+
+
+def _named(walked: AndOrGraph, graphs: Sequence[int]) -> tuple[int, list[str]]:
+    """How many distinct transcripts ``graphs`` stand for, and the first ``MAX_SOURCES`` of
+    them in the log's order (a graph's ``members`` are its transcripts' positions)."""
+    first: list[tuple[int, str]] = []
+    ids: set[str] = set()
+    for at in graphs:
+        g = walked.graphs[at]
+        ids.update(g.ids)
+        where = g.members or [at]
+        first.extend(zip(where[:MAX_SOURCES * 2], g.ids[:MAX_SOURCES * 2], strict=False))
+    sources: list[str] = []
+    for _, name in sorted(first):
+        if name not in sources:
+            sources.append(name)
+            if len(sources) == MAX_SOURCES:
+                break
+    return len(ids), sources

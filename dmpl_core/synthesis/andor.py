@@ -42,6 +42,16 @@ class ParseGraph:
     # came right after the start or an act with no system turn between. Waiting is an outcome
     # of "what does the bot do next, with no new input" as much as an act is
     waits: set[int] = field(default_factory=set)
+    # how many transcripts take this path: a log read as a stream keeps one graph per
+    # distinct path (``_log``), with the ids of its transcripts and their positions in the
+    # log (empty: the graphs are the log's transcripts, one each, in order)
+    count: int = 1
+    ids: list[str] = field(default_factory=list)
+    members: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.ids:
+            self.ids = [self.transcript]
 
 
 @dataclass
@@ -129,31 +139,44 @@ def _chunks(run: Sequence[Turn]) -> list[Sequence[Turn]]:
     return out
 
 
-def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) -> AndOrGraph:
-    """Parse every transcript and merge the parse graphs."""
-    index: dict[tuple[str, ...], int] = {}
-    patterns: list[Pattern] = []
-    graphs: list[ParseGraph] = []
-    examples: dict[str, list[str]] = defaultdict(list)
-    sources: dict[int, list[str]] = defaultdict(list)
-    # membership checks in sets: the lists keep first-seen order, but scanning them made a
-    # log of thousands quadratic (a common pattern's sources are most of the log)
-    known_texts: dict[str, set[str]] = defaultdict(set)
-    known_sources: dict[int, set[str]] = defaultdict(set)
-    edges: Counter[tuple[int | None, str | None, int]] = Counter()
-    for t in transcripts:
-        for i, turn in enumerate(t.turns):
-            if turn.speaker == "user" and turn.text:
-                label = turn_label(t.turns, i, pseudo_intents)
-                if label != ANY_INPUT and turn.text not in known_texts[label]:
-                    known_texts[label].add(turn.text)
-                    examples[label].append(turn.text)
+class GraphBuilder:
+    """``build_graph`` one transcript at a time, for a log read as a stream: ``parse`` adds a
+    transcript's patterns, examples, sources, edges and events to the graph being built and
+    returns its parse graph, which the caller keeps or merges (``AndOrGraph.graphs`` may
+    hold one graph per distinct path, with its ``count``)."""
+
+    def __init__(self, pseudo_intents: bool = True) -> None:
+        self.pseudo_intents = pseudo_intents
+        self._index: dict[tuple[str, ...], int] = {}
+        self.patterns: list[Pattern] = []
+        self.examples: dict[str, list[str]] = defaultdict(list)
+        self.sources: dict[int, list[str]] = defaultdict(list)
+        # membership checks in sets: the lists keep first-seen order, but scanning them made
+        # a log of thousands quadratic (a common pattern's sources are most of the log)
+        self._known_texts: dict[str, set[str]] = defaultdict(set)
+        self._known_sources: dict[int, set[str]] = defaultdict(set)
+        self.edges: Counter[tuple[int | None, str | None, int]] = Counter()
+        self.events: dict[str, None] = {}
+
+    def parse(self, t: Transcript, record: bool = True) -> ParseGraph:
+        """``t``'s parse graph; with ``record`` off it only reads (every pattern of ``t`` must
+        be known already: a transcript parsed before)."""
+        pseudo = self.pseudo_intents
+        if record:
+            for i, turn in enumerate(t.turns):
+                if turn.speaker == "user" and turn.text:
+                    label = turn_label(t.turns, i, pseudo)
+                    if label != ANY_INPUT and turn.text not in self._known_texts[label]:
+                        self._known_texts[label].add(turn.text)
+                        self.examples[label].append(turn.text)
+                elif turn.speaker == "event" and turn.intent:
+                    self.events.setdefault(turn.intent, None)
         g = ParseGraph(t.id)
         prev: int | None = None
         pending_input: str | None = None
         gap = False
         could_act = True  # at the start or right after an act: the system may act unprompted
-        for kind, value in _runs(t, pseudo_intents):
+        for kind, value in _runs(t, pseudo):
             if kind == "gap":
                 gap = True
                 continue
@@ -168,14 +191,10 @@ def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) 
             assert isinstance(value, list)
             for chunk in _chunks(value):
                 acts = tuple(x.intent or "" for x in chunk)
-                if acts not in index:
-                    index[acts] = len(patterns)
-                    patterns.append(Pattern(acts, tuple(x.text for x in chunk), _topic(chunk[0], acts)))
-                pid = index[acts]
-                if t.id not in known_sources[pid]:
-                    known_sources[pid].add(t.id)
-                    sources[pid].append(t.id)
-                edges[(prev, pending_input, pid)] += 1
+                if record:
+                    pid = self._pattern(acts, chunk, t.id, prev, pending_input)
+                else:
+                    pid = self._index[acts]
                 if gap:
                     g.after_gap.add(len(g.steps))
                     gap = False
@@ -184,6 +203,28 @@ def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) 
                 could_act = True
         if g.steps and could_act and not gap:
             g.waits.add(len(g.steps))  # the conversation ended with the system silent
-        graphs.append(g)
-    events = {x.intent for t in transcripts for x in t.turns if x.speaker == "event" and x.intent}
-    return AndOrGraph(patterns, graphs, dict(examples), dict(sources), edges, events)
+        return g
+
+    def _pattern(self, acts: tuple[str, ...], chunk: Sequence[Turn], source: str,
+                 prev: int | None, pending_input: str | None) -> int:
+        if acts not in self._index:
+            self._index[acts] = len(self.patterns)
+            self.patterns.append(Pattern(acts, tuple(x.text for x in chunk),
+                                         _topic(chunk[0], acts)))
+        pid = self._index[acts]
+        if source not in self._known_sources[pid]:
+            self._known_sources[pid].add(source)
+            self.sources[pid].append(source)
+        self.edges[(prev, pending_input, pid)] += 1
+        return pid
+
+    def graph(self, graphs: list[ParseGraph]) -> AndOrGraph:
+        """The And-Or graph of everything parsed, with ``graphs`` as its parse graphs."""
+        return AndOrGraph(self.patterns, graphs, dict(self.examples), dict(self.sources),
+                          self.edges, set(self.events))
+
+
+def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) -> AndOrGraph:
+    """Parse every transcript and merge the parse graphs (one per transcript)."""
+    builder = GraphBuilder(pseudo_intents)
+    return builder.graph([builder.parse(t) for t in transcripts])

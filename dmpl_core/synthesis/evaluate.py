@@ -3,7 +3,7 @@ alignment, for any replayer (a DMPL policy, the N-gram baseline, ...)."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from typing import Any, Protocol
 
 from dmpl_core.synthesis.alignment import nw_score
@@ -39,23 +39,38 @@ def score_transcript(
     }
 
 
-def summarize(entries: Sequence[dict[str, Any]]) -> dict[str, Any]:
+def summarize(entries: Iterable[dict[str, Any]]) -> dict[str, Any]:
     """Accuracy = correct / scored turns over all transcripts; alignment = mean of
-    the per-transcript normalised scores (transcripts with no labelled act are left out)."""
-    n_scored = sum(len(e["teacher_forced"]) for e in entries)
-    correct = sum(e["correct"] for e in entries)
-    aligns = [e["alignment"] for e in entries if e["alignment"] is not None]
+    the per-transcript normalised scores (transcripts with no labelled act are left out).
+    ``entries`` may be a stream: only the sums are kept."""
+    n_scored = correct = n = aligned = 0
+    total = 0.0
+    for e in entries:
+        n += 1
+        n_scored += len(e["teacher_forced"])
+        correct += e["correct"]
+        if e["alignment"] is not None:
+            total += e["alignment"]
+            aligned += 1
     return {
         "accuracy": correct / n_scored if n_scored else 0.0,
-        "alignment": sum(aligns) / len(aligns) if aligns else 0.0,
+        "alignment": total / aligned if aligned else 0.0,
         "n_scored": n_scored,
-        "n_transcripts": len(entries),
+        "n_transcripts": n,
     }
 
 
-def evaluate(replayer: Replayer, transcripts: Sequence[Transcript]) -> dict[str, Any]:
+def _entries(replayer: Replayer, transcripts: Iterable[Transcript]) -> Iterator[dict[str, Any]]:
+    for t in transcripts:
+        yield score_transcript(t, replayer.teacher_forced(t), replayer.free_run(t))
+
+
+def evaluate(replayer: Replayer, transcripts: Iterable[Transcript]) -> dict[str, Any]:
     """The report ``{"transcripts": [...], "summary": {...}}`` of the issue."""
-    entries = [
-        score_transcript(t, replayer.teacher_forced(t), replayer.free_run(t)) for t in transcripts
-    ]
+    entries = list(_entries(replayer, transcripts))
     return {"transcripts": entries, "summary": summarize(entries)}
+
+
+def evaluate_summary(replayer: Replayer, transcripts: Iterable[Transcript]) -> dict[str, Any]:
+    """``evaluate(...)["summary"]`` without keeping the transcripts' entries (a large log)."""
+    return summarize(_entries(replayer, transcripts))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -76,11 +77,11 @@ class _Problem:
         for g in graph.graphs:
             key = (tuple(str(v) for k, v in g.steps if k == "input"),
                    tuple(_tokens(graph, g.steps)))
-            distinct[key] = distinct.get(key, 0) + 1
+            distinct[key] = distinct.get(key, 0) + g.count
         self.inputs = [list(i) for i, _ in distinct]
         self.observed = [list(o) for _, o in distinct]
         self.counts = list(distinct.values())
-        self.total = len(graph.graphs)
+        self.total = sum(self.counts)
         self.must_pool, self.mustnot_pool = self._pools()
 
     def _pools(self) -> tuple[dict[int, list[str]], dict[int, list[str]]]:
@@ -173,12 +174,15 @@ def initial_rules(graph: AndOrGraph) -> list[Rule]:
     edge, one rule whose input condition is the least general one covering the inputs
     seen on that edge (same label, common prefix, or any input); ordered by where the
     pattern tends to occur, most frequent edge first."""
+    # (an exact sum, so a log merged by path orders its rules as the transcripts would)
     position: dict[int, list[float]] = {}
+    weight: Counter[int] = Counter()
     for g in graph.graphs:
         acts = [v for k, v in g.steps if k == "act"]
         for i, pid in enumerate(acts):
-            position.setdefault(int(pid), []).append(i / max(1, len(acts) - 1))
-    mean = {p: sum(v) / len(v) for p, v in position.items()}
+            position.setdefault(int(pid), []).append(g.count * i / max(1, len(acts) - 1))
+            weight[int(pid)] += g.count
+    mean = {p: math.fsum(v) / weight[p] for p, v in position.items()}
     merged: dict[tuple[int | None, int], list[str | None]] = {}
     counts: dict[tuple[int | None, int], int] = {}
     for (prev, label, pid), count in graph.edges.items():

@@ -4,7 +4,7 @@ turn and event intents; deterministic (most frequent continuation, with back-off
 from __future__ import annotations
 
 from collections import Counter, defaultdict
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
@@ -31,7 +31,7 @@ def is_act(tok: str) -> bool:
 class NGramModel:
     """Counts of every 1..n-gram of the training token sequences."""
 
-    def __init__(self, transcripts: Sequence[Transcript], n: int = 4) -> None:
+    def __init__(self, transcripts: Iterable[Transcript], n: int = 4) -> None:
         self.n = n
         self.counts: dict[tuple[str, ...], Counter[str]] = defaultdict(Counter)
         self.unigram: Counter[str] = Counter()

@@ -3,29 +3,28 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 from dmpl_core.errors import DmplError, TranscriptError, TranscriptProblem
-from dmpl_core.nlu import CHAR_WEIGHT, DEFAULT_THRESHOLD, NEAREST_WEIGHT, ExampleClassifier
+from dmpl_core.nlu import CHAR_WEIGHT, NEAREST_WEIGHT
 from dmpl_core.synthesis._backoff import (
     SAID_GAIN,
     context_layers,
-    context_steps,
     layered,
-    loo_hits,
 )
 from dmpl_core.synthesis._kinds import kinds_seen
+from dmpl_core.synthesis._log import passes, read_log
 from dmpl_core.synthesis._model import Compiled, Read, Rule, run
-from dmpl_core.synthesis._reread import distinct, reread_sites, reread_steps
+from dmpl_core.synthesis._reading import Reader
 from dmpl_core.synthesis._utterances import typical_texts
 from dmpl_core.synthesis.alignment import nw_score
-from dmpl_core.synthesis.andor import AndOrGraph, build_graph
-from dmpl_core.synthesis.emit import MAX_EXAMPLES, emit_document, grouped
+from dmpl_core.synthesis.andor import AndOrGraph
+from dmpl_core.synthesis.emit import emit_document, grouped
 from dmpl_core.synthesis.locked import base_locks, keep_locked
 from dmpl_core.synthesis.mcmc import Options, Progress, search
-from dmpl_core.synthesis.transcripts import Transcript, Turn
+from dmpl_core.synthesis.transcripts import Transcript
 
 WORK_BUDGET = 4e7  # alignment cells per search: bounds the time on huge transcripts
 
@@ -41,19 +40,6 @@ class Synthesis:
     warnings: list[str] = field(default_factory=list)
 
 
-def _warnings(transcripts: Sequence[Transcript]) -> list[str]:
-    out = []
-    if len(transcripts) == 1:
-        out.append("only one transcript: the policy can only replay it")
-    for t in transcripts:
-        speakers = {x.speaker for x in t.turns}
-        if len(speakers) == 1:
-            out.append(f"{t.id}: only {next(iter(speakers))} turns")
-        if not any(x.speaker == "system" and x.labelled for x in t.turns):
-            out.append(f"{t.id}: no labelled system turn, nothing to learn from it")
-    return out
-
-
 def _auto_iterations(graph: AndOrGraph) -> int:
     # the search scores each distinct parse graph once (``mcmc._Problem``): so does the budget
     cells = 0
@@ -64,6 +50,7 @@ def _auto_iterations(graph: AndOrGraph) -> int:
 
 
 def _train_scores(graph: AndOrGraph, rules: Sequence[Rule]) -> list[int]:
+    """The alignment score of each parse graph's path (each stands for ``count`` transcripts)."""
     c = Compiled(graph)
     compiled = [(r.pattern, c.mask(r.must), c.mask(r.mustnot)) for r in rules]
     out = []
@@ -76,6 +63,10 @@ def _train_scores(graph: AndOrGraph, rules: Sequence[Rule]) -> list[int]:
     return out
 
 
+def _total(scores: Sequence[int], counts: Sequence[int]) -> int:
+    return sum(s * n for s, n in zip(scores, counts, strict=True))
+
+
 def _trusted(graph: AndOrGraph, labelled: AndOrGraph, said_gain: int | None,
              sure: set[str], level: float, context: tuple[list[Rule], list[Rule]],
              searched: list[Rule]) -> tuple[tuple[list[Rule], list[Rule]], set[str]]:
@@ -85,8 +76,10 @@ def _trusted(graph: AndOrGraph, labelled: AndOrGraph, said_gain: int | None,
     A log whose users say one sentence before different acts (a contact centre's "yes",
     "thanks") reads it confidently and is answered by the label alone; there it loses."""
     plain = context_layers(graph, labelled, said_gain, set())
-    with_layer = sum(_train_scores(replace(graph, sure=level), grouped(layered(context, searched))))
-    without = sum(_train_scores(graph, grouped(layered(plain, searched))))
+    counts = [g.count for g in graph.graphs]
+    with_layer = _total(_train_scores(replace(graph, sure=level),
+                                      grouped(layered(context, searched))), counts)
+    without = _total(_train_scores(graph, grouped(layered(plain, searched))), counts)
     return (context, sure) if with_layer > without else (plain, set())
 
 
@@ -101,177 +94,10 @@ def _group_by_topic(graph: AndOrGraph, rules: list[Rule]) -> list[Rule]:
     return rules
 
 
-THRESHOLDS: tuple[float, ...] = (0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5)
-"""The classifier thresholds synthesis chooses from (``_choose_threshold``)."""
-
 SURE_CONFIDENCE = 0.6
 """The confidence at which synthesis trusts a reading of a pseudo-intent before the history
 (``synthesize(nlu_sure=…)``): chosen leave one task out among 0.5, 0.6, 0.7, 0.8 and none
 (docs/synthesis.md, "Trusting confident readings")."""
-
-FOLDS = 20
-"""Cross-reading folds (``_readings``): up to this many transcripts, leave one out."""
-
-Rows = list[list[tuple[int, str, str]]]  # per transcript: (turn index, pseudo-intent, text)
-Readings = list[list[tuple[str | None, float]]]  # per row: the nearest intent and its score
-Reader = tuple[float, float, float]  # the NLU's (embedding, char_weight, nearest_weight)
-DEFAULT_READER: Reader = (0.0, CHAR_WEIGHT, NEAREST_WEIGHT)
-
-
-def _unlabelled_rows(transcripts: Sequence[Transcript]) -> Rows:
-    """Per transcript, its unlabelled user turns that have a pseudo-intent."""
-    per: Rows = []
-    for t in transcripts:
-        rows = []
-        for i, turn in enumerate(t.turns):
-            if turn.speaker == "user" and not turn.intent and turn.text:
-                label = pseudo_intent(t.turns, i)
-                if label is not None:
-                    rows.append((i, label, turn.text))
-        per.append(rows)
-    return per
-
-
-def _readings(per: Rows, reader: Reader = DEFAULT_READER, cap: int | None = None) -> Readings:
-    """Each unlabelled turn read by an NLU trained on the *other* transcripts' pseudo-intents
-    (leave one out), as (nearest intent, score) before any threshold: a classifier with
-    threshold 0 gives its nearest intent whenever anything is similar, and the score says
-    which thresholds would keep it.
-
-    Past ``FOLDS`` transcripts, "the others" are the other folds (transcript *k* is in fold
-    ``k % FOLDS``): one classifier per fold instead of one per transcript, so the cost grows
-    linearly with the log rather than with its square, and each reading still comes from
-    an NLU that never saw the transcript. ``cap``: each label's examples are its first
-    ``cap`` distinct texts, as the document keeps them (``emit.MAX_EXAMPLES``)."""
-    from dmpl_core.synthesis._parallel import executor
-
-    folds = min(len(per), FOLDS)
-    out: Readings = [[] for _ in per]
-    # the folds are independent: on the machine's cores (or a cluster) when it pays
-    pool = executor(folds, 10 * sum(len(rows) for rows in per) * folds) if folds > 1 else None
-    if pool is None:
-        parts = [_read_fold(per, folds, f, reader, cap) for f in range(folds)]
-    else:
-        with pool as running:
-            parts = list(running.map(_read_fold, *zip(*[(per, folds, f, reader, cap)
-                                                         for f in range(folds)], strict=True)))
-    for f, part in enumerate(parts):
-        for k, reading in zip(range(f, len(per), folds), part, strict=True):
-            out[k] = reading
-    return out
-
-
-def _read_fold(per: Rows, folds: int, f: int, reader: Reader = DEFAULT_READER,
-               cap: int | None = None) -> Readings:
-    """The readings of fold ``f``'s transcripts by an NLU trained on the other folds (with
-    the policy's own reader settings: the search sees what the policy will read)."""
-    examples: dict[str, list[str]] = {}
-    kept: dict[str, set[str]] = {}
-    for j, rows in enumerate(per):
-        if j % folds != f:
-            for _, label, text in rows:
-                if cap is None:
-                    examples.setdefault(label, []).append(text)
-                    continue
-                known = kept.setdefault(label, set())
-                if text not in known and len(known) < cap:
-                    known.add(text)
-                    examples.setdefault(label, []).append(text)
-    embedding, char_weight, nearest_weight = reader
-    nlu = ExampleClassifier(examples, threshold=0.0, embedding_weight=embedding,
-                            char_weight=char_weight, nearest_weight=nearest_weight) \
-        if examples else None
-    return [[nlu.classify(text) if nlu is not None else (None, 0.0) for _, _, text in per[k]]
-            for k in range(f, len(per), folds)]
-
-
-def _relabelled(transcripts: Sequence[Transcript], per: Rows, readings: Readings,
-                threshold: float) -> list[Transcript]:
-    """The transcripts with each unlabelled user turn given its leave-one-out reading at
-    ``threshold`` (``None`` below it: the turn is unread)."""
-    out = []
-    for t, rows, read in zip(transcripts, per, readings, strict=True):
-        turns = list(t.turns)
-        for (i, _, text), (guess, score) in zip(rows, read, strict=True):
-            kept = guess if guess is not None and score >= threshold and score > 0.0 else None
-            turns[i] = Turn("user", kept, text, turns[i].topic)
-        out.append(Transcript(t.id, tuple(turns), t.meta, t.source))
-    return out
-
-
-def _cross_labelled(transcripts: Sequence[Transcript],
-                    threshold: float = DEFAULT_THRESHOLD,
-                    reader: Reader = DEFAULT_READER) -> list[Transcript]:
-    """Unlabelled user turns relabelled by an NLU trained on the *other* transcripts'
-    pseudo-intents (leave one out): the search then sees the labels the policy will
-    really get on new text, and learns not to lean on pseudo-intents it cannot recover."""
-    per = _unlabelled_rows(transcripts)
-    if not any(per) or len(transcripts) < 2:
-        return list(transcripts)
-    return _relabelled(transcripts, per, _readings(per, reader), threshold)
-
-
-def _choose_threshold(transcripts: Sequence[Transcript], labelled: AndOrGraph,
-                      said_gain: int | None = SAID_GAIN,
-                      readers: Sequence[Reader] = (DEFAULT_READER,),
-                      ) -> tuple[float, Reader, list[Transcript], dict[str, int]]:
-    """The classifier threshold (and reader settings) for the policy, chosen on the
-    training transcripts alone.
-
-    For each reader of ``readers`` (embedding weight, character weight, nearest-example
-    weight) and each threshold of ``THRESHOLDS`` the unlabelled user turns are read by the
-    leave-one-out NLU with those settings, keeping each label's first ``MAX_EXAMPLES`` texts
-    as the document will (on a large log the other folds hold the very words, and every
-    threshold would read the same), and the context back-off predicts every held-out act
-    step from the other transcripts' counts (``loo_hits``). The pair with the most
-    correct predictions wins; ties go to the first reader listed, then to the threshold
-    nearest the default 0.3, then the lower. ``labelled`` is ``build_graph(transcripts)``
-    (with pseudo-intents): each threshold's contexts are its own with the readings put in
-    (``_reread``), not a parse of the relabelled transcripts. Returns the threshold, the reader, the
-    transcripts as the NLU reads them with them, and the hits of each pair (for the report;
-    keyed by the threshold alone when only one reader is tried). Without unlabelled user
-    turns the defaults are kept."""
-    per = _unlabelled_rows(transcripts)
-    if not any(per) or len(transcripts) < 2:
-        return DEFAULT_THRESHOLD, readers[0], list(transcripts), {}
-    per_labelled = context_steps(labelled)
-    # the relabelled graphs' contexts, without parsing the transcripts once per threshold
-    sites = reread_sites(transcripts, labelled, per)
-    paths: dict[tuple[object, ...], int] = {}
-    path_of = [paths.setdefault(tuple(steps), len(paths)) for steps in per_labelled]
-    best: tuple[int, int, float, float] | None = None
-    hits: dict[str, int] = {}
-    for rank, reader in enumerate(readers):
-        # the policy's NLU keeps each label's first MAX_EXAMPLES texts; read as it will
-        readings = _readings(per, reader, MAX_EXAMPLES)
-        for threshold in THRESHOLDS:
-            seen = reread_steps(per_labelled, sites, readings, threshold, labelled.events)
-            # each distinct pair of steps once, weighed by how many transcripts have it
-            reps, counts = distinct(seen, per_labelled, path_of)
-            n = loo_hits([seen[k] for k in reps], [per_labelled[k] for k in reps], said_gain,
-                         counts)
-            hits[f"{threshold:g}" if len(readers) == 1
-                 else "/".join(f"{x:g}" for x in (*reader, threshold))] = n
-            key = (-n, rank, abs(threshold - DEFAULT_THRESHOLD), threshold)
-            if best is None or key < best:
-                best = key
-    assert best is not None
-    # the search reads with every example of the other folds, as before (read with the
-    # document's examples it lost free-run alignment: docs/synthesis.md "Left (issue 15)")
-    reader = readers[best[1]]
-    return best[3], reader, _relabelled(transcripts, per, _readings(per, reader), best[3]), hits
-
-
-def pseudo_intent(turns: Sequence[Turn], i: int) -> str | None:
-    """The label synthesis gives the unlabelled user turn ``i``: ``user.<next act>``, the
-    system's next labelled act before the user speaks again (``None`` when there is none)."""
-    for nxt in turns[i + 1 :]:
-        if nxt.speaker != "system":
-            return None
-        if nxt.labelled and nxt.intent:
-            return f"user.{nxt.intent}"
-    return None
-
 
 def _goals(graph: AndOrGraph) -> list[int]:
     """Patterns that end a transcript: their done fluents are the utility's goals."""
@@ -284,7 +110,7 @@ def _goals(graph: AndOrGraph) -> list[int]:
 
 
 def synthesize(
-    transcripts: Sequence[Transcript],
+    transcripts: Iterable[Transcript],
     seed: int = 0,
     options: Options | None = None,
     progress: Progress | None = None,
@@ -299,6 +125,10 @@ def synthesize(
     nlu_sure: float | None = SURE_CONFIDENCE,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
+
+    ``transcripts`` is read as a stream, up to three times (``_log``): a list, or a
+    ``TranscriptFiles`` that reads its files again each time; a one-shot iterator is kept
+    as a list. No transcripts is a ``TranscriptError``.
 
     Options without ``iterations`` are sized to the transcripts; ``on_plan`` is told the
     total number of search iterations (all chains) before the search starts, for progress bars.
@@ -318,8 +148,6 @@ def synthesize(
     default ``SURE_CONFIDENCE``; ``None``: no such rules, the list as it was before), when that
     replays the training transcripts better than the list without it (``_trusted``).
     """
-    if not transcripts:
-        raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
     if nlu_threshold is not None and (isinstance(nlu_threshold, bool)
                                       or not isinstance(nlu_threshold, int | float)
                                       or not 0.0 <= nlu_threshold <= 1.0):
@@ -342,23 +170,13 @@ def synthesize(
                                  or not 0.0 <= nlu_sure <= 1.0):
         raise DmplError(f"NLU confidence to trust must be a number from 0 to 1, not {nlu_sure!r}")
     readers: list[Reader] = [(float(w), float(c), float(n)) for w in weights for c, n in blends]
-    reader = readers[0]
     started = time.perf_counter()
     locks = base_locks(base) if base is not None else []
-    warnings = _warnings(transcripts)
+    log = read_log(passes(transcripts), pseudo_intents, nlu_threshold, said_gain, readers)
+    warnings = log.warnings
     if base is not None and not locks:
         warnings.append("the base policy has no locked statement: nothing of it is kept")
-    graph = labelled = build_graph(transcripts, pseudo_intents=pseudo_intents)
-    threshold = DEFAULT_THRESHOLD if nlu_threshold is None else nlu_threshold
-    threshold_hits: dict[str, int] = {}
-    if pseudo_intents:
-        if nlu_threshold is None:
-            threshold, reader, relabelled, threshold_hits = _choose_threshold(
-                transcripts, labelled, said_gain, readers)
-        else:
-            relabelled = _cross_labelled(transcripts, nlu_threshold, reader)
-        graph = build_graph(relabelled, pseudo_intents=False)
-        graph.examples = labelled.examples
+    graph, labelled, threshold, reader = log.graph, log.labelled, log.threshold, log.reader
     if not graph.patterns:
         raise TranscriptError([TranscriptProblem("<input>", "no labelled system turn in any transcript")])
     opts = options or Options()
@@ -372,8 +190,7 @@ def synthesize(
     searched = _group_by_topic(graph, kinds_seen(graph, result.rules))
     # the label layers count the labels the NLU is trained on, which the executor must know
     # the labels only the NLU gives (pseudo-intents) may be trusted when read confidently
-    sure = ({label for rows in _unlabelled_rows(transcripts) for _, label, _ in rows}
-            if pseudo_intents and nlu_sure is not None else set())
+    sure = log.nlu_labels if pseudo_intents and nlu_sure is not None else set()
     context = context_layers(graph, labelled, said_gain, sure)
     graph = replace(graph, nlu_labels=labelled.labels(), sure=None)
     if sure and nlu_sure is not None:
@@ -383,7 +200,7 @@ def synthesize(
     # situations grouped for the reader: the same choices in every state (``grouped``)
     rules = grouped(layered(context, searched))
     doc = emit_document(graph, rules, events, _goals(graph), nlu_threshold=threshold,
-                        texts=typical_texts(transcripts), walked=labelled)
+                        texts=typical_texts(log.said), walked=labelled)
     embedding, char_weight, nearest_weight = reader
     extra = {k: v for k, v, default in (("embedding", embedding, 0.0),
                                         ("char_weight", char_weight, CHAR_WEIGHT),
@@ -404,18 +221,19 @@ def synthesize(
         "cost": result.cost,
         "history": [list(h) for h in result.history],
         "patterns": len(graph.patterns),
-        "transcripts": len(graph.graphs),
+        "transcripts": log.transcripts,
         # the search scores each distinct path once, weighted by how often it occurs
         "distinct_paths": len({tuple(g.steps) for g in graph.graphs}),
         "rules": len(rules),
-        "train_alignment": {g.transcript: s for g, s in zip(graph.graphs, scores, strict=True)},
+        "train_alignment": {i: s for g, s in zip(graph.graphs, scores, strict=True)
+                            for i in g.ids},
         "seconds": time.perf_counter() - started,
         "warnings": warnings,
         "locked": [x.pointer for x in locks],
         "nlu_threshold": threshold,
         "nlu_embedding": embedding,
         "nlu_blend": [char_weight, nearest_weight],
-        "threshold_hits": threshold_hits,
+        "threshold_hits": log.threshold_hits,
         "nlu_sure": graph.sure,
     }
     return Synthesis(doc, graph, rules, report, warnings)

@@ -340,26 +340,38 @@ def _expand(paths: Iterable[str | Path], problems: _Problems) -> list[Path]:
     return files
 
 
-def load_transcripts(paths: Iterable[str | Path]) -> list[Transcript]:
-    """Import files and folders (searched recursively for .json/.jsonl/.tsv)."""
-    problems = _Problems()
-    files = _expand(paths, problems)
-    if problems.items:
-        raise TranscriptError(problems.items)
-    unreadable = [f for f in files if not os.access(f, os.R_OK)]
-    for f in unreadable:
-        problems.add(str(f), "cannot read: Permission denied")
-    if problems.items:
-        raise TranscriptError(problems.items)
+class TranscriptFiles:
+    """Files and folders (searched recursively for .json/.jsonl/.tsv) as a stream of
+    transcripts that can be read again: each iteration reads the files anew, one at a time
+    (a JSON Lines file line by line), so a log of any size is never in memory whole. Paths
+    that are missing or unreadable are a ``TranscriptError`` at once; a bad file is one at
+    the end of an iteration, with every problem of every file (a caller keeps nothing of an
+    iteration that raised)."""
 
-    reader = TranscriptReader()
-    out: list[Transcript] = []
-    for f in files:  # one file at a time, a JSON Lines file line by line
-        try:
-            with f.open("rb") as stream:
-                out.extend(reader.read(stream, str(f)))
-        except OSError as exc:
-            raise TranscriptError([TranscriptProblem(str(f), f"cannot read: {exc.strerror}")]
-                                  ) from exc
-    reader.finish()
-    return out
+    def __init__(self, paths: Iterable[str | Path]) -> None:
+        problems = _Problems()
+        self.files = _expand(paths, problems)
+        if problems.items:
+            raise TranscriptError(problems.items)
+        for f in self.files:
+            if not os.access(f, os.R_OK):
+                problems.add(str(f), "cannot read: Permission denied")
+        if problems.items:
+            raise TranscriptError(problems.items)
+
+    def __iter__(self) -> Iterator[Transcript]:
+        reader = TranscriptReader()
+        for f in self.files:
+            try:
+                with f.open("rb") as stream:
+                    yield from reader.read(stream, str(f))
+            except OSError as exc:
+                raise TranscriptError([TranscriptProblem(str(f), f"cannot read: {exc.strerror}")]
+                                      ) from exc
+        reader.finish()
+
+
+def load_transcripts(paths: Iterable[str | Path]) -> list[Transcript]:
+    """Import files and folders (searched recursively for .json/.jsonl/.tsv), all or
+    nothing (``TranscriptFiles`` read once)."""
+    return list(TranscriptFiles(paths))

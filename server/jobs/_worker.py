@@ -23,7 +23,7 @@ import os
 import signal
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import fields
 from types import FrameType
@@ -39,7 +39,7 @@ from dmpl_core.synthesis import (
     Options,
     PolicyReplayer,
     Transcript,
-    evaluate,
+    evaluate_summary,
     synthesize,
     transcript_from_json,
 )
@@ -70,16 +70,17 @@ def transcripts_of(name: str, stored: list[dict[str, Any]]) -> list[Transcript]:
     return [transcript_from_json(d, f"{name}.json") for d in stored]
 
 
-def options_for(train: list[Transcript], given: dict[str, Any]) -> Options:
+def options_for(given: dict[str, Any]) -> Options:
     """The request's options; absent ones (iterations included) as ``dmpl synth`` chooses them."""
     return Options(**{k: v for k, v in given.items() if k in OPTION_NAMES})
 
 
-def scores(train: list[Transcript], test: list[Transcript], document: Any, seed: int
+def scores(train: Iterable[Transcript], test: Iterable[Transcript], document: Any, seed: int
            ) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Both metrics for the policy and the 4-gram baseline trained on ``train``."""
-    mine = evaluate(PolicyReplayer(load_program(document), seed=seed), test)["summary"]
-    base = evaluate(NGramReplayer(NGramModel(train)), test)["summary"]
+    """Both metrics for the policy and the 4-gram baseline trained on ``train`` (each set
+    read as a stream: only the sums are kept)."""
+    mine = evaluate_summary(PolicyReplayer(load_program(document), seed=seed), test)
+    base = evaluate_summary(NGramReplayer(NGramModel(train)), test)
     rows = [
         {"name": "next-action accuracy", "synthesized": mine["accuracy"],
          "baseline": base["accuracy"]},
@@ -87,6 +88,31 @@ def scores(train: list[Transcript], test: list[Transcript], document: Any, seed:
          "baseline": base["alignment"]},
     ]
     return rows, {"synthesized": mine, "baseline": base}
+
+
+class _StoredSet:
+    """A stored transcript set as a stream, read a page at a time, anew on each iteration
+    (synthesis reads its log more than once). With ``count`` (the set's size), the first
+    iteration is the job's reading: the progress counts the transcripts read."""
+
+    def __init__(self, job: _Job, set_id: int, name: str, count: int | None = None) -> None:
+        self.job, self.set_id, self.name, self.count = job, set_id, name, count
+
+    def __iter__(self) -> Iterator[Transcript]:
+        job, done, count = self.job, 0, self.count
+        while True:
+            with job.quiet(), job.db.read() as s:
+                page = stored_rows.page(s, self.set_id, done)
+            if not page:
+                break
+            yield from transcripts_of(self.name, page)
+            done += len(page)
+            if count is not None:
+                job.fraction = READ_SHARE * min(1.0, done / max(1, count))
+                job.report(f"reading transcripts: {done} of {count}")
+        if count is not None:
+            self.count = None
+            job.write("preparing the search")
 
 
 _orphan_watch: threading.Thread | None = None
@@ -232,16 +258,15 @@ class _Job:
         self.claimed = True
         self.computing = True
         try:
-            # Read in pages outside the claim's transaction: a large set takes a while, and
-            # neither writers nor the whole set's JSON wait on it.
-            total = sum(n for _, _, n in sets)
-            read = [self._read(set_id, set_name, sum(n for _, _, n in sets[:i]), total)
-                    for i, (set_id, set_name, _n) in enumerate(sets)]
-            self.write("preparing the search")
+            # Read in pages outside the claim's transaction, as a stream that synthesis
+            # reads once per pass: neither writers nor the whole set wait on it, and no
+            # pass holds more than a page of it.
+            read = [_StoredSet(self, set_id, set_name, n if i == 0 else None)
+                    for i, (set_id, set_name, n) in enumerate(sets)]
             name, train = sets[0][1], read[0]
             test = read[1] if len(read) > 1 else None
             seed = int(params.get("seed", 0))
-            opts = options_for(train, params.get("options", {}))
+            opts = options_for(params.get("options", {}))
             found = synthesize(train, seed=seed, options=opts, progress=self.progress,
                                should_stop=self.should_stop, on_plan=self.plan, base=base)
             if self.stop_reason is not None:
@@ -263,20 +288,6 @@ class _Job:
             raise DmplError(f"the synthesized policy is invalid at {first['pointer']}: "
                             f"{first['message']}")
         return self._finish(name, found.document, table, report)
-
-    def _read(self, set_id: int, name: str, before: int, total: int) -> list[Transcript]:
-        """A set's transcripts, a page at a time; the progress counts the transcripts read
-        (``before`` of ``total`` were read from the sets before this one)."""
-        out: list[Transcript] = []
-        while True:
-            with self.quiet(), self.db.read() as s:
-                page = stored_rows.page(s, set_id, len(out))
-            if not page:
-                return out
-            out.extend(transcripts_of(name, page))
-            done = before + len(out)
-            self.fraction = READ_SHARE * min(1.0, done / max(1, total))
-            self.report(f"reading transcripts: {done} of {total}")
 
     def _base(self, s: Any, ref: dict[str, int] | None) -> dict[str, Any] | None:
         """The base policy's document (checked when the job was created), or None."""

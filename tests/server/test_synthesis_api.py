@@ -72,7 +72,7 @@ async def test_real_job_on_the_cake_vendor(client: httpx.AsyncClient) -> None:
     result = job["result"]
     # The same computation here gives the same policy and the same scores.
     train, test = load_transcripts(TRAIN), load_transcripts(TEST)
-    found = synthesize(train, seed=4, options=options_for(train, options))
+    found = synthesize(train, seed=4, options=options_for(options))
     rows, _ = scores(train, test, found.document, 4)
     assert result["scores"] == rows
     assert [s["name"] for s in rows] == ["next-action accuracy", "free-run alignment"]
@@ -254,7 +254,7 @@ async def test_job_from_a_base_keeps_its_locks(client: httpx.AsyncClient) -> Non
     assert job["status"] == "done", job
     doc = (await client.get(f"/api/policies/{job['result']['policy_id']}")).json()["document"]
     train = load_transcripts(TRAIN)
-    found = synthesize(train, seed=1, options=options_for(train, options), base=_base(GREET))
+    found = synthesize(train, seed=1, options=options_for(options), base=_base(GREET))
     assert doc == found.document
     first = rules_of(doc)[0]
     assert first["note"] == "[locked] kept from the base: /main/@fork/0"

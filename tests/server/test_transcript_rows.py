@@ -16,7 +16,7 @@ from srv_jobs import CAKE
 from server.db import transcripts as stored_rows
 from server.db.engine import Database
 from server.db.models import JOBS, TRANSCRIPTS, SynthesisJob
-from server.jobs._worker import READ_SHARE, _Job
+from server.jobs._worker import READ_SHARE, _Job, _StoredSet
 from server.limits import upload_limit
 
 pytestmark = pytest.mark.anyio
@@ -125,16 +125,26 @@ async def test_a_job_reads_its_set_in_pages(running: Running, db_url: str) -> No
         assert [len(p) for p in stored_rows.pages(db, set_id)] == [stored_rows.PAGE] * 2 + [37]
         job = _Job(db, job_id, os.getppid(), 77)
         job.claimed = True
-        read = job._read(set_id, "logs", 0, n)
+        stream = _StoredSet(job, set_id, "logs", n)
+        reading = iter(stream)
+        # the second page is being read: the first one's progress is written
+        first = [next(reading) for _ in range(stored_rows.PAGE + 1)]
+
+        def shown() -> tuple[float, str]:
+            with db.read() as s:
+                row = s.execute(select(JOBS.c.progress, JOBS.c.message)
+                                .where(JOBS.c.id == job_id)).one()
+            return row[0], row[1]
+
+        assert shown() == (READ_SHARE * stored_rows.PAGE / n,
+                           f"reading transcripts: {stored_rows.PAGE} of {n}")
+        read = [*first, *reading]
         assert [t.id for t in read] == [f"log-{k}" for k in range(n)]
         assert read[3].meta == {"n": 3} and read[3].source == "logs.json"
-        with db.read() as s:
-            progress, message = s.execute(select(JOBS.c.progress, JOBS.c.message)
-                                          .where(JOBS.c.id == job_id)).one()
-        # The first page is always written; later ones at most every WRITE_EVERY seconds.
-        assert message.startswith("reading transcripts: ") and message.endswith(f" of {n}")
-        done = int(message.split()[2])
-        assert done % stored_rows.PAGE in (0, 37) and progress == READ_SHARE * done / n
+        assert shown() == (READ_SHARE, "preparing the search")
+        # synthesis reads its log again: the same transcripts, and the progress stays
+        assert [t.id for t in stream] == [t.id for t in read]
+        assert shown() == (READ_SHARE, "preparing the search")
     finally:
         db.dispose()
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib
 import re
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -132,9 +133,9 @@ def test_the_typical_utterance_is_the_one_most_like_the_others() -> None:
     rain = "Rain, all week."
     a = "It will be Sunny all day on Monday in Paris."
     b = "It will be Sunny all day on Tuesday in Rome."
-    assert typical([rain, a, b]) == a
-    assert typical(["Bye!", "Goodbye.", "Goodbye."]) == "Goodbye."
-    assert typical(["only"]) == "only"
+    assert typical(Counter([rain, a, b])) == a
+    assert typical(Counter(["Bye!", "Goodbye.", "Goodbye."])) == "Goodbye."
+    assert typical(Counter(["only"])) == "only"
 
 
 @pytest.mark.parametrize("which", ["star", "cake"])

@@ -142,13 +142,13 @@ def test_cross_reading_folds_on_two_processes_read_the_same(log: list,
                                                            monkeypatch: pytest.MonkeyPatch
                                                            ) -> None:
     from dmpl_core.synthesis import _parallel
-    from dmpl_core.synthesis.synthesize import FOLDS, _readings, _unlabelled_rows
+    from dmpl_core.synthesis._reading import FOLDS, readings, unlabelled_rows
 
-    per = _unlabelled_rows(log)
+    per = unlabelled_rows(log)
     assert len(per) > FOLDS  # folds, not leave one out
     monkeypatch.setenv(_parallel.WORKERS_ENV, "1")
-    here = _readings(per)
+    here = readings(per)
     monkeypatch.setenv(_parallel.WORKERS_ENV, "2")
     monkeypatch.setattr(_parallel, "PARALLEL_WORK", 0)
-    assert _readings(per) == here
+    assert readings(per) == here
     assert sum(len(r) for r in here) == sum(len(r) for r in per) > 0

@@ -11,11 +11,14 @@ from dmpl_core.nlu import DEFAULT_THRESHOLD
 from dmpl_core.program import load_program
 from dmpl_core.synthesis import Options, load_transcripts, synthesize
 from dmpl_core.synthesis._backoff import Context, loo_hits
+from dmpl_core.synthesis._log import read_log
 from dmpl_core.synthesis._model import USER
+from dmpl_core.synthesis._reading import THRESHOLDS, kept, readings, relabelled, unlabelled_rows
 from dmpl_core.synthesis.andor import build_graph
-from dmpl_core.synthesis.synthesize import THRESHOLDS, _choose_threshold, _cross_labelled
 from dmpl_core.synthesis.transcripts import Transcript
 from dmpl_core.validation import validate
+
+from ._paths import per_transcript
 
 FAST = Options(iterations=60, chains=1)
 
@@ -53,8 +56,8 @@ def test_a_given_threshold_is_written_and_read_with(data_dir: Path) -> None:
     s = synthesize(train, seed=0, options=FAST, nlu_threshold=0.45)
     assert s.document["nlu"] == {"threshold": 0.45}
     assert s.report["threshold_hits"] == {}
-    unread = [sum(1 for t in _cross_labelled(train, x) for turn in t.turns
-                  if turn.speaker == "user" and turn.intent is None) for x in (0.15, 0.45)]
+    read = [r for rows in readings(unlabelled_rows(train)) for r in rows]
+    unread = [sum(kept(r, x) is None for r in read) for x in (0.15, 0.45)]
     assert unread[0] < unread[1]  # a stricter NLU leaves more turns unread
 
 
@@ -66,9 +69,11 @@ def test_a_given_threshold_outside_0_to_1_is_refused(data_dir: Path, bad: object
 
 def test_the_chosen_reading_is_the_one_the_search_sees(data_dir: Path) -> None:
     train = _star(data_dir)
-    labelled = build_graph(train)
-    threshold, _, relabelled, _ = _choose_threshold(train, labelled)
-    assert relabelled == _cross_labelled(train, threshold)
+    log = read_log(train)
+    per = unlabelled_rows(train)
+    read = [relabelled(t, rows, r, log.threshold)
+            for t, rows, r in zip(train, per, readings(per), strict=True)]
+    assert per_transcript(log.graph) == per_transcript(build_graph(read, pseudo_intents=False))
 
 
 def test_labelled_transcripts_keep_the_default(data_dir: Path) -> None:
