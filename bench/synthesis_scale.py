@@ -24,7 +24,13 @@ import time
 from pathlib import Path
 
 from dmpl_core import load_program
-from dmpl_core.synthesis import PolicyReplayer, evaluate, load_transcripts, synthesize
+from dmpl_core.synthesis import (
+    PolicyReplayer,
+    TranscriptFiles,
+    evaluate,
+    load_transcripts,
+    synthesize,
+)
 from dmpl_core.synthesis.simulate import simulate
 
 HELD_OUT = 200
@@ -46,7 +52,8 @@ def _cpu() -> float:
 def _child(data: Path, policy: Path) -> None:
     """Synthesize in this process and print its figures as one JSON line."""
     t0, c0 = time.perf_counter(), _cpu()
-    result = synthesize(load_transcripts([data]), seed=0)
+    # read as `dmpl synth` reads it: a stream, the file read again on each pass
+    result = synthesize(TranscriptFiles([data]), seed=0)
     seconds, cpu = time.perf_counter() - t0, _cpu() - c0
     policy.write_text(json.dumps(result.document), encoding="utf-8")
     # KiB on Linux; the chains' worker processes (if any) count as well, the largest of them

@@ -61,7 +61,6 @@ class AndOrGraph:
     patterns: list[Pattern]
     graphs: list[ParseGraph]
     examples: dict[str, list[str]]  # input label -> user utterances
-    sources: dict[int, list[str]]  # pattern index -> transcript ids
     edges: Counter[tuple[int | None, str | None, int]]  # (previous pattern, input, pattern)
     events: set[str] = field(default_factory=set)  # the labels of event turns
     # labels the policy's NLU can give that no input step has (the pseudo-intents that the
@@ -141,7 +140,7 @@ def _chunks(run: Sequence[Turn]) -> list[Sequence[Turn]]:
 
 class GraphBuilder:
     """``build_graph`` one transcript at a time, for a log read as a stream: ``parse`` adds a
-    transcript's patterns, examples, sources, edges and events to the graph being built and
+    transcript's patterns, examples, edges and events to the graph being built and
     returns its parse graph, which the caller keeps or merges (``AndOrGraph.graphs`` may
     hold one graph per distinct path, with its ``count``)."""
 
@@ -150,11 +149,9 @@ class GraphBuilder:
         self._index: dict[tuple[str, ...], int] = {}
         self.patterns: list[Pattern] = []
         self.examples: dict[str, list[str]] = defaultdict(list)
-        self.sources: dict[int, list[str]] = defaultdict(list)
-        # membership checks in sets: the lists keep first-seen order, but scanning them made
-        # a log of thousands quadratic (a common pattern's sources are most of the log)
+        # membership checks in a set: the lists keep first-seen order, but scanning them
+        # made a log of thousands quadratic
         self._known_texts: dict[str, set[str]] = defaultdict(set)
-        self._known_sources: dict[int, set[str]] = defaultdict(set)
         self.edges: Counter[tuple[int | None, str | None, int]] = Counter()
         self.events: dict[str, None] = {}
 
@@ -192,7 +189,7 @@ class GraphBuilder:
             for chunk in _chunks(value):
                 acts = tuple(x.intent or "" for x in chunk)
                 if record:
-                    pid = self._pattern(acts, chunk, t.id, prev, pending_input)
+                    pid = self._pattern(acts, chunk, prev, pending_input)
                 else:
                     pid = self._index[acts]
                 if gap:
@@ -205,23 +202,20 @@ class GraphBuilder:
             g.waits.add(len(g.steps))  # the conversation ended with the system silent
         return g
 
-    def _pattern(self, acts: tuple[str, ...], chunk: Sequence[Turn], source: str,
-                 prev: int | None, pending_input: str | None) -> int:
+    def _pattern(self, acts: tuple[str, ...], chunk: Sequence[Turn], prev: int | None,
+                 pending_input: str | None) -> int:
         if acts not in self._index:
             self._index[acts] = len(self.patterns)
             self.patterns.append(Pattern(acts, tuple(x.text for x in chunk),
                                          _topic(chunk[0], acts)))
         pid = self._index[acts]
-        if source not in self._known_sources[pid]:
-            self._known_sources[pid].add(source)
-            self.sources[pid].append(source)
         self.edges[(prev, pending_input, pid)] += 1
         return pid
 
     def graph(self, graphs: list[ParseGraph]) -> AndOrGraph:
         """The And-Or graph of everything parsed, with ``graphs`` as its parse graphs."""
-        return AndOrGraph(self.patterns, graphs, dict(self.examples), dict(self.sources),
-                          self.edges, set(self.events))
+        return AndOrGraph(self.patterns, graphs, dict(self.examples), self.edges,
+                          set(self.events))
 
 
 def build_graph(transcripts: Sequence[Transcript], pseudo_intents: bool = True) -> AndOrGraph:

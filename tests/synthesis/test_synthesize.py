@@ -33,7 +33,7 @@ def test_parse_graphs_cut_runs_into_patterns_of_three(data_dir: Path) -> None:
     assert all(1 <= len(p.acts) <= 3 for p in g.patterns)
     opening = g.patterns[0].acts
     assert opening == ("greeting.hello", "greeting.welcome", "question.what.user-wants")
-    assert g.sources[0] == [t.id for t in train]  # the opening is shared by every transcript
+    assert all(pg.steps[0] == ("act", 0) for pg in g.graphs)  # every transcript opens so
     assert "statement.cake" in g.examples and "I'd like a cake" in g.examples["statement.cake"]
 
 
