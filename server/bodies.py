@@ -21,8 +21,6 @@ import re
 import sys
 from typing import Any
 
-import numpy as np
-
 __all__ = ["MAX_DEPTH", "BodyError", "may_hold_unkeepable", "parse_json", "unkeepable"]
 
 MAX_DEPTH = 256
@@ -49,6 +47,8 @@ def _depth_over(body: bytes, limit: int) -> int | None:
     """The byte offset where nesting first passes ``limit``, or None."""
     if body.count(b"[") + body.count(b"{") <= limit:
         return None  # cannot be deeper than it has brackets
+    import numpy as np  # (only for a body with many brackets: not at the server's start)
+
     # Blank out strings (same length, so offsets hold), then a running sum of +1/−1.
     blanked = _STRING.sub(lambda m: b" " * len(m.group()), body)
     raw = np.frombuffer(blanked, dtype=np.uint8)
