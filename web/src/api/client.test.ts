@@ -18,22 +18,22 @@ describe("API client", () => {
     expect((seen.init!.headers as Record<string, string>).Authorization).toBe("Bearer t0k");
     expect(JSON.parse(seen.init!.body as string)).toEqual({ name: "n", document: { "@act": "`hi`" } });
   });
-  it("uploads a transcript set as one JSON Lines file of a form", async () => {
+  it("uploads a transcript set's files as they are, one part each", async () => {
     const seen: { url?: string; init?: RequestInit } = {};
     const api = new ApiClient({ token: "t0k", fetch: fakeFetch(201, { id: 3 }, seen) });
-    const transcripts = [{ id: "a", turns: [{ speaker: "user", intent: null, text: "hi\nthere" }] }, { id: "b", turns: [] }];
-    expect((await api.uploadTranscripts("logs", transcripts)).id).toBe(3);
+    const log = '{"id": "a", "turns": []}\n{"id": "b", "turns": []}\n';
+    const tsv = "speaker\tintent\ttext\nuser\t\thi\n";
+    const files = [{ name: "log.jsonl", data: new Blob([log]) }, { name: "c.tsv", data: new Blob([tsv]) }];
+    expect((await api.uploadTranscripts("logs", files)).id).toBe(3);
     expect(seen.url).toBe("/api/transcripts");
     const headers = seen.init!.headers as Record<string, string>;
     expect(headers["Content-Type"]).toBeUndefined();
     expect(headers.Authorization).toBe("Bearer t0k");
     const form = seen.init!.body as FormData;
     expect(form.get("name")).toBe("logs");
-    const file = form.get("files") as File;
-    expect(file.name).toBe("transcripts.jsonl");
-    const lines = (await file.text()).split("\n");
-    expect(lines.length).toBe(3);
-    expect(lines.slice(0, 2).map((l) => JSON.parse(l))).toEqual(transcripts);
+    const parts = form.getAll("files") as File[];
+    expect(parts.map((f) => f.name)).toEqual(["log.jsonl", "c.tsv"]);
+    expect(await Promise.all(parts.map((f) => f.text()))).toEqual([log, tsv]);
   });
   it("turns a 422 into an error carrying the issues", async () => {
     const api = new ApiClient({ fetch: fakeFetch(422, { errors: [{ pointer: "/main", message: "bad" }] }) });

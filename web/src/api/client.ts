@@ -131,14 +131,13 @@ export class ApiClient {
     return parsed as T;
   }
 
-  /** Store a transcript set: its transcripts go as one JSON Lines file of a multipart form, which
-   * the server spools to disk and reads a line at a time (a JSON body would be bounded by the
-   * general body limit, and held whole). */
-  uploadTranscripts(name: string, transcripts: unknown[]): Promise<{ id: number | string }> {
-    const lines = transcripts.map((t) => JSON.stringify(t) + "\n");
+  /** Store a transcript set: the files go as they are, one part each of a multipart form, which
+   * the server spools to disk and reads one at a time (a JSON Lines file a line at a time),
+   * saying every problem by file and line; so the studio never holds a large set parsed. */
+  uploadTranscripts(name: string, files: { name: string; data: Blob }[]): Promise<{ id: number | string }> {
     const form = new FormData();
     form.append("name", name);
-    form.append("files", new Blob(lines, { type: "application/x-ndjson" }), "transcripts.jsonl");
+    for (const f of files) form.append("files", f.data, f.name);
     return this.request<{ id: number | string }>("POST", "/api/transcripts", form);
   }
 

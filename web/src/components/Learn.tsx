@@ -1,11 +1,11 @@
 import { useEffect, useId, useRef, useState } from "react";
 import { ApiError } from "../api/client";
 import { useApi } from "../api/context";
-import type { Json, PolicySummary, SynthesisJob } from "../api/types";
+import type { PolicySummary, SynthesisJob } from "../api/types";
 import { go } from "../state/route";
 import { followJob, isFinished } from "../state/synthesis";
 import { CostPlot, ScoreChart } from "./charts";
-import { TranscriptDrop, type ReadFile } from "./TranscriptDrop";
+import { TranscriptDrop, transcriptCount, type ReadFile } from "./TranscriptDrop";
 
 const STATUS_WORDS: Record<string, string> = {
   queued: "Waiting to start…",
@@ -55,8 +55,8 @@ export default function Learn() {
     return () => { live = false; };
   }, [api]);
 
-  const trainT = train.flatMap((f) => f.transcripts);
-  const testT = test.flatMap((f) => f.transcripts);
+  const trainCount = transcriptCount(train);
+  const testCount = transcriptCount(test);
   const problems = [...train, ...test].some((f) => f.problems.length > 0);
   const active = job !== null && !isFinished(job.status);
 
@@ -66,11 +66,11 @@ export default function Learn() {
   };
 
   /** Store a transcript set; set names are unique, so a taken name gets a number. */
-  const uploadSet = async (base: string, transcripts: Json[]): Promise<number | string> => {
+  const uploadSet = async (base: string, files: ReadFile[]): Promise<number | string> => {
     for (let n = 1; ; n++) {
       const name = n === 1 ? base : `${base} (${n})`;
       try {
-        return (await api.uploadTranscripts(name, transcripts)).id;
+        return (await api.uploadTranscripts(name, files)).id;
       } catch (e) {
         if (!(e instanceof ApiError && e.status === 409) || n >= 50) throw e;
       }
@@ -83,8 +83,8 @@ export default function Learn() {
     // The synthesized policy is named after its training set.
     const base = name.trim() || "Learned policy";
     try {
-      const a = await uploadSet(base, trainT as unknown as Json[]);
-      const b = testT.length ? await uploadSet(`${base}: test conversations`, testT as unknown as Json[]) : null;
+      const a = await uploadSet(base, train);
+      const b = testCount ? await uploadSet(`${base}: test conversations`, test) : null;
       setUploaded({ train: a, test: b });
     } catch (e) {
       setError(errorText(e));
@@ -124,7 +124,7 @@ export default function Learn() {
   };
 
   const pct = Math.round((job?.progress ?? 0) * 100);
-  const uploadLabel = uploaded ? "Uploaded" : uploading ? "Uploading…" : `Upload ${trainT.length} + ${testT.length} transcripts`;
+  const uploadLabel = uploaded ? "Uploaded" : uploading ? "Uploading…" : `Upload ${trainCount} + ${testCount} transcripts`;
   return (
     <main className="page">
       <h1 style={{ marginBottom: "0.3rem" }}>Learn a policy from transcripts</h1>
@@ -145,7 +145,7 @@ export default function Learn() {
           </select>
         </div>
         <div className="row">
-          <button onClick={() => void upload()} disabled={trainT.length === 0 || problems || uploaded !== null || uploading}>{uploadLabel}</button>
+          <button onClick={() => void upload()} disabled={trainCount === 0 || problems || uploaded !== null || uploading}>{uploadLabel}</button>
           <label htmlFor={seedId} className="small muted" style={{ margin: 0 }}>Seed</label>
           <input id={seedId} type="number" min={0} value={seed} onChange={(e) => setSeed(Math.max(0, Number(e.target.value) || 0))} style={{ width: 80 }} />
           <button className="primary" onClick={() => void start()} disabled={uploaded === null || active}>Start synthesis</button>

@@ -1,15 +1,30 @@
 import { useId, useRef, useState, type DragEvent } from "react";
 import { parseTranscriptFile, type Problem, type Transcript } from "../dmpl/transcripts";
 
+/** A file as the studio shows it: read once to count it and show its problems, then kept as
+ * the file itself, which is uploaded as it is (a log of thousands is never held parsed). */
 export interface ReadFile {
   name: string;
-  transcripts: Transcript[];
+  data: Blob;
+  transcripts: number;
+  turns: number;
+  /** Its first transcript, for the preview. */
+  first: Transcript | null;
   problems: Problem[];
 }
 
 export async function readFiles(list: FileList | File[]): Promise<ReadFile[]> {
-  return Promise.all(Array.from(list).map(async (f) => ({ name: f.name, ...parseTranscriptFile(f.name, await f.text()) })));
+  return Promise.all(Array.from(list).map(async (f) => {
+    const { transcripts, problems } = parseTranscriptFile(f.name, await f.text());
+    return {
+      name: f.name, data: f, transcripts: transcripts.length, problems, first: transcripts[0] ?? null,
+      turns: transcripts.reduce((n, t) => n + t.turns.length, 0),
+    };
+  }));
 }
+
+/** How many transcripts a set of files holds. */
+export const transcriptCount = (files: ReadFile[]) => files.reduce((n, f) => n + f.transcripts, 0);
 
 /** Merge newly read files into a set (a file read again replaces the old reading), by name. */
 export function mergeFiles(old: ReadFile[], added: ReadFile[]): ReadFile[] {
@@ -36,7 +51,7 @@ export function TranscriptDrop({ title, hint, chooseLabel, files, onFiles }: Pro
     setOver(false);
     void add(e.dataTransfer.files);
   };
-  const transcripts = files.flatMap((f) => f.transcripts);
+  const first = files.find((f) => f.first !== null)?.first ?? null;
   const problems = files.flatMap((f) => f.problems);
   return (
     <section className="card" aria-labelledby={titleId} style={{ marginBottom: "1rem" }}>
@@ -59,8 +74,8 @@ export function TranscriptDrop({ title, hint, chooseLabel, files, onFiles }: Pro
             {files.map((f) => (
               <tr key={f.name}>
                 <td>{f.name}</td>
-                <td>{f.transcripts.length}</td>
-                <td>{f.transcripts.reduce((n, t) => n + t.turns.length, 0)}</td>
+                <td>{f.transcripts}</td>
+                <td>{f.turns}</td>
                 <td>{f.problems.length ? <span className="badge error">{f.problems.length} problem{f.problems.length > 1 ? "s" : ""}</span> : <span className="small muted">read</span>}</td>
               </tr>
             ))}
@@ -73,11 +88,11 @@ export function TranscriptDrop({ title, hint, chooseLabel, files, onFiles }: Pro
           <ul>{problems.map((p, i) => <li key={i}>{p.file}{p.line !== null ? `, line ${p.line}` : ""}: {p.reason}</li>)}</ul>
         </div>
       )}
-      {transcripts.length > 0 && problems.length === 0 && (
+      {first !== null && problems.length === 0 && (
         <details style={{ marginTop: "0.6rem" }}>
-          <summary>Preview the first transcript ({transcripts[0].id})</summary>
+          <summary>Preview the first transcript ({first.id})</summary>
           <table className="kv"><tbody>
-            {transcripts[0].turns.map((t, i) => <tr key={i}><td>{t.speaker}</td><td>{t.text ?? ""} <span className="muted small">{t.intent}</span></td></tr>)}
+            {first.turns.map((t, i) => <tr key={i}><td>{t.speaker}</td><td>{t.text ?? ""} <span className="muted small">{t.intent}</span></td></tr>)}
           </tbody></table>
         </details>
       )}
