@@ -1,5 +1,5 @@
 """The act steps' contexts as the NLU reads the user's words at a threshold, without parsing
-the transcripts again (for the threshold choice, ``synthesize._choose_threshold``).
+the transcripts again (for the threshold choice, ``_log._choose``).
 
 Reading a user turn changes only its input label: a parse graph's patterns, steps and gaps
 come from the system turns alone. So the contexts of the graph built from the relabelled

@@ -134,12 +134,12 @@ def synthesize(
     total number of search iterations (all chains) before the search starts, for progress bars.
     With a ``base`` policy, its locked statements are kept (``locked.py``); an invalid base
     or a bad lock is a ``ValidationError``. The document's classifier threshold is
-    ``nlu_threshold`` when given, else chosen on the transcripts (``_choose_threshold``).
+    ``nlu_threshold`` when given, else chosen on the transcripts (``_log._choose``).
     ``said_gain`` is the leave-one-out gain a user label needs to be read before the
     history (``_backoff._said_gains``; ``None``: never, the list as it was before).
     ``nlu_embedding`` > 0 reads user turns with the sentence-embedding channel at that
     weight (the ``embeddings`` extra; docs/nlu.md) and writes it into the document; a list
-    of weights is chosen among leave one out, with the threshold (``_choose_threshold``).
+    of weights is chosen among leave one out, with the threshold (``_log._choose``).
     ``nlu_blends`` lists (character weight, nearest-example weight) pairs to choose among
     the same way (default: the classifier's 0.8 and 0.5 only).
     ``nlu_sure`` (0 to 1) trusts confident readings: a user turn that the NLU reads as a
