@@ -13,7 +13,7 @@ it and their ids. ``read_log`` reads the source up to three times:
    the distinct pairs of paths (``Log.labelled`` and ``Log.graph`` share their order, so the
    i-th parse graph of each is one group of transcripts).
 
-A list is read three times for nothing; ``TranscriptFiles`` reads the files again each pass, a
+Reading a list again costs nothing; ``TranscriptFiles`` reads the files again each pass, a
 file at a time. A one-shot iterator is kept as a list (it cannot be read again).
 """
 
