@@ -6,6 +6,7 @@ import copy
 from typing import Any
 
 from ._compile import Compiled, Expr, compile_expr, is_literal
+from ._metered import written_size
 from ._scheme import NOT_CONSTANT, SchemeProblems, constant_value, is_expression, model_preferences
 from ._validation_names import EFFECT_ORDER
 from .errors import DmplError, DmplRuntimeError, Issue, ValidationError
@@ -165,6 +166,7 @@ class Program:
         self.by_pointer: dict[str, Stmt] = {}
         self.fluents: dict[str, Any] = dict(document.get("fluents") or {})
         self._fluents_json: dict[str, Any] = {}
+        self._fluent_sizes: dict[str, int] = {}
         self.intents: dict[str, list[str]] = dict(document.get("intents") or {})
         self.nlu_threshold: float = nlu_threshold(document)
         self.components: dict[str, Stmt] = {}
@@ -351,6 +353,22 @@ class Program:
         found = self._fluents_json.get(name)
         if found is None:
             found = self._fluents_json[name] = encode(self.fluents[name])
+        return found
+
+    def fluent_size(self, name: str) -> int:
+        """Fluent ``name``'s initial value's written size, as a session state's check counts a
+        variable's value (``_metered.written_size``), measured once for every session of the
+        program that still holds it: a new session's first check walked its menu again."""
+        found = self._fluent_sizes.get(name)
+        if found is None:
+            total = 0
+
+            def add(n: int) -> None:
+                nonlocal total
+                total += n
+
+            written_size(self.fluents[name], add, closures=True, depth=2)
+            found = self._fluent_sizes[name] = total
         return found
 
     def stmt_at(self, pointer: str) -> Stmt:

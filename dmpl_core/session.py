@@ -265,6 +265,7 @@ class Session(Machine):
         counted) when a value holds an operator: a closure is counted once however many
         variables share it, which only the whole walk knows."""
         known = self._sizes
+        initial = self.program.fluents
         sizes: dict[int, tuple[Any, int]] = {}
         total = len(self.vars) + 1
         for name, value in self.vars.items():
@@ -279,6 +280,8 @@ class Session(Machine):
             seen = known.get(id(value))
             if seen is not None and seen[0] is value:
                 size = seen[1]
+            elif initial.get(name) is value:
+                size = self.program.fluent_size(name)  # (a document's value holds no operator)
             else:
                 measured = 0
 

@@ -6,9 +6,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import dmpl_core.session as session_module
 from dmpl_core._metered import written_size
 from dmpl_core.errors import DmplRuntimeError
 from dmpl_core.program import load_program
@@ -122,3 +124,25 @@ def test_a_fluents_initial_table_is_written_from_one_encoding_for_the_program() 
     assert written[0] == written[1] == encode({"menu": menu, "n": 1})
     assert written[0]["menu"] is written[1]["menu"]  # one encoding, not one a session
     assert Session.from_state(program, second.to_state()).vars["menu"] == menu
+
+
+def test_a_fluents_initial_table_is_measured_once_for_the_program(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    menu = [{"name": f"item {i}", "price": i} for i in range(200)]
+    program = load_program({"dmpl": "1.0", "fluents": {"menu": menu, "n": 0},
+                            "main": {"await": ["input"], "@set": "`n`", "val": ["+", "n", 1]}})
+    walked: list[object] = []
+    real = session_module.written_size
+
+    def watched(value: Any, *args: Any, **kwargs: Any) -> bool:
+        walked.append(value)
+        return real(value, *args, **kwargs)
+
+    monkeypatch.setattr(session_module, "written_size", watched)
+    for _ in range(3):  # each a new session of the program, as a server starts them
+        s = Session(program)
+        s.start()
+        size = _size_of(s)
+        assert s.state_problem(size) is None
+        assert s.state_problem(size - 1) == _one_walk(s, size - 1) is not None
+    assert not any(v is program.fluents["menu"] for v in walked)  # the program measured it
