@@ -10,7 +10,8 @@ waited (``ParseGraph.waits``) count too: a rule that applied there held only if 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import heapq
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 from dmpl_core.synthesis._model import WAIT, Compiled, Rule
@@ -58,16 +59,16 @@ def evidence(compiled: Compiled, rules: Sequence[Rule], walked: AndOrGraph) -> l
 
 def _named(walked: AndOrGraph, graphs: Sequence[int]) -> tuple[int, list[str]]:
     """How many distinct transcripts ``graphs`` stand for, and the first ``MAX_SOURCES`` of
-    them in the log's order (a graph's ``members`` are its transcripts' positions)."""
-    first: list[tuple[int, str]] = []
+    them in the log's order (a graph's ``members`` are its transcripts' positions, ascending;
+    none: the graphs are the log's transcripts, in order)."""
     ids: set[str] = set()
+    named: list[Iterator[tuple[int, str]]] = []
     for at in graphs:
         g = walked.graphs[at]
         ids.update(g.ids)
-        where = g.members or [at]
-        first.extend(zip(where[:MAX_SOURCES * 2], g.ids[:MAX_SOURCES * 2], strict=False))
+        named.append(zip(g.members or [at], g.ids, strict=True))
     sources: list[str] = []
-    for _, name in sorted(first):
+    for _, name in heapq.merge(*named):
         if name not in sources:
             sources.append(name)
             if len(sources) == MAX_SOURCES:
