@@ -91,15 +91,18 @@ def scores(train: Iterable[Transcript], test: Iterable[Transcript], document: An
 
 
 class _StoredSet:
-    """A stored transcript set as a stream, read a page at a time, anew on each iteration
-    (synthesis reads its log more than once). With ``count`` (the set's size), the first
-    iteration is the job's reading: the progress counts the transcripts read."""
+    """A stored transcript set of ``count`` transcripts as a stream, read a page at a time,
+    anew on each iteration (synthesis reads its log more than once). With ``progress``, the
+    first iteration is the job's reading: the progress bar counts the transcripts read. A set
+    deleted meanwhile is an error, never a shorter set."""
 
-    def __init__(self, job: _Job, set_id: int, name: str, count: int | None = None) -> None:
+    def __init__(self, job: _Job, set_id: int, name: str, count: int,
+                 progress: bool = False) -> None:
         self.job, self.set_id, self.name, self.count = job, set_id, name, count
+        self.progress = progress
 
     def __iter__(self) -> Iterator[Transcript]:
-        job, done, count = self.job, 0, self.count
+        job, done, shown = self.job, 0, self.progress
         while True:
             with job.quiet(), job.db.read() as s:
                 page = stored_rows.page(s, self.set_id, done)
@@ -107,11 +110,14 @@ class _StoredSet:
                 break
             yield from transcripts_of(self.name, page)
             done += len(page)
-            if count is not None:
-                job.fraction = READ_SHARE * min(1.0, done / max(1, count))
-                job.report(f"reading transcripts: {done} of {count}")
-        if count is not None:
-            self.count = None
+            if shown:
+                job.fraction = READ_SHARE * min(1.0, done / max(1, self.count))
+                job.report(f"reading transcripts: {done} of {self.count}")
+        if done != self.count:
+            raise DmplError(f"the transcript set {self.name!r} was deleted while the job read it "
+                            f"({done} of its {self.count} transcripts were left)")
+        if shown:
+            self.progress = False
             job.write("preparing the search")
 
 
@@ -261,7 +267,7 @@ class _Job:
             # Read in pages outside the claim's transaction, as a stream that synthesis
             # reads once per pass: neither writers nor the whole set wait on it, and no
             # pass holds more than a page of it.
-            read = [_StoredSet(self, set_id, set_name, n if i == 0 else None)
+            read = [_StoredSet(self, set_id, set_name, n, progress=i == 0)
                     for i, (set_id, set_name, n) in enumerate(sets)]
             name, train = sets[0][1], read[0]
             test = read[1] if len(read) > 1 else None

@@ -13,6 +13,7 @@ from conftest import Running
 from sqlalchemy import func, select
 from srv_jobs import CAKE
 
+from dmpl_core.errors import DmplError
 from server.db import transcripts as stored_rows
 from server.db.engine import Database
 from server.db.models import JOBS, TRANSCRIPTS, SynthesisJob
@@ -125,7 +126,7 @@ async def test_a_job_reads_its_set_in_pages(running: Running, db_url: str) -> No
         assert [len(p) for p in stored_rows.pages(db, set_id)] == [stored_rows.PAGE] * 2 + [37]
         job = _Job(db, job_id, os.getppid(), 77)
         job.claimed = True
-        stream = _StoredSet(job, set_id, "logs", n)
+        stream = _StoredSet(job, set_id, "logs", n, progress=True)
         reading = iter(stream)
         # the second page is being read: the first one's progress is written
         first = [next(reading) for _ in range(stored_rows.PAGE + 1)]
@@ -145,6 +146,11 @@ async def test_a_job_reads_its_set_in_pages(running: Running, db_url: str) -> No
         # synthesis reads its log again: the same transcripts, and the progress stays
         assert [t.id for t in stream] == [t.id for t in read]
         assert shown() == (READ_SHARE, "preparing the search")
+        # a set deleted while the job reads it is an error, not a shorter set
+        with db.write() as s, s.begin():
+            stored_rows.remove(s, set_id)
+        with pytest.raises(DmplError, match="was deleted while the job read it"):
+            list(stream)
     finally:
         db.dispose()
 
