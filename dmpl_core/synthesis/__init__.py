@@ -1,9 +1,8 @@
 """Transcripts in, editable DMPL policy out (Plan-MCMC), with the metrics and the
 N-gram baseline that judge it."""
 
-from dmpl_core.synthesis._reading import pseudo_intent
 from dmpl_core.synthesis.alignment import normalized_score, nw_align, nw_score
-from dmpl_core.synthesis.andor import AndOrGraph, Pattern, build_graph
+from dmpl_core.synthesis.andor import AndOrGraph, Pattern, build_graph, pseudo_intent
 from dmpl_core.synthesis.evaluate import evaluate, evaluate_summary, observed_acts
 from dmpl_core.synthesis.forcing import force, intent_of
 from dmpl_core.synthesis.mcmc import Options

@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from dmpl_core.nlu import CHAR_WEIGHT, NEAREST_WEIGHT, ExampleClassifier
+from dmpl_core.synthesis.andor import pseudo_intent
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 FOLDS = 20
@@ -28,17 +29,6 @@ Reading = tuple[str | None, float]  # the nearest intent and its score, before a
 Readings = list[list[Reading]]  # per row of ``Rows``
 Reader = tuple[float, float, float]  # the NLU's (embedding, char_weight, nearest_weight)
 DEFAULT_READER: Reader = (0.0, CHAR_WEIGHT, NEAREST_WEIGHT)
-
-
-def pseudo_intent(turns: Sequence[Turn], i: int) -> str | None:
-    """The label synthesis gives the unlabelled user turn ``i``: ``user.<next act>``, the
-    system's next labelled act before the user speaks again (``None`` when there is none)."""
-    for nxt in turns[i + 1 :]:
-        if nxt.speaker != "system":
-            return None
-        if nxt.labelled and nxt.intent:
-            return f"user.{nxt.intent}"
-    return None
 
 
 def rows_of(t: Transcript) -> list[Row]:

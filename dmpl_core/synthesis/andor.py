@@ -88,17 +88,24 @@ def _topic(turn: Turn, acts: Sequence[str]) -> str:
     return acts[0].split(".")[0].split("_")[0] or "dialogue"
 
 
+def pseudo_intent(turns: Sequence[Turn], i: int) -> str | None:
+    """The label synthesis gives the unlabelled user turn ``i``: ``user.<next act>``, the
+    system's next labelled act before the user speaks again (``None`` when there is none)."""
+    for nxt in turns[i + 1 :]:
+        if nxt.speaker != "system":
+            return None
+        if nxt.labelled and nxt.intent:
+            return f"user.{nxt.intent}"
+    return None
+
+
 def turn_label(turns: Sequence[Turn], i: int, pseudo: bool) -> str:
     """The input label of turn ``i`` in a parse graph."""
     turn = turns[i]
     if turn.intent and turn.intent != "custom":
         return turn.intent
     if turn.speaker == "user" and pseudo:
-        for nxt in turns[i + 1 :]:
-            if nxt.speaker != "system":
-                break
-            if nxt.labelled and nxt.intent:
-                return f"user.{nxt.intent}"
+        return pseudo_intent(turns, i) or ANY_INPUT
     return ANY_INPUT
 
 
