@@ -73,6 +73,8 @@ class HotSql:
                else f", ({pending}) FROM sessions WHERE id = :sid")
         )
         self._oldest = q(pending)
+        self._row_if_free = self._row + " SKIP LOCKED"
+        self._try_order_lock = q("SELECT pg_try_advisory_xact_lock(:ns, hashtext(:sid))")
         self._notify = q("SELECT pg_notify(:channel, :payload)")
         self._counters = q(
             "SELECT last_event, ack_mode, last_act_seq, settled_seq, status "
@@ -148,16 +150,33 @@ class HotSql:
 
     def row(self, conn: Conn, sid: str) -> tuple[Any, ...] | None:
         """``(status, turns, settled, last_act, policy_id, version, document_hash,
-        last_event, ack_mode, oldest pending input id)``; locked on PostgreSQL."""
+        last_event, ack_mode, oldest pending input id)``; locked on PostgreSQL, where the
+        pending inputs are read after the lock, in the same round trip."""
         cur = self._cursor(conn)
-        cur.execute(self._row, {"sid": sid})
-        found = cur.fetchone()
-        if found is None:
-            return None
         if not self.postgres:
-            return tuple(found)
-        cur.execute(self._oldest, {"sid": sid})
-        return (*found, cur.fetchone()[0])
+            cur.execute(self._row, {"sid": sid})
+            found = cur.fetchone()
+            return None if found is None else tuple(found)
+        oldest = self._cursor(conn)
+        with self.pipeline(conn):
+            cur.execute(self._row, {"sid": sid})
+            oldest.execute(self._oldest, {"sid": sid})
+        found = cur.fetchone()
+        return None if found is None else (*found, oldest.fetchone()[0])
+
+    def row_if_free(self, conn: Conn, sid: str, order_lock: int) -> tuple[Any, ...] | None:
+        """PostgreSQL: ``row``, locked, and the advisory lock ``(order_lock, sid)`` taken,
+        when neither is held elsewhere; ``None`` when either is (or there is no row). One
+        round trip, and it never waits."""
+        cur, locked, oldest = self._cursor(conn), self._cursor(conn), self._cursor(conn)
+        with self.pipeline(conn):
+            cur.execute(self._row_if_free, {"sid": sid})
+            locked.execute(self._try_order_lock, {"ns": order_lock, "sid": sid})
+            oldest.execute(self._oldest, {"sid": sid})
+        found = cur.fetchone()
+        if found is None or not locked.fetchone()[0]:
+            return None
+        return (*found, oldest.fetchone()[0])
 
     def counters(self, conn: Conn, sid: str) -> tuple[Any, ...] | None:
         """``(last_event, ack_mode, last_act, settled, status)``."""

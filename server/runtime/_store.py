@@ -59,7 +59,7 @@ def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: 
 
 
 # Namespace of the per-session advisory locks that order input ids (see ``store_input``).
-_INPUT_ORDER_LOCK = 0x646D706C  # "dmpl"
+INPUT_ORDER_LOCK = 0x646D706C  # "dmpl"
 
 
 def insert_input(db: Database, session_id: str, text: str | None, intent: str | None) -> int:
@@ -81,7 +81,7 @@ def store_input(s: Connection, hot: HotSql, session_id: str, text: str | None,
     the statements go in three round trips: the lock with the status, the insert, and
     the notice with the commit (``s``'s, when the caller's block ends).
     """
-    status = hot.locked_status(s, session_id, _INPUT_ORDER_LOCK if hot.postgres else None)
+    status = hot.locked_status(s, session_id, INPUT_ORDER_LOCK if hot.postgres else None)
     if status is None:
         raise SessionGone(session_id)
     if status == "ended":

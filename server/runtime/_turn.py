@@ -7,11 +7,11 @@ in another process waits behind it. On SQLite (one process) the state is read
 without a lock and written in one short ``BEGIN IMMEDIATE`` transaction.
 
 An input that arrives at an idle session (``arrival``) is not stored on its own
-first: on SQLite it is inserted, already ``done``, in the transaction that commits
-its turn, so it is durable exactly when the turn's effects are; only a turn that
-outlives its first slice stores the input first. On PostgreSQL it is stored in its
-own transaction in the same worker hop as the turn (ids must follow arrival across
-processes). The statements are the fixed SQL of ``server.db.hot``.
+first: it is inserted, already ``done``, in the transaction that commits its turn, so
+it is durable exactly when the turn's effects are; only a turn that outlives its first
+slice stores the input first. On PostgreSQL that transaction holds the session's
+input-order lock from the turn's start, so ids still follow arrival across processes.
+The statements are the fixed SQL of ``server.db.hot``.
 """
 
 from __future__ import annotations
@@ -33,12 +33,14 @@ from server.db.hot import Conn, HotSql
 from server.db.inline import InlineConnection
 from server.runtime._state_cap import DEFAULT_MAX_STATE_BYTES, state_text
 from server.runtime._store import (
+    INPUT_ORDER_LOCK,
     Entry,
     SessionEnded,
     SessionGone,
     events_of_input,
     insert_input,
     number_entries,
+    store_input,
 )
 from server.runtime.notify import LOG_CHANNEL, log_notice
 
@@ -237,16 +239,32 @@ class TurnWork:
         return True
 
     def _begin_fresh(self, inline: InlineConnection | None = None) -> bool:
-        """Begin an arrival's turn without storing it (SQLite, no older input pending);
-        ``False`` when it cannot be, and nothing was done. On ``inline``, it also cannot
-        be when the program is not compiled (compiling is not for the event loop)."""
+        """Begin an arrival's turn without storing it (no older input pending); ``False``
+        when it cannot be, and nothing was done. On ``inline``, it also cannot be when
+        the program is not compiled (compiling is not for the event loop).
+
+        On PostgreSQL the turn's transaction starts here and holds, until its commit, the
+        row lock and the session's input-order lock (``store_input``'s): an input that
+        another process stores meanwhile waits for this one's id, which it gets at commit.
+        It cannot be when another process holds either lock: that process is running or
+        storing one of the session's inputs, and this input is stored first so that it can
+        barge in over there (``remote_input``)."""
         arrival = self.arrival
         assert arrival is not None
-        if self.db.postgres:
-            return False
-        s: Connection | InlineConnection = inline or self.db.read_conn()
+        db = self.db
+        s: Connection | InlineConnection = inline or (
+            db.write_conn() if db.postgres else db.read_conn())
+        kept = False
         try:
-            row = self.db.hot.row(s, self.session_id)
+            if db.postgres:
+                assert isinstance(s, Connection)
+                s.begin()
+            if db.postgres:
+                row = db.hot.row_if_free(s, self.session_id, INPUT_ORDER_LOCK)
+                if row is None:
+                    return False  # (a session that is gone is reported by the store)
+            else:
+                row = db.hot.row(s, self.session_id)
             if row is None:
                 raise SessionGone(self.session_id)
             status, turns, settled, last_act, policy_id, version, document_hash = row[:7]
@@ -258,19 +276,29 @@ class TurnWork:
                               cached_only=inline is not None):
                 return False
             if last_act > settled:
-                self._cancelled = self.db.hot.pending_seqs(s, self.session_id, settled)
+                self._cancelled = db.hot.pending_seqs(s, self.session_id, settled)
+            if db.postgres:
+                assert isinstance(s, Connection)
+                self._counters = (row[7], row[8], last_act, settled, status)
+                self._s, kept = s, True
         finally:
-            self._close(s)
+            if not kept:
+                self._close(s)
         self._input = Arrived(0, arrival.text, arrival.intent)
         # ``input_id`` is added when the entries are numbered, once the input has its id.
         self._entries.append({"type": "input", "text": arrival.text, "intent": arrival.intent})
         return True
 
-    def _store_arrival(self) -> None:
-        """Store the arrival as a pending input (it becomes an ordinary one)."""
+    def _store_arrival(self, s: Connection | None = None) -> None:
+        """Store the arrival as a pending input (it becomes an ordinary one); in ``s``'s
+        transaction when given."""
         arrival = self.arrival
         assert arrival is not None
-        self.target = insert_input(self.db, self.session_id, arrival.text, arrival.intent)
+        if s is None:
+            self.target = insert_input(self.db, self.session_id, arrival.text, arrival.intent)
+        else:
+            self.target = store_input(s, self.db.hot, self.session_id, arrival.text,
+                                      arrival.intent)
         self.arrival = None
         self.stored = True
         if self._input is not None:
@@ -290,9 +318,33 @@ class TurnWork:
                 return self.result
         if not self._ran and self.run_slice(stop) == "running":
             if self.arrival is not None and not stop():
-                self._store_arrival()  # a long turn: make the input durable before going on
+                # A long turn: make the input durable before going on.
+                if self._s is not None:
+                    return self._store_in_turn(self._s)
+                self._store_arrival()
             return None
         return self.commit("done")
+
+    def _store_in_turn(self, s: Connection) -> TurnResult | None:
+        """A fresh turn on PostgreSQL that outlives its first slice: its transaction
+        stores the input, pending, and commits (the input is durable and announced, so
+        that another process's input can barge in), then locks the row again. ``None``:
+        the turn goes on; else its result, when another process ran the input in between
+        (the slice so far is then discarded)."""
+        self._store_arrival(s)
+        s.commit()
+        s.begin()
+        row = self.db.hot.row(s, self.session_id)
+        if row is None:
+            raise SessionGone(self.session_id)
+        assert self.cache is not None
+        if row[1] != self.cache.turns or row[9] != self.target:
+            self.abort()
+            done, entries = events_of_input(self.db, self.session_id, self.target)
+            self.result = TurnResult(done.id, str(row[0]), done.outcome or "done", entries)
+            return self.result
+        self._counters = (row[7], row[8], row[3], row[2], row[0])
+        return None
 
     def try_inline(self, budget_ms: float) -> TurnResult | None:
         """An idle SQLite session's whole turn, waiting for nothing long: begin, one slice

@@ -193,3 +193,47 @@ async def test_state_keeps_integers_past_64_bits(running: Running) -> None:
         assert said == [str(2**62 * 2**k) for k in range(1, 5)]
         details = (await client.get(f"/api/sessions/{s['id']}")).json()
         assert details["variables"]["n"] == 2**66
+
+
+def _pg(db_url: str) -> str:
+    return db_url.replace("postgresql+psycopg://", "postgresql://")
+
+
+@pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)
+async def test_postgres_idle_input_is_stored_with_its_turn(running: Running,
+                                                           db_url: str) -> None:
+    """On PostgreSQL too an idle session's input is written in its turn's transaction:
+    nothing announces it as pending. When another process holds the session's row (it is
+    running a turn there), the input is stored first, so that it can barge in there."""
+    import psycopg
+
+    async with running() as (app, client):
+        s = await make_session(client, await make_policy(client, ECHO))
+        async with await psycopg.AsyncConnection.connect(_pg(db_url), autocommit=True) as ear:
+            await ear.execute("LISTEN dmpl_input")
+            r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "one"})
+            assert r.status_code == 200 and r.json()["outcome"] == "done"
+            await ear.execute("SELECT 1")  # (notifications are read with a round trip)
+            assert [n async for n in ear.notifies(timeout=0.3)] == []
+
+            async with await psycopg.AsyncConnection.connect(_pg(db_url)) as holder:
+                await holder.execute("SELECT 1 FROM sessions WHERE id = %s FOR NO KEY UPDATE",
+                                     [s["id"]])
+                post = asyncio.create_task(
+                    client.post(f"/api/sessions/{s['id']}/input", json={"text": "two"}))
+                seen: list[InputRow] = []
+                for _ in range(400):
+                    seen = _inputs(app, s["id"])
+                    if len(seen) == 2:
+                        break
+                    await asyncio.sleep(0.005)
+                assert [(x.text, x.status) for x in seen] == [("one", "done"), ("two", "pending")]
+                heard = [n.payload async for n in ear.notifies(timeout=2, stop_after=1)]
+                assert heard and heard[0].startswith(f"{s['id']} {seen[1].id} ")
+                assert not post.done()
+                await holder.rollback()
+            r = await post
+        assert r.status_code == 200 and acts(r.json()["events"])[0] == "you said: two"
+        assert [(x.status, x.outcome) for x in _inputs(app, s["id"])] == [
+            ("done", "done"), ("done", "done")]
+        check_log(await _log(client, s["id"]))
