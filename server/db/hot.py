@@ -108,6 +108,12 @@ class HotSql:
             "first_event, last_event, received_at, done_at) VALUES (:sid, :text, :intent, "
             ":status, :outcome, :first, :last, :received, :done) RETURNING id"
         )
+        self._insert_input_as = q(
+            "INSERT INTO session_inputs (id, session_id, text, intent, status, outcome, "
+            "first_event, last_event, received_at, done_at) VALUES (:id, :sid, :text, "
+            ":intent, :status, :outcome, :first, :last, :received, :done)"
+        )
+        self._next_input_id = "SELECT nextval(pg_get_serial_sequence('session_inputs', 'id'))"
         self._insert_events = q(
             "INSERT INTO session_events (session_id, id, input_id, type, seq, data, "
             "created_at) VALUES (:session_id, :id, :input_id, :type, :seq, :data, :created_at)"
@@ -166,17 +172,19 @@ class HotSql:
 
     def row_if_free(self, conn: Conn, sid: str, order_lock: int) -> tuple[Any, ...] | None:
         """PostgreSQL: ``row``, locked, and the advisory lock ``(order_lock, sid)`` taken,
-        when neither is held elsewhere; ``None`` when either is (or there is no row). One
+        when neither is held elsewhere, followed by a new input id reserved for the
+        session's next input; ``None`` when either lock is held (or there is no row). One
         round trip, and it never waits."""
-        cur, locked, oldest = self._cursor(conn), self._cursor(conn), self._cursor(conn)
+        cur, locked, oldest, new_id = (self._cursor(conn) for _ in range(4))
         with self.pipeline(conn):
             cur.execute(self._row_if_free, {"sid": sid})
             locked.execute(self._try_order_lock, {"ns": order_lock, "sid": sid})
             oldest.execute(self._oldest, {"sid": sid})
+            new_id.execute(self._next_input_id)
         found = cur.fetchone()
         if found is None or not locked.fetchone()[0]:
             return None
-        return (*found, oldest.fetchone()[0])
+        return (*found, oldest.fetchone()[0], int(new_id.fetchone()[0]))
 
     def counters(self, conn: Conn, sid: str) -> tuple[Any, ...] | None:
         """``(last_event, ack_mode, last_act, settled, status)``."""
@@ -252,16 +260,23 @@ class HotSql:
 
     def insert_input(self, conn: Conn, sid: str, text: str | None, intent: str | None,
                      received: Any, outcome: str | None = None, first: int | None = None,
-                     last: int | None = None, now: Any = None) -> int:
-        """A new input: ``pending``, or already ``done`` (at ``now``) with its ``outcome``."""
+                     last: int | None = None, now: Any = None,
+                     input_id: int | None = None) -> int:
+        """A new input: ``pending``, or already ``done`` (at ``now``) with its ``outcome``;
+        its id, which ``input_id`` gives when it was reserved (then nothing is read back,
+        so that the insert can be pipelined)."""
         cur = self._cursor(conn)
         done = outcome is not None
-        cur.execute(self._insert_input, {
+        params = {
             "sid": sid, "text": text, "intent": intent,
             "status": "done" if done else "pending", "outcome": outcome,
             "first": first, "last": last, "received": received,
             "done": (now or self.now()) if done else None,
-        })
+        }
+        if input_id is not None:
+            cur.execute(self._insert_input_as, {**params, "id": input_id})
+            return input_id
+        cur.execute(self._insert_input, params)
         return int(cur.fetchone()[0])
 
     def locked_status(self, conn: Conn, sid: str, lock: int | None) -> str | None:

@@ -172,6 +172,7 @@ class TurnWork:
     _entries: list[Entry] = field(default_factory=list)
     _cancelled: list[int] = field(default_factory=list)
     _counters: tuple[Any, ...] | None = None  # the locked row's, from ``begin``
+    _reserved: int | None = None  # the arrival's id, reserved by ``_begin_fresh`` (PostgreSQL)
     _started = False
     _ran = False  # the machine finished the turn; only the commit is left
     _rejected = False
@@ -280,6 +281,7 @@ class TurnWork:
             if db.postgres:
                 assert isinstance(s, Connection)
                 self._counters = (row[7], row[8], last_act, settled, status)
+                self._reserved = row[10]  # (its order lock is held: the id cannot be overtaken)
                 self._s, kept = s, True
         finally:
             if not kept:
@@ -331,6 +333,7 @@ class TurnWork:
         that another process's input can barge in), then locks the row again. ``None``:
         the turn goes on; else its result, when another process ran the input in between
         (the slice so far is then discarded)."""
+        self._reserved = None  # (unused: ids may have gaps, never an inversion)
         self._store_arrival(s)
         s.commit()
         s.begin()
@@ -430,11 +433,17 @@ class TurnWork:
             last_event, ack_mode, last_act, settled, status = row
             input_id = self._input.id
             now = hot.now()
-            if self.arrival is not None:  # stored now, with its turn
-                input_id = hot.insert_input(
+            arrival = self.arrival
+
+            def store_arrival(input_id: int | None = None) -> int:
+                assert arrival is not None and self._input is not None
+                return hot.insert_input(
                     s, self.session_id, self._input.text, self._input.intent,
-                    hot.stamp(self.arrival.received), outcome, last_event + 1,
-                    last_event + len(entries), now)
+                    hot.stamp(arrival.received), outcome, last_event + 1,
+                    last_event + len(entries), now, input_id)
+
+            if arrival is not None:  # stored now, with its turn
+                input_id = self._reserved if self._reserved is not None else store_arrival()
                 closing["input_id"] = input_id
             rows = number_entries(self.session_id, entries, last_event, input_id)
             cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
@@ -450,6 +459,8 @@ class TurnWork:
             if not ack_mode and status != "running":
                 settled = max(settled, last_act)
             with hot.pipeline(s):  # (PostgreSQL: the writes and the commit, one round trip)
+                if arrival is not None and self._reserved is not None:
+                    store_arrival(self._reserved)
                 hot.insert_events(s, rows, now)
                 hot.update_session(s, self.session_id, last_event=rows[-1]["id"],
                                    last_act=last_act, settled=settled, status=status,
