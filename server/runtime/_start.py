@@ -160,9 +160,10 @@ class StartWork:
             if draft_hash is not None:
                 assert isinstance(s, Connection)  # (drafts never start inline)
                 documents.store(s, draft_hash, self.draft)
-            self.db.hot.insert_session(s, row)
-            self.db.hot.insert_events(s, number_entries(row["id"], entries, 0, None))
-            s.commit()
+            with self.db.hot.pipeline(s):  # (PostgreSQL: the writes and the commit, one trip)
+                self.db.hot.insert_session(s, row)
+                self.db.hot.insert_events(s, number_entries(row["id"], entries, 0, None))
+                s.commit()
         except BaseException:
             s.rollback()
             raise
