@@ -35,27 +35,13 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from _greeter import GREETER  # noqa: E402  (bench/ is the script's folder)
+
 from server.app import create_app  # noqa: E402
 from server.settings import Settings  # noqa: E402
 
 TOKEN = "bench-token"
 AUTH = [(b"authorization", f"Bearer {TOKEN}".encode()), (b"content-type", b"application/json")]
-GREETER: dict[str, Any] = {
-    "dmpl": "1.0", "name": "anchor-greeter",
-    "intents": {
-        "greet": ["hi", "hello", "hey there", "good morning"],
-        "inform": ["my name is Alice", "I'm Bob", "call me Carol", "I am Dave"],
-        "affirm": ["yes", "sure"], "deny": ["no thanks", "nope"],
-        "goodbye": ["bye", "goodbye", "see you later", "bye bye"],
-    },
-    "main": {"await": ["input"], "@fork": [
-        {"if": ["input", "`greet`"], "@act": "`Hi! What is your name?`"},
-        {"if": ["input", "`inform`"], "@act": "`Nice to meet you. Would you like the news?`"},
-        {"if": ["input", "`affirm`"], "@act": "`Great, here it is.`"},
-        {"if": ["input", "`deny`"], "@act": "`No problem.`"},
-        {"if": ["input", "`goodbye`"], "@act": "`Goodbye!`"},
-    ]},
-}
 GREETINGS = [["hi", "my name is Alice", "yes", "bye"],
              ["hello", "I'm Bob", "no thanks", "goodbye"]]
 DIALOGUES = {
