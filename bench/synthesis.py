@@ -22,6 +22,10 @@ history, ``synthesize(nlu_sure=…)``).
 confidence (default: ``synthesize``'s). ``--embedding W[,W…]`` runs every synthesis of the table with that reader weight (a list:
 chosen per document, leave one out, with the threshold; docs/synthesis.md).
 
+``--cake-loo`` instead leaves one cake-vendor conversation out at a time (train and test
+together), listing every miss with the turns before it (docs/synthesis.md, "Cake vendor,
+one conversation out").
+
 Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` (default 3) makes
 every figure of ours the mean over seeds 0..K-1, and the star-dev mean line the headline:
 the search is seeded, and a single seed can be a lucky draw.
@@ -138,6 +142,33 @@ def loto(star: Path, knob: str = "sure") -> tuple[float, float]:
     return acc, aln
 
 
+def loo_conversations(cake: Path) -> tuple[float, float]:
+    """Leave one cake-vendor conversation out, over train and test together: each is scored
+    by the policy learned from the others (seed 0), beside the 4-gram trained on the same;
+    every miss is printed with the three turns before it. Returns (ours, 4-gram) accuracy."""
+    every = load_transcripts([cake / "train", cake / "test"])
+    hits = {"ours": 0, "4-gram": 0}
+    scored = 0
+    for held in every:
+        train = [t for t in every if t is not held]
+        ours = evaluate(PolicyReplayer(load_program(synthesize(train, seed=0).document)), [held])
+        base = evaluate(NGramReplayer(NGramModel(train)), [held])
+        entry = ours["transcripts"][0]
+        scored += len(entry["teacher_forced"])
+        hits["ours"] += entry["correct"]
+        hits["4-gram"] += base["transcripts"][0]["correct"]
+        print(f"{held.id}: ours {entry['correct']} / {len(entry['teacher_forced'])}, "
+              f"4-gram {base['transcripts'][0]['correct']}", flush=True)
+        for p in entry["teacher_forced"]:
+            if p["predicted"] != p["actual"]:
+                before = [f"{t.speaker[0]}:{t.intent}" for t in held.turns[max(0, p["index"] - 3):p["index"]]]
+                print(f"   turn {p['index']:2d}: said {p['actual']}, predicted {p['predicted']}, "
+                      f"after {' '.join(before)}")
+    print(f"leave one conversation out: ours acc {hits['ours'] / scored:.3f}, "
+          f"4-gram {hits['4-gram'] / scored:.3f} ({scored} scored turns)")
+    return hits["ours"] / scored, hits["4-gram"] / scored
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("cake", type=Path)
@@ -151,7 +182,12 @@ def main() -> None:
                     help="the sentence-embedding reader's weight (a comma list: chosen per document)")
     ap.add_argument("--sure", default=str(SURE_CONFIDENCE),
                     help="the confidence from which readings are trusted ('none': never)")
+    ap.add_argument("--cake-loo", action="store_true",
+                    help="only leave one cake-vendor conversation out, listing the misses")
     args = ap.parse_args()
+    if args.cake_loo:
+        loo_conversations(args.cake)
+        return
     global EMBEDDING, SURE
     SURE = None if args.sure.lower() == "none" else float(args.sure)
     weights = [float(w) for w in args.embedding.split(",")]
