@@ -24,7 +24,7 @@ chosen per document, leave one out, with the threshold; docs/synthesis.md).
 
 ``--cake-loo`` instead leaves one cake-vendor conversation out at a time (train and test
 together), listing every miss with the turns before it (docs/synthesis.md, "Cake vendor,
-one conversation out").
+one conversation out"); with ``--slots``, on labels whose order slots are templated.
 
 Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` (default 3) makes
 every figure of ours the mean over seeds 0..K-1, and the star-dev mean line the headline:
@@ -37,6 +37,7 @@ import argparse
 import math
 import time
 import tracemalloc
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -142,11 +143,36 @@ def loto(star: Path, knob: str = "sure") -> tuple[float, float]:
     return acc, aln
 
 
-def loo_conversations(cake: Path) -> tuple[float, float]:
+def slotted(t: Transcript) -> Transcript:
+    """``t`` with each system-label token that the user's labels named earlier as a slot
+    (``<>``): a user label's last token, or any token of a label of four or more; a system
+    label equal to a user label is kept. Scoring on these labels is scoring act templates
+    as if every slot were filled right (docs/synthesis.md, "Cake vendor, one conversation
+    out")."""
+    said: set[str] = set()
+    users: set[str] = set()
+    turns = []
+    for turn in t.turns:
+        label = turn.intent
+        if turn.speaker == "user" and turn.labelled and label is not None:
+            users.add(label)
+            parts = label.split(".")
+            said.update(parts[1:] if len(parts) >= 4 else parts[-1:])
+        elif turn.speaker == "system" and turn.labelled and label and label not in users:
+            head, *rest = label.split(".")
+            turn = replace(turn, intent=".".join([head, *("<>" if p in said else p for p in rest)]))
+        turns.append(turn)
+    return replace(t, turns=tuple(turns))
+
+
+def loo_conversations(cake: Path, slots: bool = False) -> tuple[float, float]:
     """Leave one cake-vendor conversation out, over train and test together: each is scored
     by the policy learned from the others (seed 0), beside the 4-gram trained on the same;
-    every miss is printed with the three turns before it. Returns (ours, 4-gram) accuracy."""
+    every miss is printed with the three turns before it. Returns (ours, 4-gram) accuracy.
+    ``slots``: on the ``slotted`` conversations."""
     every = load_transcripts([cake / "train", cake / "test"])
+    if slots:
+        every = [slotted(t) for t in every]
     hits = {"ours": 0, "4-gram": 0}
     scored = 0
     for held in every:
@@ -184,9 +210,11 @@ def main() -> None:
                     help="the confidence from which readings are trusted ('none': never)")
     ap.add_argument("--cake-loo", action="store_true",
                     help="only leave one cake-vendor conversation out, listing the misses")
+    ap.add_argument("--slots", action="store_true",
+                    help="with --cake-loo: on labels whose order slots are templated")
     args = ap.parse_args()
     if args.cake_loo:
-        loo_conversations(args.cake)
+        loo_conversations(args.cake, args.slots)
         return
     global EMBEDDING, SURE
     SURE = None if args.sure.lower() == "none" else float(args.sure)
