@@ -74,7 +74,11 @@ class HotSql:
         )
         self._oldest = q(pending)
         self._row_if_free = self._row + " SKIP LOCKED"
-        self._try_order_lock = q("SELECT pg_try_advisory_xact_lock(:ns, hashtext(:sid))")
+        # Whether nobody holds the order lock now, without keeping it (session-level: the
+        # unlock is in the same statement, so it is never left held).
+        self._order_free = q(
+            "SELECT CASE WHEN pg_try_advisory_lock(:ns, hashtext(:sid)) "
+            "THEN pg_advisory_unlock(:ns, hashtext(:sid)) ELSE false END")
         self._notify = q("SELECT pg_notify(:channel, :payload)")
         self._counters = q(
             "SELECT last_event, ack_mode, last_act_seq, settled_seq, status "
@@ -171,18 +175,21 @@ class HotSql:
         return None if found is None else (*found, oldest.fetchone()[0])
 
     def row_if_free(self, conn: Conn, sid: str, order_lock: int) -> tuple[Any, ...] | None:
-        """PostgreSQL: ``row``, locked, and the advisory lock ``(order_lock, sid)`` taken,
-        when neither is held elsewhere, followed by a new input id reserved for the
-        session's next input; ``None`` when either lock is held (or there is no row). One
-        round trip, and it never waits."""
-        cur, locked, oldest, new_id = (self._cursor(conn) for _ in range(4))
+        """PostgreSQL: ``row``, locked, followed by a new input id reserved for the
+        session's next input, when the row is not locked elsewhere and no input of the
+        session is being stored (nobody holds the advisory lock ``(order_lock, sid)``, which
+        a store holds from before its id to its commit); ``None`` otherwise (or when there is
+        no row). The id is reserved before the lock is looked at, so every input with a
+        smaller id is committed by then, and visible to the pending-input read after it.
+        One round trip, and it never waits."""
+        cur, new_id, free, oldest = (self._cursor(conn) for _ in range(4))
         with self.pipeline(conn):
             cur.execute(self._row_if_free, {"sid": sid})
-            locked.execute(self._try_order_lock, {"ns": order_lock, "sid": sid})
-            oldest.execute(self._oldest, {"sid": sid})
             new_id.execute(self._next_input_id)
+            free.execute(self._order_free, {"ns": order_lock, "sid": sid})
+            oldest.execute(self._oldest, {"sid": sid})
         found = cur.fetchone()
-        if found is None or not locked.fetchone()[0]:
+        if found is None or not free.fetchone()[0]:
             return None
         return (*found, oldest.fetchone()[0], int(new_id.fetchone()[0]))
 

@@ -62,21 +62,26 @@ def append_entries(s: Session, row: SessionRow, entries: list[Entry], input_id: 
 INPUT_ORDER_LOCK = 0x646D706C  # "dmpl"
 
 
-def insert_input(db: Database, session_id: str, text: str | None, intent: str | None) -> int:
-    """Record an input as received (before processing) and return its id."""
+def insert_input(db: Database, session_id: str, text: str | None, intent: str | None,
+                 input_id: int | None = None) -> int:
+    """Record an input as received (before processing) and return its id (``input_id``
+    when one was reserved for it)."""
     with db.write_conn() as s, s.begin():
-        return store_input(s, db.hot, session_id, text, intent)
+        return store_input(s, db.hot, session_id, text, intent, input_id)
 
 
 def store_input(s: Connection, hot: HotSql, session_id: str, text: str | None,
-                intent: str | None) -> int:
+                intent: str | None, input_id: int | None = None) -> int:
     """Insert a pending input in ``s``'s open transaction and return its id.
 
     Turns run a session's inputs in id order, taking the oldest pending one they can
     see. A sequence hands out ids before commit, so two processes storing inputs of one
     session could commit them in the other order and a turn could run the younger
     first. On PostgreSQL the insert therefore waits for a per-session lock held until
-    commit: a session's ids are committed in id order. (SQLite has one writer.)
+    commit: a session's ids are committed in id order. (SQLite has one writer.) The one
+    exception is an id that a fresh turn reserved (``input_id``): that turn holds the
+    session's row lock until its input is committed, so no turn sees the younger ones
+    before it.
     On PostgreSQL the other processes are told of the input at commit (barge-in), and
     the statements go in three round trips: the lock with the status, the insert, and
     the notice with the commit (``s``'s, when the caller's block ends).
@@ -86,7 +91,8 @@ def store_input(s: Connection, hot: HotSql, session_id: str, text: str | None,
         raise SessionGone(session_id)
     if status == "ended":
         raise SessionEnded(session_id)
-    new_id = hot.insert_input(s, session_id, text, intent, hot.stamp(utcnow()))
+    new_id = hot.insert_input(s, session_id, text, intent, hot.stamp(utcnow()),
+                              input_id=input_id)
     if hot.postgres:
         hot.notify(s, CHANNEL, input_notice(session_id, new_id))
     return new_id

@@ -9,8 +9,9 @@ without a lock and written in one short ``BEGIN IMMEDIATE`` transaction.
 An input that arrives at an idle session (``arrival``) is not stored on its own
 first: it is inserted, already ``done``, in the transaction that commits its turn, so
 it is durable exactly when the turn's effects are; only a turn that outlives its first
-slice stores the input first. On PostgreSQL that transaction holds the session's
-input-order lock from the turn's start, so ids still follow arrival across processes.
+slice stores the input first. On PostgreSQL the turn reserves the input's id at its
+start, when no input of the session is being stored, and holds the row lock throughout,
+so ids still follow arrival across processes.
 The statements are the fixed SQL of ``server.db.hot``.
 """
 
@@ -40,7 +41,6 @@ from server.runtime._store import (
     events_of_input,
     insert_input,
     number_entries,
-    store_input,
 )
 from server.runtime.notify import LOG_CHANNEL, log_notice
 
@@ -244,12 +244,12 @@ class TurnWork:
         when it cannot be, and nothing was done. On ``inline``, it also cannot be when
         the program is not compiled (compiling is not for the event loop).
 
-        On PostgreSQL the turn's transaction starts here and holds, until its commit, the
-        row lock and the session's input-order lock (``store_input``'s): an input that
-        another process stores meanwhile waits for this one's id, which it gets at commit.
-        It cannot be when another process holds either lock: that process is running or
-        storing one of the session's inputs, and this input is stored first so that it can
-        barge in over there (``remote_input``)."""
+        On PostgreSQL the turn's transaction starts here, holds the row lock until its
+        commit, and reserves the input's id; it cannot be when the row is locked elsewhere
+        or one of the session's inputs is being stored (``HotSql.row_if_free``): that
+        process is running or storing one of them, and this input is stored first so that
+        it can barge in over there (``remote_input``). An input another process stores
+        meanwhile gets a larger id, and its turn waits for the row."""
         arrival = self.arrival
         assert arrival is not None
         db = self.db
@@ -281,7 +281,7 @@ class TurnWork:
             if db.postgres:
                 assert isinstance(s, Connection)
                 self._counters = (row[7], row[8], last_act, settled, status)
-                self._reserved = row[10]  # (its order lock is held: the id cannot be overtaken)
+                self._reserved = row[10]
                 self._s, kept = s, True
         finally:
             if not kept:
@@ -291,21 +291,23 @@ class TurnWork:
         self._entries.append({"type": "input", "text": arrival.text, "intent": arrival.intent})
         return True
 
-    def _store_arrival(self, s: Connection | None = None) -> None:
-        """Store the arrival as a pending input (it becomes an ordinary one); in ``s``'s
-        transaction when given."""
+    def _store_arrival(self, input_id: int | None = None) -> None:
+        """Store the arrival as a pending input (it becomes an ordinary one), under
+        ``input_id`` when it was reserved."""
         arrival = self.arrival
         assert arrival is not None
-        if s is None:
-            self.target = insert_input(self.db, self.session_id, arrival.text, arrival.intent)
-        else:
-            self.target = store_input(s, self.db.hot, self.session_id, arrival.text,
-                                      arrival.intent)
+        self.target = insert_input(self.db, self.session_id, arrival.text, arrival.intent,
+                                   input_id)
         self.arrival = None
         self.stored = True
         if self._input is not None:
             self._input = Arrived(self.target, self._input.text, self._input.intent)
             self._entries[0]["input_id"] = self.target
+
+    @property
+    def input_id(self) -> int:
+        """The id of the input this turn runs, as far as it is known (0: not yet)."""
+        return self.target or self._reserved or 0
 
     def step(self, stop: Callable[[], bool]) -> TurnResult | None:
         """Begin (first call), run one slice, and commit when the turn finished.
@@ -321,33 +323,20 @@ class TurnWork:
         if not self._ran and self.run_slice(stop) == "running":
             if self.arrival is not None and not stop():
                 # A long turn: make the input durable before going on.
-                if self._s is not None:
-                    return self._store_in_turn(self._s)
-                self._store_arrival()
+                if self._reserved is not None:
+                    self._store_in_turn()
+                else:
+                    self._store_arrival()
             return None
         return self.commit("done")
 
-    def _store_in_turn(self, s: Connection) -> TurnResult | None:
-        """A fresh turn on PostgreSQL that outlives its first slice: its transaction
-        stores the input, pending, and commits (the input is durable and announced, so
-        that another process's input can barge in), then locks the row again. ``None``:
-        the turn goes on; else its result, when another process ran the input in between
-        (the slice so far is then discarded)."""
-        self._reserved = None  # (unused: ids may have gaps, never an inversion)
-        self._store_arrival(s)
-        s.commit()
-        s.begin()
-        row = self.db.hot.row(s, self.session_id)
-        if row is None:
-            raise SessionGone(self.session_id)
-        assert self.cache is not None
-        if row[1] != self.cache.turns or row[9] != self.target:
-            self.abort()
-            done, entries = events_of_input(self.db, self.session_id, self.target)
-            self.result = TurnResult(done.id, str(row[0]), done.outcome or "done", entries)
-            return self.result
-        self._counters = (row[7], row[8], row[3], row[2], row[0])
-        return None
+    def _store_in_turn(self) -> None:
+        """A fresh turn on PostgreSQL that outlives its first slice: its input is stored
+        (``pending``, under its reserved id) in a transaction of its own, and announced,
+        while the turn keeps its row lock."""
+        assert self._reserved is not None
+        self._store_arrival(self._reserved)
+        self._reserved = None
 
     def try_inline(self, budget_ms: float) -> TurnResult | None:
         """An idle SQLite session's whole turn, waiting for nothing long: begin, one slice

@@ -125,8 +125,8 @@ class Actor:
         an older input stops at the next boundary, commits ``interrupted`` and releases
         the row lock, so that input runs next over there, as a local arrival would."""
         work = self._running
-        # (``target`` 0: the turn's input is not stored yet, so it may be the newer one)
-        if self.busy and work is not None and 0 < work.target < input_id:
+        # (0: the turn's input has no id yet, so it may be the newer one)
+        if self.busy and work is not None and 0 < work.input_id < input_id:
             self._remote = True
             self.new_input.set()
 

@@ -17,7 +17,7 @@ from srv_helpers import acts, check_log, make_policy, make_session
 from srv_policies import ECHO, ENDER, slow
 
 from server.db.models import InputRow, iso
-from server.runtime._store import insert_input, store_input
+from server.runtime._store import INPUT_ORDER_LOCK, insert_input, store_input
 
 pytestmark = pytest.mark.anyio
 
@@ -236,4 +236,18 @@ async def test_postgres_idle_input_is_stored_with_its_turn(running: Running,
         assert r.status_code == 200 and acts(r.json()["events"])[0] == "you said: two"
         assert [(x.status, x.outcome) for x in _inputs(app, s["id"])] == [
             ("done", "done"), ("done", "done")]
+
+        # An input of the session being stored elsewhere (its order lock held): this one
+        # does not go ahead of it, but is stored after it, first.
+        async with await psycopg.AsyncConnection.connect(_pg(db_url)) as storer:
+            await storer.execute("SELECT pg_advisory_xact_lock(%s, hashtext(%s))",
+                                 [INPUT_ORDER_LOCK, s["id"]])
+            post = asyncio.create_task(
+                client.post(f"/api/sessions/{s['id']}/input", json={"text": "three"}))
+            await asyncio.sleep(0.5)
+            assert not post.done() and len(_inputs(app, s["id"])) == 2
+            await storer.rollback()
+            r = await post
+        assert r.status_code == 200 and acts(r.json()["events"])[0] == "you said: three"
+        assert len(_inputs(app, s["id"])) == 3
         check_log(await _log(client, s["id"]))
