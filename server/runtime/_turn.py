@@ -260,7 +260,6 @@ class TurnWork:
             if db.postgres:
                 assert isinstance(s, Connection)
                 s.begin()
-            if db.postgres:
                 row = db.hot.row_if_free(s, self.session_id, INPUT_ORDER_LOCK)
                 if row is None:
                     return False  # (a session that is gone is reported by the store)
@@ -291,14 +290,15 @@ class TurnWork:
         self._entries.append({"type": "input", "text": arrival.text, "intent": arrival.intent})
         return True
 
-    def _store_arrival(self, input_id: int | None = None) -> None:
-        """Store the arrival as a pending input (it becomes an ordinary one), under
-        ``input_id`` when it was reserved."""
+    def _store_arrival(self) -> None:
+        """Store the arrival as a pending input (it becomes an ordinary one), in a
+        transaction of its own, under its reserved id when it has one (a fresh turn on
+        PostgreSQL keeps its row lock meanwhile)."""
         arrival = self.arrival
         assert arrival is not None
         self.target = insert_input(self.db, self.session_id, arrival.text, arrival.intent,
-                                   input_id)
-        self.arrival = None
+                                   self._reserved)
+        self.arrival, self._reserved = None, None
         self.stored = True
         if self._input is not None:
             self._input = Arrived(self.target, self._input.text, self._input.intent)
@@ -322,21 +322,9 @@ class TurnWork:
                 return self.result
         if not self._ran and self.run_slice(stop) == "running":
             if self.arrival is not None and not stop():
-                # A long turn: make the input durable before going on.
-                if self._reserved is not None:
-                    self._store_in_turn()
-                else:
-                    self._store_arrival()
+                self._store_arrival()  # a long turn: make the input durable before going on
             return None
         return self.commit("done")
-
-    def _store_in_turn(self) -> None:
-        """A fresh turn on PostgreSQL that outlives its first slice: its input is stored
-        (``pending``, under its reserved id) in a transaction of its own, and announced,
-        while the turn keeps its row lock."""
-        assert self._reserved is not None
-        self._store_arrival(self._reserved)
-        self._reserved = None
 
     def try_inline(self, budget_ms: float) -> TurnResult | None:
         """An idle SQLite session's whole turn, waiting for nothing long: begin, one slice
