@@ -34,7 +34,6 @@ import json
 import os
 import random
 import secrets
-import socket
 import sqlite3
 import subprocess
 import sys
@@ -44,6 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from _client import Connection, Response, get_json
+from _proc import cpu_seconds, free_port, memory_mib
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "dmpl_core" / "examples"
@@ -51,25 +51,6 @@ DIALOGUES = {
     "planet_trivia": ["mars", "is it saturn?", "jupiter"],
     "cake_vendor": ["hi", "I'd like a cake", "no", "no", "sponge", "chocolate", "bye"],
 }
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def peak_rss_mib(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmHWM:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
-
-
-def cpu_seconds(pid: int) -> float:
-    """User + system CPU of a process, all its threads, so far."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def pct(xs: list[float], q: float) -> float:
@@ -286,7 +267,7 @@ def run_mode(title: str, levels: list[int], args: argparse.Namespace, urls: tupl
               f"{mean_ms(lat):>6.1f} {1000 * n / tps:>6.1f}  {fmt(flat):>22} "
               f"{mean_ms(flat):>6.1f} {1000 * n / ftps:>6.1f}  "
               f"{1000 * cpu:>11.2f} {1000 * fcpu:>5.2f}  "
-              f"{peak_rss_mib(server_pid):6.1f}", flush=True)
+              f"{memory_mib(server_pid):6.1f}", flush=True)
 
 
 def main() -> int:
@@ -370,7 +351,7 @@ def main() -> int:
                                              args.client_procs)
                 print(f"  {label:>11}, {n:>3} sessions ({len(blat)} cancellations): "
                       f"{fmt(blat)}", flush=True)
-        print(f"server peak memory {peak_rss_mib(server.pid):.1f} MiB (VmHWM)")
+        print(f"server peak memory {memory_mib(server.pid):.1f} MiB (VmHWM)")
     finally:
         for p in (server, floor):
             p.terminate()

@@ -15,7 +15,6 @@ import argparse
 import json
 import os
 import shutil
-import socket
 import statistics
 import subprocess
 import sys
@@ -25,31 +24,12 @@ import urllib.request
 from pathlib import Path
 
 from _greeter import GREETER  # (bench/ is the script's folder)
-
-TICKS = os.sysconf("SC_CLK_TCK")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICKS  # utime + stime
-
-
-def _rss_mib(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    return 0.0
+from _proc import cpu_seconds, free_port, memory_mib
 
 
 def start_once(dmpl: str, db: Path, policy: Path, timeout_s: float = 60.0) -> tuple[float, float, float]:
     """(seconds to the first answer, CPU seconds by then, resident MiB then)."""
-    port = _free_port()
+    port = free_port()
     env = dict(os.environ, DMPL_API_TOKEN="bench-ready")
     t0 = time.perf_counter()
     proc = subprocess.Popen(
@@ -67,7 +47,7 @@ def start_once(dmpl: str, db: Path, policy: Path, timeout_s: float = 60.0) -> tu
                 if time.perf_counter() - t0 > timeout_s:
                     raise RuntimeError("not ready") from None
                 time.sleep(0.01)
-        return time.perf_counter() - t0, _cpu_s(proc.pid), _rss_mib(proc.pid)
+        return time.perf_counter() - t0, cpu_seconds(proc.pid), memory_mib(proc.pid, "VmRSS")
     finally:
         proc.terminate()
         try:
