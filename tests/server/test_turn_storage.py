@@ -9,6 +9,7 @@ import threading
 from typing import Any
 
 import httpx
+import psycopg
 import pytest
 from conftest import Running
 from fastapi import FastAPI
@@ -195,28 +196,22 @@ async def test_state_keeps_integers_past_64_bits(running: Running) -> None:
         assert details["variables"]["n"] == 2**66
 
 
-def _pg(db_url: str) -> str:
-    return db_url.replace("postgresql+psycopg://", "postgresql://")
-
-
 @pytest.mark.parametrize("db_url", ["postgresql"], indirect=True)
 async def test_postgres_idle_input_is_stored_with_its_turn(running: Running,
                                                            db_url: str) -> None:
     """On PostgreSQL too an idle session's input is written in its turn's transaction:
     nothing announces it as pending. When another process holds the session's row (it is
     running a turn there), the input is stored first, so that it can barge in there."""
-    import psycopg
-
     async with running() as (app, client):
         s = await make_session(client, await make_policy(client, ECHO))
-        async with await psycopg.AsyncConnection.connect(_pg(db_url), autocommit=True) as ear:
+        async with await psycopg.AsyncConnection.connect(db_url, autocommit=True) as ear:
             await ear.execute("LISTEN dmpl_input")
             r = await client.post(f"/api/sessions/{s['id']}/input", json={"text": "one"})
             assert r.status_code == 200 and r.json()["outcome"] == "done"
             await ear.execute("SELECT 1")  # (notifications are read with a round trip)
             assert [n async for n in ear.notifies(timeout=0.3)] == []
 
-            async with await psycopg.AsyncConnection.connect(_pg(db_url)) as holder:
+            async with await psycopg.AsyncConnection.connect(db_url) as holder:
                 await holder.execute("SELECT 1 FROM sessions WHERE id = %s FOR NO KEY UPDATE",
                                      [s["id"]])
                 post = asyncio.create_task(
@@ -239,7 +234,7 @@ async def test_postgres_idle_input_is_stored_with_its_turn(running: Running,
 
         # An input of the session being stored elsewhere (its order lock held): this one
         # does not go ahead of it, but is stored after it, first.
-        async with await psycopg.AsyncConnection.connect(_pg(db_url)) as storer:
+        async with await psycopg.AsyncConnection.connect(db_url) as storer:
             await storer.execute("SELECT pg_advisory_xact_lock(%s, hashtext(%s))",
                                  [INPUT_ORDER_LOCK, s["id"]])
             post = asyncio.create_task(
