@@ -151,12 +151,6 @@ def load_program(
     return programs.get(digest, hot.document(s, policy_id, number))
 
 
-def _counters_of(row: tuple[Any, ...]) -> tuple[Any, ...]:
-    """``HotSql.counters``'s fields, from a ``HotSql.row``."""
-    status, _turns, settled, last_act = row[:4]
-    return (row[7], row[8], last_act, settled, status)
-
-
 @dataclass
 class TurnWork:
     """Processes the oldest pending input of a session up to ``target``."""
@@ -198,7 +192,7 @@ class TurnWork:
             status, turns, settled, last_act, policy_id, version, document_hash = row[:7]
             oldest = row[9]
             if db.postgres:  # locked until the commit: its counters cannot change meanwhile
-                self._counters = _counters_of(row)
+                self._counters = (row[7], row[8], last_act, settled, status)
             if oldest is None or oldest > self.target:
                 # Processed meanwhile (by another server process): report it from the log.
                 self._close(s)
@@ -285,7 +279,7 @@ class TurnWork:
                 self._cancelled = db.hot.pending_seqs(s, self.session_id, settled)
             if db.postgres:
                 assert isinstance(s, Connection)
-                self._counters = _counters_of(row)
+                self._counters = (row[7], row[8], last_act, settled, status)
                 self._reserved = row[10]
                 self._s, kept = s, True
         finally:
@@ -416,6 +410,19 @@ class TurnWork:
             last_event, ack_mode, last_act, settled, status = row
             input_id = self._input.id
             now = hot.now()
+            arrival = self.arrival
+
+            def store_arrival(input_id: int | None = None) -> int:
+                assert arrival is not None and self._input is not None
+                return hot.insert_input(
+                    s, self.session_id, self._input.text, self._input.intent,
+                    hot.stamp(arrival.received), outcome, last_event + 1,
+                    last_event + len(entries), now, input_id)
+
+            if arrival is not None:  # stored now, with its turn
+                input_id = self._reserved if self._reserved is not None else store_arrival()
+                closing["input_id"] = input_id
+            rows = number_entries(self.session_id, entries, last_event, input_id)
             cancelled = [q for e in entries if e["type"] == "cancelled" for q in e["seqs"]]
             acts = [int(e["seq"]) for e in entries if e["type"] == "act"]
             turns = self.cache.turns
@@ -429,14 +436,8 @@ class TurnWork:
             if not ack_mode and status != "running":
                 settled = max(settled, last_act)
             with hot.pipeline(s):  # (PostgreSQL: the writes and the commit, one round trip)
-                if self.arrival is not None:  # stored now, with its turn
-                    # (PostgreSQL: under the id reserved at the start, so nothing is read back)
-                    input_id = hot.insert_input(
-                        s, self.session_id, self._input.text, self._input.intent,
-                        hot.stamp(self.arrival.received), outcome, last_event + 1,
-                        last_event + len(entries), now, self._reserved)
-                    closing["input_id"] = input_id
-                rows = number_entries(self.session_id, entries, last_event, input_id)
+                if arrival is not None and self._reserved is not None:
+                    store_arrival(self._reserved)
                 hot.insert_events(s, rows, now)
                 hot.update_session(s, self.session_id, last_event=rows[-1]["id"],
                                    last_act=last_act, settled=settled, status=status,
