@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sqlalchemy import select, update
+from sqlalchemy import or_, select, update
 from sqlalchemy.orm import Session
 
 from server.db.engine import Database
@@ -90,9 +90,10 @@ def cancel(db: Database, job_id: int) -> dict[str, Any]:
 
 
 def reclaim(db: Database, me: int, max_attempts: int, reason: str, *,
-            owners: list[int] | None = None, job_id: int | None = None) -> list[int]:
-    """Take over the active jobs of ``owners`` (every owner when None; only ``job_id`` when
-    given) for the server ``me``; the ids of those it should now run, oldest first.
+            owners: list[int | None] | None = None, job_id: int | None = None) -> list[int]:
+    """Take over the active jobs of ``owners`` (every owner when None; ``None`` in the list
+    stands for the unowned jobs; only ``job_id`` when given) for the server ``me``; the ids
+    of those it should now run, oldest first.
 
     A queued job stays queued. A running one lost its worker (``reason``): it is queued
     again, from the start and with the same seed, unless it has had ``max_attempts`` runs
@@ -103,7 +104,8 @@ def reclaim(db: Database, me: int, max_attempts: int, reason: str, *,
         q = select(JOBS.c.id, JOBS.c.status, JOBS.c.attempts, JOBS.c.cancel_requested).where(
             JOBS.c.status.in_(ACTIVE))
         if owners is not None:
-            q = q.where(JOBS.c.owner.in_(owners))
+            owned = JOBS.c.owner.in_([o for o in owners if o is not None])
+            q = q.where(or_(owned, JOBS.c.owner.is_(None)) if None in owners else owned)
         if job_id is not None:
             q = q.where(JOBS.c.id == job_id)
         if db.postgres:
@@ -134,17 +136,22 @@ def reclaim(db: Database, me: int, max_attempts: int, reason: str, *,
 
 def requeue_own(db: Database, me: int, message: str) -> int:
     """A graceful stop: this server's running jobs go back to the queue (their run is not
-    counted: it did not fail) for the next server to take; queued ones stay."""
+    counted: it did not fail), and all its active jobs lose their owner, for the next server
+    to take. Unowned, none can be claimed by a worker of this server that is still
+    finishing, or that the pool had already handed a queued job."""
     with db.write() as s, s.begin():
-        done = s.execute(update(JOBS).where(JOBS.c.owner == me, JOBS.c.status == "running")
+        mine = (JOBS.c.owner == me, JOBS.c.status.in_(ACTIVE))
+        done = s.execute(update(JOBS).where(*mine, JOBS.c.status == "running")
                          .values(status="queued", progress=0.0, best_costs=[],
                                  attempts=JOBS.c.attempts - 1, message=message,
                                  updated_at=utcnow()))
+        s.execute(update(JOBS).where(*mine).values(owner=None))
         return int(getattr(done, "rowcount", 0) or 0)
 
 
-def active_owners(db: Database) -> list[int]:
+def active_owners(db: Database) -> list[int | None]:
+    """The owners of the active jobs; ``None`` when some have none (a server stopped)."""
     with db.read() as s:
         rows = s.scalars(select(SynthesisJob.owner).where(SynthesisJob.status.in_(ACTIVE))
                          .distinct())
-        return [int(o) for o in rows if o is not None]
+        return [None if o is None else int(o) for o in rows]

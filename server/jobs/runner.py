@@ -8,7 +8,8 @@ SQLite (one process) every active job, and on PostgreSQL, at start and every
 live server (``FOR UPDATE SKIP LOCKED``). A queued job then runs; a running one lost its
 worker and runs again from the start with the same seed, up to ``max_attempts`` runs in
 all, then fails saying why. A worker process that dies under a live server is handled the
-same way at once. A graceful stop puts the process's running jobs back in the queue.
+same way at once. A graceful stop puts the process's running jobs back in the queue and leaves
+its active jobs unowned, so that none of its workers can claim one any more.
 """
 
 from __future__ import annotations
@@ -63,7 +64,8 @@ class JobRunner:
         """Take over the jobs of servers that are gone; the ids to run."""
         if not self.db.postgres:
             return _store.reclaim(self.db, self.owner, self.max_attempts, LOST)
-        gone = [o for o in _store.active_owners(self.db) if o != self.owner and self._gone(o)]
+        gone = [o for o in _store.active_owners(self.db)
+                if o is None or (o != self.owner and self._gone(o))]
         if not gone:
             return []
         return _store.reclaim(self.db, self.owner, self.max_attempts, LOST, owners=gone)

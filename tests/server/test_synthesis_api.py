@@ -16,7 +16,8 @@ from srv_process import descendants
 
 from dmpl_core.synthesis import load_transcripts, synthesize
 from dmpl_core.synthesis.emit import rules_of
-from server.jobs._worker import options_for, scores
+from server.db.engine import Database
+from server.jobs._worker import _Job, options_for, scores
 
 pytestmark = pytest.mark.anyio
 FINAL = ("done", "failed", "cancelled", "interrupted")
@@ -126,6 +127,32 @@ async def test_jobs_survive_a_graceful_restart(running: Any) -> None:
         await wait_job(c, job_id, lambda j: j["status"] == "cancelled", timeout=10)
         done = await wait_job(c, queued_id, lambda j: j["status"] in FINAL)
         assert done["status"] == "done", done
+
+
+async def test_a_stopped_servers_worker_cannot_claim_its_queued_job(running: Any,
+                                                                      db_url: str) -> None:
+    # The pool may have handed the queued job to a worker before the stop; that worker,
+    # still finishing, must not start it under the stopped server's name.
+    async with running() as (app, c):
+        train_id = await upload(c, "cake", TRAIN)
+        job_id = (await c.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                       "options": LONG})).json()["id"]
+        queued_id = (await c.post("/api/synthesis", json={"transcript_set_id": train_id,
+                                                          "options": {"iterations": 5}})
+                     ).json()["id"]
+        await wait_job(c, job_id, is_running)
+        owner = app.state.services.jobs.owner
+    db = Database(db_url)
+    try:
+        assert _Job(db, queued_id, os.getppid(), owner).run() == "taken over"
+    finally:
+        db.dispose()
+    async with running() as (_app, c):
+        queued = (await c.get(f"/api/synthesis/{queued_id}")).json()
+        assert queued["status"] in ("queued", "running") and queued["attempts"] <= 1
+        assert (await c.delete(f"/api/synthesis/{job_id}")).status_code == 202
+        done = await wait_job(c, queued_id, lambda j: j["status"] in FINAL)
+        assert done["status"] == "done" and done["attempts"] == 1, done
 
 
 async def test_a_dead_worker_is_retried_then_the_job_fails_with_the_reason(running: Any) -> None:
