@@ -136,7 +136,7 @@ export function Inspector(p: Props) {
         );
       })()}
       {ask && <AskForm doc={p.doc} pointer={p.pointer} ask={ask} known={p.known} onEdit={(d, ptr) => p.onEditDoc(d, ptr, "ask")} onProblem={p.onProblem} />}
-      {effect === "@act" && isReply(stmt["@act"]) && <ReplyFields payload={stmt["@act"]} onChange={(v) => set("@act", v)} />}
+      {effect === "@act" && isReply(stmt["@act"]) && <ReplyFields payload={stmt["@act"]} onChange={(v) => set("@act", v)} known={p.known} />}
       {effect === "@act" && !isReply(stmt["@act"]) && <TemplateField label="Say" value={stmt["@act"]} onChange={(v) => set("@act", v)} known={p.known} />}
       {effect === "@set" && (
         <>

@@ -35,6 +35,13 @@ describe("plain words", () => {
     expect(say({ "@act": { "`intent`": "`acknowledgement`", "`text`": "`Sure.`" } })).toBe("say “Sure.” (acknowledgement)");
     expect(say({ "@act": { "`text`": "`Hi`" } })).toBe("say “Hi”");
   });
+  it("reads a learned act filled from what the user named as its templates", () => {
+    const act = {
+      "`intent`": ["+", "`statement.cake.ready.`", ["to_str", "flavor"]],
+      "`text`": ["+", "`Your `", ["to_str", "flavor"], "` cake is ready!`"],
+    };
+    expect(say({ "@act": act })).toBe("say “Your {flavor} cake is ready!” (statement.cake.ready.{flavor})");
+  });
   it("says when a statement has no effect", () => {
     expect(say({ if: true })).toMatch(/nothing to do/);
   });

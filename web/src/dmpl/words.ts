@@ -144,11 +144,14 @@ export function effectWords(stmt: Json | undefined): Words {
       // A template reads as the writer wrote it: “So that's one {size} coffee”.
       const template = templateOf(v);
       if (template !== null) return [{ t: "say " }, { t: template, k: "q" }];
-      // A payload with words and an intent (as synthesis writes them): the words, then the intent.
-      if (isObject(v) && isLiteral(v["`text`"])) {
+      // A payload with words and an intent (as synthesis writes them): the words, then the
+      // intent; either may be a template filled from what the user named (“your {flavor} cake”).
+      const said = isObject(v) ? (isLiteral(v["`text`"]) ? literalText(v["`text`"]) : templateOf(v["`text`"])) : null;
+      if (isObject(v) && said !== null) {
         const intent = v["`intent`"];
-        const tail: Words = isLiteral(intent) ? [{ t: " (" }, { t: literalText(intent), k: "n" }, { t: ")" }] : [];
-        return [{ t: "say " }, { t: literalText(v["`text`"]), k: "q" }, ...tail];
+        const label = isLiteral(intent) ? literalText(intent) : templateOf(intent);
+        const tail: Words = label !== null ? [{ t: " (" }, { t: label, k: "n" }, { t: ")" }] : [];
+        return [{ t: "say " }, { t: said, k: "q" }, ...tail];
       }
       return [{ t: "say " }, ...exprWords(v)];
     }
