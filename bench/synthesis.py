@@ -22,9 +22,16 @@ history, ``synthesize(nlu_sure=…)``).
 confidence (default: ``synthesize``'s). ``--embedding W[,W…]`` runs every synthesis of the table with that reader weight (a list:
 chosen per document, leave one out, with the threshold; docs/synthesis.md).
 
+After the cake-vendor row come two rows on ``bench/data/cake-more`` (``--more DIR``): ten
+further conversations of the same store, other orders, written for this benchmark and
+never used to choose a setting, scored after training on cake-vendor train, then on train
+and test.
+
 ``--cake-loo`` instead leaves one cake-vendor conversation out at a time (train and test
-together), listing every miss with the turns before it (docs/synthesis.md, "Cake vendor,
-one conversation out"); with ``--slots``, on labels whose order slots are templated.
+together, and with ``--more DIR`` those too), listing every miss with the turns before it
+(docs/synthesis.md, "Cake vendor, one conversation out"); with ``--slots``, on labels whose
+order slots are templated (the upper bound of order slots); ``--no-order-slots`` learns
+every label whole.
 
 Teacher forcing is the exact parser of docs/synthesis.md. ``--seeds K`` (default 3) makes
 every figure of ours the mean over seeds 0..K-1, and the star-dev mean line the headline:
@@ -143,6 +150,9 @@ def loto(star: Path, knob: str = "sure") -> tuple[float, float]:
     return acc, aln
 
 
+MORE = Path(__file__).parent / "data" / "cake-more"  # ten further cake-vendor conversations
+
+
 def slotted(t: Transcript) -> Transcript:
     """``t`` with each system-label token that the user's labels named earlier as a slot
     (``<>``): a user label's last token, or any token of a label of four or more; a system
@@ -165,19 +175,23 @@ def slotted(t: Transcript) -> Transcript:
     return replace(t, turns=tuple(turns))
 
 
-def loo_conversations(cake: Path, slots: bool = False) -> tuple[float, float]:
+def loo_conversations(cake: Path, slots: bool = False, order_slots: bool = True,
+                      more: Path | None = None) -> tuple[float, float]:
     """Leave one cake-vendor conversation out, over train and test together: each is scored
     by the policy learned from the others (seed 0), beside the 4-gram trained on the same;
     every miss is printed with the three turns before it. Returns (ours, 4-gram) accuracy.
-    ``slots``: on the ``slotted`` conversations."""
-    every = load_transcripts([cake / "train", cake / "test"])
+    ``slots``: on the ``slotted`` conversations; ``order_slots``: synthesis learns the
+    composed labels as templates it fills (``synthesize(order_slots=...)``); ``more``: a
+    folder of further conversations, left out in turn with the others."""
+    every = load_transcripts([cake / "train", cake / "test", *([more] if more else [])])
     if slots:
         every = [slotted(t) for t in every]
     hits = {"ours": 0, "4-gram": 0}
     scored = 0
     for held in every:
         train = [t for t in every if t is not held]
-        ours = evaluate(PolicyReplayer(load_program(synthesize(train, seed=0).document)), [held])
+        found = synthesize(train, seed=0, order_slots=order_slots)
+        ours = evaluate(PolicyReplayer(load_program(found.document)), [held])
         base = evaluate(NGramReplayer(NGramModel(train)), [held])
         entry = ours["transcripts"][0]
         scored += len(entry["teacher_forced"])
@@ -212,9 +226,15 @@ def main() -> None:
                     help="only leave one cake-vendor conversation out, listing the misses")
     ap.add_argument("--slots", action="store_true",
                     help="with --cake-loo: on labels whose order slots are templated")
+    ap.add_argument("--order-slots", action=argparse.BooleanOptionalAction, default=True,
+                    help="with --cake-loo: synthesis learns composed labels as templates")
+    ap.add_argument("--more", type=Path, default=None,
+                    help="with --cake-loo: further cake-vendor conversations to leave out too "
+                    "(bench/data/cake-more); without --cake-loo: scored after training on "
+                    "cake-vendor train, and on train and test")
     args = ap.parse_args()
     if args.cake_loo:
-        loo_conversations(args.cake, args.slots)
+        loo_conversations(args.cake, args.slots, args.order_slots, args.more)
         return
     global EMBEDDING, SURE
     SURE = None if args.sure.lower() == "none" else float(args.sure)
@@ -222,6 +242,11 @@ def main() -> None:
     EMBEDDING = weights[0] if len(weights) == 1 else weights
     readability.report(args.cake, args.star)
     task("cake-vendor", load_transcripts([args.cake / "train"]), load_transcripts([args.cake / "test"]),
+         args.seeds)
+    # conversations no setting was chosen on: other orders, by the same store policy
+    more = load_transcripts([args.more or MORE])
+    task("cake, further", load_transcripts([args.cake / "train"]), more, args.seeds)
+    task("cake 7, further", load_transcripts([args.cake / "train", args.cake / "test"]), more,
          args.seeds)
     rows, pool = [], []
     for d in sorted(p for p in args.star.iterdir() if p.is_dir()):

@@ -1,4 +1,5 @@
-"""``dmpl synth PATH… -o POLICY.json [--seed N] [--report REPORT.json] [--base POLICY]``."""
+"""``dmpl synth PATH… -o POLICY.json [--seed N] [--report REPORT.json] [--base POLICY]
+[--no-order-slots]``."""
 
 from __future__ import annotations
 
@@ -21,6 +22,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--base", metavar="POLICY", help="start from this policy (JSON or .dmpl) "
                    "and keep its statements whose note starts with [locked]")
+    p.add_argument("--order-slots", action=argparse.BooleanOptionalAction, default=True,
+                   help="learn action labels built from what the user named "
+                   "(statement.cake.ready.vanilla.layer) as templates the policy fills "
+                   "(default); --no-order-slots learns every label whole")
     p.set_defaults(func=run)
 
 
@@ -66,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         bar = None if args.quiet else _Bar()
         result = synthesize(transcripts, seed=args.seed, options=Options(iterations=args.iterations),
                             progress=bar.show if bar else None, on_plan=bar.plan if bar else None,
-                            base=base)
+                            base=base, order_slots=args.order_slots)
     except ValidationError as exc:
         report(exc, args.base, sys.stderr)
         return 2

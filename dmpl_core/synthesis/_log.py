@@ -13,6 +13,10 @@ it and their ids. ``read_log`` reads the source up to three times:
    the distinct pairs of paths (``Log.labelled`` and ``Log.graph`` share their order, so the
    i-th parse graph of each is one group of transcripts).
 
+When the first pass finds order slots (``_slots``: system labels composed from what the
+user named), the log is read once more from the start, its system labels templated: four
+passes in all; a log without any is read three times.
+
 Reading a list again costs nothing; ``TranscriptFiles`` reads the files again each pass, a
 file at a time. A one-shot iterator is kept as a list (it cannot be read again).
 """
@@ -21,7 +25,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from dmpl_core.errors import DmplError, TranscriptError, TranscriptProblem
 from dmpl_core.nlu import DEFAULT_THRESHOLD
@@ -38,6 +42,7 @@ from dmpl_core.synthesis._reading import (
     rows_of,
 )
 from dmpl_core.synthesis._reread import reread, sites_of
+from dmpl_core.synthesis._slots import SlotLearner, SlotScheme, Templated
 from dmpl_core.synthesis.andor import AndOrGraph, GraphBuilder, ParseGraph
 from dmpl_core.synthesis.emit import MAX_EXAMPLES
 from dmpl_core.synthesis.transcripts import Transcript
@@ -56,6 +61,7 @@ class Log:
     reader: Reader
     threshold_hits: dict[str, int]
     warnings: list[str]
+    slots: SlotScheme | None = None  # the order slots its system labels are templated with
 
 
 def passes(source: Iterable[Transcript]) -> Iterable[Transcript]:
@@ -127,9 +133,13 @@ class _Group:
 
 def read_log(source: Iterable[Transcript], pseudo_intents: bool = True,
              nlu_threshold: float | None = None, said_gain: int | None = SAID_GAIN,
-             readers: Sequence[Reader] = (DEFAULT_READER,)) -> Log:
+             readers: Sequence[Reader] = (DEFAULT_READER,), order_slots: bool = False) -> Log:
     """Read ``source`` (see the module's docstring). ``nlu_threshold``: the classifier's
-    threshold, else chosen among ``THRESHOLDS`` and ``readers`` (``_choose``)."""
+    threshold, else chosen among ``THRESHOLDS`` and ``readers`` (``_choose``). With
+    ``order_slots``, the first pass also learns the order slots (``_slots``); when the log
+    has some, it is read again from the start with its system labels templated (a log
+    without any is read as often as before)."""
+    learner = SlotLearner() if order_slots else None
     builder = GraphBuilder(pseudo_intents)
     texts = Texts()
     said: dict[str, Counter[str]] = {}
@@ -138,6 +148,8 @@ def read_log(source: Iterable[Transcript], pseudo_intents: bool = True,
     # pass 1; without pseudo-intents the labelled graph is the read one, merged right away
     paths = _Paths()
     for k, t in enumerate(source):
+        if learner is not None:
+            learner.add(t)
         ids.append(t.id)
         warnings.extend(_warnings(t))
         pg = builder.parse(t)
@@ -150,6 +162,11 @@ def read_log(source: Iterable[Transcript], pseudo_intents: bool = True,
                 said.setdefault(turn.intent, Counter())[turn.text.strip()] += 1
     if not ids:
         raise TranscriptError([TranscriptProblem("<input>", "no transcripts to learn from")])
+    scheme = learner.scheme() if learner is not None else None
+    if scheme is not None:
+        log = read_log(Templated(source, scheme), pseudo_intents, nlu_threshold, said_gain,
+                       readers)
+        return replace(log, slots=scheme)
     if len(ids) == 1:
         warnings.insert(0, "only one transcript: the policy can only replay it")
     threshold = DEFAULT_THRESHOLD if nlu_threshold is None else nlu_threshold

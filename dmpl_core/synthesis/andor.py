@@ -13,6 +13,7 @@ from collections import Counter, defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from dmpl_core.synthesis._slots import SlotScheme
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 MAX_PATTERN = 3
@@ -69,6 +70,8 @@ class AndOrGraph:
     # the confidence at which a reading is trusted by the confident-reading rules (``SURE``;
     # docs/synthesis.md); None: the program has none
     sure: float | None = None
+    # the order slots the acts' labels are templated with (``_slots``); None: whole labels
+    slots: SlotScheme | None = None
 
     def labels(self) -> list[str]:
         """Every input label seen, in first-seen order, then the other ``nlu_labels``."""

@@ -4,7 +4,8 @@ Shape (its run-time behaviour is exactly ``_model.run``)::
 
     main: @do [
       what the bot keeps track of (before each rule): reset the burst counter on an input,
-        the kind of the input (the user's or a backend event), heard/known fluents,
+        the kind of the input (the user's or a backend event), heard/known fluents, the
+        order slots the input names (``_slots``: one block per slot),
       if burst < MAX_BURST: @fork (greedy) [ one branch per rule, grouped by situation ],
       what the bot keeps track of (after a rule): the step it just did becomes last_act,
         the one before prev_act, and the burst counter goes up
@@ -12,7 +13,8 @@ Shape (its run-time behaviour is exactly ``_model.run``)::
 
 A branch is ``{"note": "<situation>: <when> → <acts> (evidence)", "if": conditions, "@do":
 [acts..., step ← pattern, done fluent?]}``: what it says, and the one name the shared tail
-reads. The last branch is always eligible and does nothing (wait for more input): greedy
+reads. An act whose label is a template says it filled from the slots' fluents, in the
+studio's say-template form (``["+", "`statement.`", ["to_str", "flavor"], …]``). The last branch is always eligible and does nothing (wait for more input): greedy
 order never reaches it while a rule applies, but a replay may choose it where a transcript
 shows the system silent.
 """
@@ -37,6 +39,7 @@ from dmpl_core.synthesis._model import (
     Compiled,
     Rule,
 )
+from dmpl_core.synthesis._slots import MARK, SlotScheme
 from dmpl_core.synthesis._wording import quote, rule_words
 from dmpl_core.synthesis.andor import AndOrGraph
 
@@ -114,9 +117,12 @@ class Names:
         return self.heard[key]
 
 
+def _dotted_intent() -> list[Any]:
+    return ["+", lit("."), ["to_str", ["get", lit("intent"), "_input"]], lit(".")]
+
+
 def _intent_contains(prefix: str) -> list[Any]:
-    dotted = ["+", lit("."), ["to_str", ["get", lit("intent"), "_input"]], lit(".")]
-    return ["&&", ["input"], ["in", lit(f".{prefix}."), dotted]]
+    return ["&&", ["input"], ["in", lit(f".{prefix}."), _dotted_intent()]]
 
 
 def _condition(key: str, names: Names) -> Any:
@@ -175,8 +181,37 @@ def act_text(intent: str, texts: Mapping[str, str], fallback: str | None) -> str
     return texts.get(intent) or fallback or f"({intent})"
 
 
-def _act(intent: str, text: str) -> dict[str, Any]:
-    return {"@act": {lit("intent"): lit(intent), lit("text"): lit(text)}}
+def _filled(template: str, slots: frozenset[str]) -> Any:
+    """A string with ``{slot}`` marks (of the order slots named in ``slots``) as the
+    expression that fills them from the slots' fluents (``_slots``), in the studio's
+    say-template form; a string without any as its literal."""
+    pieces: list[Any] = []
+    at = 0
+    for m in MARK.finditer(template):
+        if m.group(1) not in slots:
+            continue
+        if m.start() > at:
+            pieces.append(lit(template[at:m.start()]))
+        pieces.append(["to_str", m.group(1)])
+        at = m.end()
+    if at < len(template) or not pieces:
+        pieces.append(lit(template[at:]))
+    return ["+", *pieces] if len(pieces) > 1 else pieces[0]
+
+
+def _act(intent: str, text: str, slots: frozenset[str] = frozenset()) -> dict[str, Any]:
+    return {"@act": {lit("intent"): _filled(intent, slots), lit("text"): _filled(text, slots)}}
+
+
+def _slot_sensing(scheme: SlotScheme) -> list[dict[str, Any]]:
+    """One block per order slot: the value of it the input names, if any (the last named
+    wins), as ``SlotScheme.heard``."""
+    return [{"note": f"{KEEPS_TRACK}: the {s.name.replace('_', ' ')} the user named last "
+                     f"(one of {', '.join(s.values)}; {s.default} until one is named)",
+             "if": ["input"],
+             "@do": [{"if": ["in", lit(f".{v}."), _dotted_intent()], "@set": lit(s.name),
+                      "val": lit(v)} for v in s.values]}
+            for s in scheme.slots]
 
 
 def _sense(key: str, names: Names) -> dict[str, Any]:
@@ -240,6 +275,9 @@ def emit_document(
     parse graphs (the transcripts as they are labelled; default ``graph``)."""
     texts = texts or {}
     names = Names(graph, events)
+    slots = graph.slots.slots if graph.slots is not None else ()
+    slot_names = frozenset(s.name for s in slots)
+    names.used.update(slot_names)
     done_used = sorted({int(k[5:]) for r in rules for k in r.must | r.mustnot if k.startswith("done:")}
                        | set(goals))
     for pid in done_used:
@@ -264,7 +302,8 @@ def emit_document(
             continue
         p = graph.patterns[r.pattern]
         said = [act_text(a, texts, t) for a, t in zip(p.acts, p.texts, strict=True)]
-        body: list[dict[str, Any]] = [_act(a, t) for a, t in zip(p.acts, said, strict=True)]
+        body: list[dict[str, Any]] = [_act(a, t, slot_names)
+                                      for a, t in zip(p.acts, said, strict=True)]
         body.append({"@set": lit(STEP), "val": lit(names.step[r.pattern])})
         if r.pattern in names.done:
             body.append({"@set": lit(names.done[r.pattern]), "val": True})
@@ -278,6 +317,8 @@ def emit_document(
                      "@do": []})
     heard_keys = sorted(names.heard)
     sensing = [_sense(k, names) for k in heard_keys]
+    if graph.slots is not None:
+        sensing += _slot_sensing(graph.slots)
     kinds: list[dict[str, Any]] = []
     if any(USER in r.must | r.mustnot for r in rules):
         kinds = [{"note": "the kind of the last input: the user's, or a backend event",
@@ -286,6 +327,7 @@ def emit_document(
                   for e in sorted(events)]
     fluents: dict[str, Any] = {n: False for n in names.done.values()}
     fluents.update({names.heard[k]: False for k in heard_keys})
+    fluents.update({s.name: s.default for s in slots})
     fluents.update({LAST: "start", PREV: "start", STEP: None, BURST: 0})
     if kinds:
         fluents[KIND] = "none"

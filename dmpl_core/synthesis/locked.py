@@ -14,6 +14,7 @@ from typing import Any
 
 from dmpl_core._validation_locks import LOCK, Lock, find_locks
 from dmpl_core.errors import Issue, ValidationError
+from dmpl_core.synthesis._slots import fits, template_of
 from dmpl_core.synthesis.emit import rules_at
 from dmpl_core.validation import validate
 
@@ -52,14 +53,15 @@ def _conj(guards: list[Any]) -> Any:
 
 
 def _intents(stmt: Any) -> list[str]:
-    """The intents of the acts in ``stmt`` whose payload names a literal intent, in order."""
+    """The intents of the acts in ``stmt`` whose payload names a literal intent, or one
+    filled from the order's slots (as its template, ``_slots.template_of``), in order."""
     out: list[str] = []
     if isinstance(stmt, dict):
         act = stmt.get("@act")
         if isinstance(act, dict):
-            v = act.get("`intent`")
-            if isinstance(v, str) and len(v) > 1 and v.startswith("`") and v.endswith("`"):
-                out.append(v[1:-1])
+            v = template_of(act.get("`intent`"))
+            if v:
+                out.append(v)
         for k, v in stmt.items():
             if k != "@act":
                 out.extend(_intents(v))
@@ -89,15 +91,16 @@ def learned_steps(fork: list[dict[str, Any]]) -> list[tuple[list[str], Step]]:
 
 def step_of(intents: list[str], steps: list[tuple[list[str], Step]]) -> Step | None:
     """The step a locked branch counts as: the first learned branch whose last act is the
-    locked branch's last act, else the first that has that act at all."""
+    locked branch's last act (a template fits its filled labels), else the first that has
+    that act at all."""
     if not intents:
         return None
     last = intents[-1]
     for acts, step in steps:
-        if acts and acts[-1] == last:
+        if acts and fits(acts[-1], last):
             return step
     for acts, step in steps:
-        if last in acts:
+        if any(fits(a, last) for a in acts):
             return step
     return None
 

@@ -18,9 +18,11 @@ class ModelSegment:
     """One segment run by the executor; a fork decision is a pass's choice of rule, as
     in the emitted document (one greedy fork per pass)."""
 
-    def __init__(self, rep: ModelReplayer, state: tuple[int, int] | None, label: str | None):
+    def __init__(self, rep: ModelReplayer, state: tuple[int, int, tuple[str, ...]] | None,
+                 label: str | None):
         self.rep, self.label = rep, label
-        self.state = state if state is not None else (rep.c.initial, 0)
+        self.state = state if state is not None else (rep.c.initial, 0, rep.slots0)
+        self.slots = rep.heard(self.state[2], label)
         self.runs = 0
         self._cache: dict[tuple[int | None, ...], Parse] = {}
 
@@ -40,11 +42,11 @@ class ModelSegment:
             calls.append(Call(tuple(eligible), default, pick, before))
             return pick
 
-        fired, bits, burst = run_segment(self.rep.c, self.rep.rules, *self.state, self.label,
-                                         choose)
-        acts = tuple(a for pid in fired for a in pats[pid].acts)
+        fired, bits, burst = run_segment(self.rep.c, self.rep.rules, *self.state[:2],
+                                         self.label, choose)
+        acts = tuple(self.rep.fill(a, self.slots) for pid in fired for a in pats[pid].acts)
         overrides = sum(1 for c in calls if c.taken != c.default)
-        parse = Parse(script, acts, tuple(calls), (bits, burst), overrides)
+        parse = Parse(script, acts, tuple(calls), (bits, burst, self.slots), overrides)
         self.runs += 1
         self._cache[script] = parse
         return parse
@@ -60,6 +62,14 @@ class ModelReplayer:
         self.rules = [(r.pattern, self.c.mask(r.must), self.c.mask(r.mustnot)) for r in rules]
         self.nlu = nlu
         self.max_runs = max_runs
+        self.scheme = graph.slots
+        self.slots0 = self.scheme.initial() if self.scheme is not None else ()
+
+    def heard(self, slots: tuple[str, ...], label: str | None) -> tuple[str, ...]:
+        return slots if self.scheme is None else self.scheme.heard(slots, label)
+
+    def fill(self, act: str, slots: tuple[str, ...]) -> str:
+        return act if self.scheme is None else self.scheme.fill(act, slots)
 
     def _label(self, turn: Turn) -> str:
         if turn.intent and turn.intent != "custom":
@@ -73,8 +83,13 @@ class ModelReplayer:
     def free_run(self, t: Transcript) -> list[str | None]:
         labels = [self._label(x) for x in t.turns if x.speaker != "system"]
         pats = self.graph.patterns
-        return [a for g in run_groups(self.c, self.rules, labels) for pid in g
-                for a in pats[pid].acts]
+        out: list[str | None] = []
+        slots = self.slots0
+        for label, fired in zip([None, *labels], run_groups(self.c, self.rules, labels),
+                                strict=True):
+            slots = self.heard(slots, label)
+            out.extend(self.fill(a, slots) for pid in fired for a in pats[pid].acts)
+        return out
 
     def teacher_forced(self, t: Transcript) -> list[Prediction]:
         def open_segment(state: Any, turn: Turn | None) -> Segment:

@@ -123,6 +123,7 @@ def synthesize(
     nlu_embedding: float | Sequence[float] = 0.0,
     nlu_blends: Sequence[tuple[float, float]] | None = None,
     nlu_sure: float | None = SURE_CONFIDENCE,
+    order_slots: bool = True,
 ) -> Synthesis:
     """Learn a policy document from transcripts (seeded, deterministic).
 
@@ -147,6 +148,9 @@ def synthesize(
     followed that pseudo-intent in training, before the history (``_backoff``, the confident layer;
     default ``SURE_CONFIDENCE``; ``None``: no such rules, the list as it was before), when that
     replays the training transcripts better than the list without it (``_trusted``).
+    ``order_slots``: system labels composed from what the user named are learned as
+    templates whose slots the policy fills (``_slots``; off by default: leaving one
+    cake-vendor conversation out scores lower with it; docs/synthesis.md, "Order slots").
     """
     if nlu_threshold is not None and (isinstance(nlu_threshold, bool)
                                       or not isinstance(nlu_threshold, int | float)
@@ -172,7 +176,9 @@ def synthesize(
     readers: list[Reader] = [(float(w), float(c), float(n)) for w in weights for c, n in blends]
     started = time.perf_counter()
     locks = base_locks(base) if base is not None else []
-    log = read_log(passes(transcripts), pseudo_intents, nlu_threshold, said_gain, readers)
+    log = read_log(passes(transcripts), pseudo_intents, nlu_threshold, said_gain, readers,
+                   order_slots)
+    slots = log.slots
     warnings = log.warnings
     if base is not None and not locks:
         warnings.append("the base policy has no locked statement: nothing of it is kept")
@@ -192,7 +198,7 @@ def synthesize(
     # the labels only the NLU gives (pseudo-intents) may be trusted when read confidently
     sure = log.nlu_labels if pseudo_intents and nlu_sure is not None else set()
     context = context_layers(graph, labelled, said_gain, sure)
-    graph = replace(graph, nlu_labels=labelled.labels(), sure=None)
+    graph = replace(graph, nlu_labels=labelled.labels(), sure=None, slots=slots)
     if sure and nlu_sure is not None:
         context, sure = _trusted(graph, labelled, said_gain, sure, float(nlu_sure), context,
                                  searched)

@@ -97,3 +97,13 @@ def test_synth_from_a_base_keeps_its_locks(data_dir: Path, tmp_path: Path,
     err = capsys.readouterr().err
     assert f"{base}#/main/@fork/0/note: This note looks like a lock" in err
     assert '(suggestion: write the note as "[locked] greet")' in err
+
+
+def test_synth_writes_order_slots_unless_told_not_to(data_dir: Path, tmp_path: Path) -> None:
+    train = [str(data_dir / "cake" / f"cake-0{i}.tsv") for i in range(1, 5)]
+    plain, slotted = tmp_path / "plain.json", tmp_path / "slotted.json"
+    for out, extra in ((plain, ["--no-order-slots"]), (slotted, [])):
+        args = _parse(["synth", *train, "-o", str(out), "--quiet", "--iterations", "50", *extra])
+        assert args.func(args) == 0
+    assert "flavor" not in json.loads(plain.read_text())["fluents"]
+    assert json.loads(slotted.read_text())["fluents"]["flavor"] == "chocolate"

@@ -13,6 +13,7 @@ from dmpl_core import Session, load_program
 from dmpl_core.errors import ValidationError
 from dmpl_core.examples import example_path
 from dmpl_core.synthesis import Options, load_transcripts, synthesize
+from dmpl_core.synthesis._slots import template_of
 from dmpl_core.synthesis.emit import rules_at, rules_of
 from dmpl_core.synthesis.transcripts import Transcript
 from dmpl_core.validation import parse_json_text, validate
@@ -90,8 +91,8 @@ def test_a_locked_branch_takes_precedence_over_the_learned_one(data_dir: Path) -
     assert intents == ["greeting.hello"]
     assert acts[0]["text"] == "Hi there! Welcome to our bakery."
     # teacher forcing cannot take the learned greeting where the locked one applies
-    learned = [b for b in rules_of(doc)[1:] if b["@do"] and b["@do"][0].get("@act", {})
-               .get("`intent`", "").startswith("`greeting.")]
+    learned = [b for b in rules_of(doc)[1:] if b["@do"] and (template_of(
+        b["@do"][0].get("@act", {}).get("`intent`")) or "").startswith("greeting.")]
     assert learned and all(b["if"][-1] == ["!", ["!", "greeted"]] for b in learned)
     plain = synthesize(_train(data_dir), seed=0, options=FAST).document
     plain_intents = [a["intent"] for a in Session(load_program(plain), seed=0).start().acts]

@@ -23,6 +23,7 @@ from dmpl_core.synthesis import (
     load_transcripts,
     synthesize,
 )
+from dmpl_core.synthesis._slots import template_of
 from dmpl_core.synthesis._utterances import typical
 from dmpl_core.synthesis.emit import KEEPS_TRACK, rules_at, rules_of
 from dmpl_core.textsyntax import format_document
@@ -110,21 +111,26 @@ def test_rules_read_as_situations_with_their_evidence(data_dir: Path) -> None:
 
 def test_every_learned_act_carries_real_words(data_dir: Path) -> None:
     for train in (_star(data_dir), _cake(data_dir)):
-        doc = synthesize(train, seed=0, options=FAST).document
+        found = synthesize(train, seed=0, options=FAST)
+        doc, slots = found.document, found.graph.slots
         said: dict[str, set[str]] = {}
-        for t in train:
+        # the cake vendor's order acts are templates: their words are the transcripts'
+        # with the order's values as slots
+        for t in (train if slots is None else [slots.templated(t) for t in train]):
             for turn in t.turns:
                 if turn.speaker == "system" and turn.labelled and turn.intent and turn.text:
                     said.setdefault(turn.intent, set()).add(turn.text)
         acts = [a for b in rules_of(doc) for a in _acts(b)]
         assert acts
+        # the cake vendor's are filled from what the user named; STAR's are whole labels
+        assert any(isinstance(a["`text`"], list) for a in acts) == (slots is not None)
         for a in acts:
-            intent, text = a["`intent`"][1:-1], a["`text`"]
-            assert isinstance(text, str) and text.startswith("`") and len(text) > 2
+            intent, text = template_of(a["`intent`"]), template_of(a["`text`"])
+            assert intent and text
             if intent in said:
-                assert text[1:-1] in said[intent]
+                assert text in said[intent]
             else:  # never said with words (STAR's query): named, never empty
-                assert text == f"`({intent})`"
+                assert text == f"({intent})"
     assert any(a["`text`"] == "`(query)`" for b in rules_of(synthesize(
         _star(data_dir), seed=0, options=FAST).document) for a in _acts(b))
 
