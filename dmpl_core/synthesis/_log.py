@@ -14,8 +14,8 @@ it and their ids. ``read_log`` reads the source up to three times:
    i-th parse graph of each is one group of transcripts).
 
 When the first pass finds order slots (``_slots``: system labels composed from what the
-user named), the log is read once more from the start, its system labels templated: four
-passes in all; a log without any is read three times.
+user named), the log is read once more from the start, its system labels templated; a log
+without any is read as often as it would be without looking for them.
 
 Reading a list again costs nothing; ``TranscriptFiles`` reads the files again each pass, a
 file at a time. A one-shot iterator is kept as a list (it cannot be read again).

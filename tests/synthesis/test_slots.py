@@ -3,6 +3,7 @@ that the policy fills (``_slots``)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
@@ -96,3 +97,23 @@ def test_logs_without_composed_labels_learn_as_before(data_dir: Path) -> None:
     assert learn_slots(star) is None
     assert (synthesize(star, seed=0, order_slots=True).document
             == synthesize(star, seed=0, order_slots=False).document)
+
+
+class _Counted:
+    """A transcript source that counts how often it is read."""
+
+    def __init__(self, transcripts: list[Transcript]) -> None:
+        self.transcripts, self.passes = transcripts, 0
+
+    def __iter__(self) -> Iterator[Transcript]:
+        self.passes += 1
+        return iter(self.transcripts)
+
+
+def test_a_log_with_slots_is_read_once_more_templated_and_one_without_as_before(
+        data_dir: Path) -> None:
+    for log, slots in ((_train(data_dir), True), (load_transcripts([data_dir / "star"]), False)):
+        on, off = _Counted(log), _Counted(log)
+        assert (synthesize(on, seed=0).graph.slots is not None) == slots
+        synthesize(off, seed=0, order_slots=False)
+        assert on.passes == off.passes + slots
