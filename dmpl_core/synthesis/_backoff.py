@@ -4,7 +4,11 @@ For every act step of a parse graph its *context* is the pattern before it (``la
 the one before that (``prev_act``) and the kind of input between them: an event's label, a
 user turn, or no input (a continuation). The layers, most specific first:
 
-1. user turn with a label after ``last_act``: the patterns that followed. The label is the
+1. user turn with a label after ``last_act``, and a label heard before it in the
+   conversation: the patterns that followed, for each such context that leave one
+   transcript out predicts strictly better than (``last_act``, label) (``_heard_gains``: an
+   earlier "yes" decides what follows a "no"); then
+   user turn with a label after ``last_act``: the patterns that followed. The label is the
    one the policy's NLU is trained on (a real label, or for STAR the pseudo-intent), and
    each (``last_act``, label) is kept unless leave-one-transcript-out prediction shows that
    it hurts: the held-out transcript's turns are looked up with the label the NLU gives
@@ -78,6 +82,7 @@ class Context:
     kind: str  # an input key: ``in:<event>``, USER or NONE
     label: str | None  # the user turn's label (None: no label, or not a user turn)
     pattern: int
+    heard: frozenset[str] = frozenset()  # the labels of the inputs before this one
 
 
 def contexts(graph: AndOrGraph, pg: ParseGraph) -> Iterator[Context]:
@@ -85,14 +90,19 @@ def contexts(graph: AndOrGraph, pg: ParseGraph) -> Iterator[Context]:
     prev: Prev = None
     last: Prev = None
     label: str | None = None
+    heard: set[str] = set()
+    before: frozenset[str] = frozenset()
     for i, (kind, value) in enumerate(pg.steps):
         if kind == "input":
+            before = frozenset(heard)
             label = str(value)
+            if label != ANY_INPUT:
+                heard.add(label)
             continue
         if i in pg.after_gap:
             prev = last = GAP
         key, said = (NONE, None) if label is None else input_context(graph.events, label)
-        yield Context(prev, last, key, said, int(value))
+        yield Context(prev, last, key, said, int(value), before - {said} if said else before)
         prev, last, label = last, int(value), None
 
 
@@ -176,6 +186,45 @@ def _label_key(c: Context) -> object:
     return None if c.label is None or c.last == GAP else (c.last, c.label)
 
 
+HeardKey = tuple[Prev, str, str]  # (last_act, the input's label, a label heard before it)
+
+
+def _heard_keys(c: Context) -> list[HeardKey]:
+    if c.label is None or c.last == GAP or c.kind != USER:
+        return []
+    return [(c.last, c.label, h) for h in sorted(c.heard)]
+
+
+def _heard_gains(labelled: list[list[Context]], seen: list[list[Context]],
+                 counts: Counts = None) -> Counter[HeardKey]:
+    """Leave one transcript out, per (``last_act``, label, a label heard before): how many
+    more of the held-out turns its majority predicts than (``last_act``, label)'s. The
+    held-out turns are looked up by the labels the NLU gives them (``seen``)."""
+    weights = _ones(labelled, counts)
+    fine: dict[object, Counter[int]] = {}
+    for rows, n in zip(labelled, weights, strict=True):
+        for c in rows:
+            for hk in _heard_keys(c):
+                fine.setdefault(hk, Counter())[c.pattern] += n
+    coarse = _tally_all(labelled, _label_key, weights)
+    out: Counter[HeardKey] = Counter()
+    for k, held in enumerate(seen):
+        n = weights[k]
+        own_fine: dict[object, Counter[int]] = {}
+        for c in labelled[k]:
+            for key in _heard_keys(c):
+                own_fine.setdefault(key, Counter())[c.pattern] += 1
+        own_coarse = _tally(labelled[k], _label_key)
+        for c in held:
+            back = _label_key(c)
+            for key in _heard_keys(c):
+                guess = _majority(fine.get(key), own_fine.get(key))
+                if guess is not None:
+                    fallback = _majority(coarse.get(back), own_coarse.get(back))
+                    out[key] += n * ((guess == c.pattern) - (fallback == c.pattern))
+    return out
+
+
 def _unread_key(c: Context) -> object:
     return (c.last, UNREAD) if c.kind == USER and c.label is None and c.last != GAP else None
 
@@ -224,10 +273,15 @@ class _Checks:
     unread_turns: Counter[Prev]  # one turn is not a majority: at least two
     said_gain: Counter[object]  # label alone against the history, where layer 1 is silent
     said_needs: int | None  # the gain a label needs to come first (None: never)
+    heard_gain: Counter[HeardKey]  # (last_act, label, heard before) against (last_act, label)
 
     def keeps_label(self, key: object) -> bool:
         """``key``: a (``last_act``, label) context."""
         return self.label_gain[key] >= 0
+
+    def keeps_heard(self, key: HeardKey) -> bool:
+        """A (``last_act``, label, heard before) context: it must win, not tie."""
+        return self.heard_gain[key] > 0
 
     def keeps_unread(self, last: Prev) -> bool:
         return self.unread_gain[(last, UNREAD)] >= 0 and self.unread_turns[last] >= 2
@@ -253,6 +307,7 @@ def _checks(seen: list[list[Context]], labelled: list[list[Context]],
         unread_turns,
         _said_gains(seen, labelled, label_gain, counts) if said_gain is not None else Counter(),
         said_gain,
+        _heard_gains(labelled, seen, counts),
     )
 
 
@@ -333,8 +388,20 @@ def loo_hits(seen: list[list[Context]], labelled: list[list[Context]],
     def kept_said(c: Context) -> object:
         return c.label if c.kind == USER and checks.keeps_said(c.label) else None
 
+    heard_totals: Counter[object] = Counter()
+    for rows, n in zip(labelled, _ones(labelled, counts), strict=True):
+        for c in rows:
+            for hk in _heard_keys(c):
+                heard_totals[hk] += n
+
+    def kept_heard(c: Context) -> object:
+        # the rule the list takes first: the kept context seen most often
+        kept = [hk for hk in _heard_keys(c) if checks.keeps_heard(hk)]
+        return max(kept, key=lambda hk: heard_totals[hk]) if kept else None
+
     fine_label = (kept_label, labelled)
-    layers = [fine_label, (kept_unread, seen), (kept_said, labelled), (_three_key, labelled),
+    layers = [(kept_heard, labelled), fine_label, (kept_unread, seen), (kept_said, labelled),
+              (_three_key, labelled),
               (lambda c: None if c.last == GAP else _two_key(c), labelled),
               (_said_key, labelled), (_kind_key, labelled)]
     weights = _ones(seen, counts)
@@ -382,6 +449,7 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
             if _unread_key(c) is not None:
                 by_unread[(c.last, c.pattern)] += n
     by_label: Counter[tuple[Prev, str, int]] = Counter()
+    by_heard: Counter[tuple[HeardKey, int]] = Counter()
     by_said: Counter[tuple[str, int]] = Counter()
     by_three: Counter[tuple[Prev, Prev, str, int]] = Counter()
     by_two: Counter[tuple[Prev, str, int]] = Counter()
@@ -405,11 +473,18 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
             by_three[(c.prev, c.last, c.kind, c.pattern)] += n
         if c.label is not None:
             by_label[(c.last, c.label, c.pattern)] += n
-    ranked: list[tuple[tuple[int, int, int, int], Rule]] = []
+        for hk in _heard_keys(c):
+            if checks.keeps_heard(hk):
+                by_heard[(hk, c.pattern)] += n
+    ranked: list[tuple[tuple[int, int, int, int, int], Rule]] = []
 
-    def add(tier: int, n: int, pid: int, keys: set[str]) -> None:
-        ranked.append(((tier, -n, -overall[pid], pid), Rule(pid, frozenset(keys))))
+    def add(tier: int, n: int, pid: int, keys: set[str], within: int = 0) -> None:
+        ranked.append(((tier, within, -n, -overall[pid], pid), Rule(pid, frozenset(keys))))
 
+    # what was said before refines a (last_act, label) rule, where leaving transcripts out
+    # shows it predicts better (an earlier "yes" decides what follows a "no")
+    for ((last, label, before), pid), n in by_heard.items():
+        add(0, n, pid, {_at(last), f"in:{label}", f"heard:{before}"}, within=-1)
     for (last, label, pid), n in by_label.items():
         if checks.keeps_label((last, label)):
             add(0, n, pid, {_at(last), f"in:{label}"})
@@ -447,7 +522,7 @@ def context_layers(graph: AndOrGraph, labelled: AndOrGraph | None = None,
     # a rule that waits matters only where it comes first: behind an act of the same
     # context it is never reached, and waiting is always a choice of the document anyway
     first: set[frozenset[str]] = set()
-    kept: list[tuple[tuple[int, int, int, int], Rule]] = []
+    kept: list[tuple[tuple[int, int, int, int, int], Rule]] = []
     for key, r in ranked:
         if r.pattern != WAIT or r.must not in first:
             kept.append((key, r))

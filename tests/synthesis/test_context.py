@@ -207,3 +207,22 @@ def test_the_confident_layer_is_kept_only_where_it_replays_the_training_better()
     bank = load_transcripts([Path(__file__).parent / "data" / "star-bank"])
     s = synthesize(bank, seed=0)
     assert s.report["nlu_sure"] == 0.6 and any(SURE in r.must for r in s.rules)
+
+
+def test_an_earlier_answer_decides_what_follows_a_label_where_leaving_out_shows_it() -> None:
+    # after q2 and "no": "sugar" when q1 was answered "yes" (two transcripts), else "type"
+    # (three): the (q2, "no") rule says "type"; the earlier "yes" is what tells them apart
+    def one(name: str, first: str, after: str) -> Transcript:
+        return _t(name, "U", "q1", f"U:{first}", "q2", "U:no", after)
+
+    train = [one("y1", "yes", "sugar"), one("y2", "yes", "sugar"),
+             *(one(f"n{i}", "no", "type") for i in range(3))]
+    g = build_graph(train, pseudo_intents=False)
+    rules = context_rules(g)
+    assert any(k.startswith("heard:") for r in rules for k in r.must)
+    rep = ModelReplayer(g, rules)
+    assert [p for _, p, _ in rep.teacher_forced(one("y", "yes", "sugar"))][-1] == "sugar"
+    assert [p for _, p, _ in rep.teacher_forced(one("n", "no", "type"))][-1] == "type"
+    # seen in one transcript only, leaving it out cannot show that it helps: not kept
+    g = build_graph(train[1:], pseudo_intents=False)
+    assert not any(k.startswith("heard:") for r in context_rules(g) for k in r.must)
