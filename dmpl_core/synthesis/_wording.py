@@ -19,7 +19,8 @@ def quote(text: str) -> str:
 
 
 def _tokens(label: str) -> list[str]:
-    return [t for t in re.split(r"[._\-\s]+", label) if t]
+    """The words of a label; an order slot (``{flavor}``, ``_slots``) stays one word."""
+    return re.findall(r"\{[a-z0-9_]+\}|[^._\-\s{}]+", label)
 
 
 def act_phrase(label: str, text: str | None) -> str:

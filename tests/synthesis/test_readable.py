@@ -197,6 +197,9 @@ def test_a_step_in_words() -> None:
     assert act_phrase("weather_inform_forecast", "It will be sunny.") == "telling the forecast"
     assert act_phrase("question.cake.type", "Which kind?") == "asking about the cake type"
     assert act_phrase("question.what-user-wants", None) == "asking what user wants"
+    # an order slot is one word, named as the policy's fluent
+    assert act_phrase("question.{cake_or_cupcakes}.flavor", None) == (
+        "asking about the {cake_or_cupcakes} flavor")
     assert act_phrase("hello", "Hello, how can I help?") == "saying “Hello, how can I help?”"
     assert act_phrase("query", None) == "“query”"
     long = act_phrase("x", "It will be Cloudy all day on Friday in Los Angeles, with rain.")
