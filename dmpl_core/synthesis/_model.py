@@ -65,7 +65,8 @@ def prefixes(label: str) -> list[str]:
 
 
 def matches_prefix(label: str, prefix: str) -> bool:
-    """The containment test used by prefix conditions (mirrored in the DMPL output)."""
+    """The containment test used by prefix conditions and order slots (mirrored in the DMPL
+    output: ``emit._intent_contains``)."""
     return f".{prefix}." in f".{label}."
 
 

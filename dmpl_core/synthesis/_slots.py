@@ -5,7 +5,8 @@ and ``statement.flavor.vanilla`` the system says ``statement.cake.ready.vanilla.
 policy that learns whole labels cannot say the one for an order it never saw. So, before
 anything is learned, each system-label token that the user's labels *named* earlier in the
 conversation (a user label's last token, or any token after the first of a label of four or
-more) becomes a slot, ``statement.{cake_or_cupcakes}.ready.{flavor}.{layer}``, in the label
+more) becomes a slot, ``statement.{cake_or_cupcakes}.ready.{flavor}.{layer_or_cheesecake_or_sponge}``
+(names: ``_name``), in the label
 and, where the value is a word of it, in the utterance.
 
 A slot is a class of values: the tokens seen at one position of one template, joined with
@@ -26,6 +27,7 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 from typing import Any
 
+from dmpl_core.synthesis._model import matches_prefix
 from dmpl_core.synthesis.transcripts import Transcript, Turn
 
 MARK = re.compile(r"\{([a-z0-9_]+)\}")
@@ -39,11 +41,6 @@ def named(label: str) -> list[str]:
     if len(parts) < 2:
         return []
     return parts[1:] if len(parts) >= 4 else parts[-1:]
-
-
-def names_value(label: str | None, value: str) -> bool:
-    """Whether an input's intent names ``value`` (what the document tests, too)."""
-    return label is not None and f".{value}." in f".{label}."
 
 
 def template_of(expr: Any) -> str | None:
@@ -108,7 +105,7 @@ class SlotScheme:
         out = list(values)
         for k, s in enumerate(self.slots):
             for v in s.values:
-                if names_value(label, v):
+                if matches_prefix(label, v):  # ``.v.`` stands in ``.label.``
                     out[k] = v
         return tuple(out)
 

@@ -12,9 +12,12 @@ from __future__ import annotations
 from collections import Counter, defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from dmpl_core.synthesis._slots import SlotScheme
 from dmpl_core.synthesis.transcripts import Transcript, Turn
+
+if TYPE_CHECKING:  # _slots reads the executor's token test, which imports this module
+    from dmpl_core.synthesis._slots import SlotScheme
 
 MAX_PATTERN = 3
 ANY_INPUT = "*"  # the OR label of an input without intent

@@ -117,12 +117,10 @@ class Names:
         return self.heard[key]
 
 
-def _dotted_intent() -> list[Any]:
-    return ["+", lit("."), ["to_str", ["get", lit("intent"), "_input"]], lit(".")]
-
-
 def _intent_contains(prefix: str) -> list[Any]:
-    return ["&&", ["input"], ["in", lit(f".{prefix}."), _dotted_intent()]]
+    """``_model.matches_prefix`` on the visible input's intent."""
+    dotted = ["+", lit("."), ["to_str", ["get", lit("intent"), "_input"]], lit(".")]
+    return ["&&", ["input"], ["in", lit(f".{prefix}."), dotted]]
 
 
 def _condition(key: str, names: Names) -> Any:
@@ -209,8 +207,8 @@ def _slot_sensing(scheme: SlotScheme) -> list[dict[str, Any]]:
     return [{"note": f"{KEEPS_TRACK}: the {s.name.replace('_', ' ')} the user named last "
                      f"(one of {', '.join(s.values)}; {s.default} until one is named)",
              "if": ["input"],
-             "@do": [{"if": ["in", lit(f".{v}."), _dotted_intent()], "@set": lit(s.name),
-                      "val": lit(v)} for v in s.values]}
+             "@do": [{"if": _intent_contains(v), "@set": lit(s.name), "val": lit(v)}
+                     for v in s.values]}
             for s in scheme.slots]
 
 
