@@ -50,7 +50,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable, Collection, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from dmpl_core.synthesis._model import (
     ANY,
@@ -82,7 +82,10 @@ class Context:
     kind: str  # an input key: ``in:<event>``, USER or NONE
     label: str | None  # the user turn's label (None: no label, or not a user turn)
     pattern: int
-    heard: frozenset[str] = frozenset()  # the labels of the inputs before this one
+    # the labels of the inputs before this one, as labelled: the NLU's reading of the
+    # user's words does not change them (``_reread`` keeps them), and only the heard
+    # refinement reads them, on the labelled steps (``_heard_gains``)
+    heard: frozenset[str] = field(default=frozenset(), compare=False)
 
 
 def contexts(graph: AndOrGraph, pg: ParseGraph) -> Iterator[Context]:
@@ -195,11 +198,10 @@ def _heard_keys(c: Context) -> list[HeardKey]:
     return [(c.last, c.label, h) for h in sorted(c.heard)]
 
 
-def _heard_gains(labelled: list[list[Context]], seen: list[list[Context]],
-                 counts: Counts = None) -> Counter[HeardKey]:
+def _heard_gains(labelled: list[list[Context]], counts: Counts = None) -> Counter[HeardKey]:
     """Leave one transcript out, per (``last_act``, label, a label heard before): how many
-    more of the held-out turns its majority predicts than (``last_act``, label)'s. The
-    held-out turns are looked up by the labels the NLU gives them (``seen``)."""
+    more of the held-out turns its majority predicts than (``last_act``, label)'s, all
+    counted and looked up as labelled."""
     weights = _ones(labelled, counts)
     fine: dict[object, Counter[int]] = {}
     for rows, n in zip(labelled, weights, strict=True):
@@ -208,13 +210,13 @@ def _heard_gains(labelled: list[list[Context]], seen: list[list[Context]],
                 fine.setdefault(hk, Counter())[c.pattern] += n
     coarse = _tally_all(labelled, _label_key, weights)
     out: Counter[HeardKey] = Counter()
-    for k, held in enumerate(seen):
+    for k, held in enumerate(labelled):
         n = weights[k]
         own_fine: dict[object, Counter[int]] = {}
-        for c in labelled[k]:
+        for c in held:
             for key in _heard_keys(c):
                 own_fine.setdefault(key, Counter())[c.pattern] += 1
-        own_coarse = _tally(labelled[k], _label_key)
+        own_coarse = _tally(held, _label_key)
         for c in held:
             back = _label_key(c)
             for key in _heard_keys(c):
@@ -307,7 +309,7 @@ def _checks(seen: list[list[Context]], labelled: list[list[Context]],
         unread_turns,
         _said_gains(seen, labelled, label_gain, counts) if said_gain is not None else Counter(),
         said_gain,
-        _heard_gains(labelled, seen, counts),
+        _heard_gains(labelled, counts),
     )
 
 
