@@ -173,3 +173,15 @@ export async function shot(page, name) {
   mkdirSync(artifacts, { recursive: true });
   await page.screenshot({ path: path.join(artifacts, `${name}.png`) });
 }
+
+/** Scroll ``page``'s virtualised policy outline until a row matching ``name`` is rendered; return it. */
+export async function findRow(page, name) {
+  const row = page.getByRole("treeitem", { name }).first();
+  const outline = page.getByRole("tree", { name: "Policy outline" });
+  for (let top = 0; top < 40000; top += 400) {
+    if (await row.count()) return row;
+    await outline.evaluate((el, y) => { el.scrollTop = y; }, top);
+    await page.waitForTimeout(30);
+  }
+  throw new Error(`no outline row ${name}`);
+}

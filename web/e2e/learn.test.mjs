@@ -3,7 +3,7 @@ import assert from "node:assert/strict";
 import { readdirSync } from "node:fs";
 import path from "node:path";
 import { describe, test } from "node:test";
-import { shot, withStudio, webDir } from "./helpers.mjs";
+import { findRow, shot, withStudio, webDir } from "./helpers.mjs";
 
 const data = path.join(webDir, "e2e", "data");
 const files = (sub) => readdirSync(path.join(data, "cake-vendor", sub)).sort().map((f) => path.join(data, "cake-vendor", sub, f));
@@ -74,6 +74,19 @@ describe("learning from transcripts", () => {
     assert.equal(await chart.getByTestId("score").count(), job.result.scores.length);
     await shot(page, "13b-learn-opened-scores");
     await page.keyboard.press("Escape");
+  });
+
+  test("an order's announcement reads as its template, filled from what the user chose, and is edited as one", async () => {
+    // the cake vendor's "ready" acts are learned once, with the order's slots (docs/synthesis.md, "Order slots")
+    const row = await findRow(page, /^say “[^”]*\{flavor\}[^”]*” \(statement\.\{cake_or_cupcakes\}\.ready\.\{flavor\}/);
+    await row.click();
+    const words = page.getByLabel("Say (the words)");
+    assert.match(await words.inputValue(), /\{flavor\}/);
+    assert.match(await page.getByLabel("Action (the intent the scores compare)").inputValue(), /^statement\.\{cake_or_cupcakes\}\.ready\.\{flavor\}/);
+    await words.fill("Your {flavor} treat is ready, enjoy!");
+    await page.getByRole("treeitem", { name: /^say “Your \{flavor\} treat is ready, enjoy!” \(statement\.\{cake_or_cupcakes\}\.ready/ }).first().waitFor();
+    await page.getByTestId("validity").getByText("No problems").waitFor({ timeout: 15000 });
+    await shot(page, "13e-learn-order-template");
   });
 
   test("a step locked in the editor is kept when a policy is learned from that one", async () => {

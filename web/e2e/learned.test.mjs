@@ -4,7 +4,7 @@ import assert from "node:assert/strict";
 import { readdirSync } from "node:fs";
 import path from "node:path";
 import { describe, test } from "node:test";
-import { shot, withStudio, webDir } from "./helpers.mjs";
+import { findRow, shot, withStudio, webDir } from "./helpers.mjs";
 
 const data = path.join(webDir, "e2e", "data", "weather");
 const files = (sub) => readdirSync(path.join(data, sub)).sort().map((f) => path.join(data, sub, f));
@@ -17,18 +17,6 @@ withStudio(async (s) => {
   ({ server, studio, page } = s);
   await page.getByRole("link", { name: "Learn from transcripts" }).click();
 });
-
-/** Scroll the virtualised outline until a row matching ``name`` is rendered; return it. */
-async function findRow(name) {
-  const row = page.getByRole("treeitem", { name }).first();
-  const outline = page.getByRole("tree", { name: "Policy outline" });
-  for (let top = 0; top < 20000; top += 400) {
-    if (await row.count()) return row;
-    await outline.evaluate((el, y) => { el.scrollTop = y; }, top);
-    await page.waitForTimeout(30);
-  }
-  throw new Error(`no outline row ${name}`);
-}
 
 async function say(words) {
   const before = await page.locator(".bubble.bot").count();
@@ -64,9 +52,9 @@ describe("a learned policy: read, chat, edit, re-score", () => {
     await page.getByRole("treeitem", { name: /Note: at the start: when the user says something like “.+” → say “Hello, how can I help\?” — held \d+ of \d+ times in training \(star-/ }).first().waitFor();
     // its act says real words, with the action label kept
     await page.getByRole("treeitem", { name: /^say “Hello, how can I help\?” \(hello\)/ }).first().waitFor();
-    const event = await findRow(/the backend reports query_success.*Note: after “query”/);
+    const event = await findRow(page, /the backend reports query_success.*Note: after “query”/);
     assert.ok(event);
-    const after = await findRow(/Note: What the bot keeps track of, after a rule/);
+    const after = await findRow(page, /Note: What the bot keeps track of, after a rule/);
     assert.equal(await after.getAttribute("aria-expanded"), "false");
     await shot(page, "41-learned-weather-outline");
     await page.getByRole("tab", { name: "Fluents, utility & intents" }).click();
