@@ -46,6 +46,15 @@ async def row_locked(db_url: str, sid: str) -> bool:
         return False
 
 
+async def input_stored(db_url: str, sid: str, text: str) -> bool:
+    """Whether the session's input ``text`` is committed. An idle session's turn stores it
+    when its first slice ran out (``_turn``), so by then that slice has acted."""
+    async with await psycopg.AsyncConnection.connect(db_url) as conn:
+        cur = await conn.execute("SELECT 1 FROM session_inputs WHERE session_id = %s "
+                                 "AND text = %s", [sid, text])
+        return await cur.fetchone() is not None
+
+
 async def test_an_input_at_another_process_barges_in(db_url: str, tmp_path: Path) -> None:
     a = ServerProcess(db_url, tmp_path / "a.log").start()
     b = ServerProcess(db_url, tmp_path / "b.log").start()
@@ -58,6 +67,9 @@ async def test_an_input_at_another_process_barges_in(db_url: str, tmp_path: Path
             long = asyncio.create_task(ca.post(f"/api/sessions/{sid}/input",
                                                json={"text": "long"}))
             await until(lambda: row_locked(db_url, sid), "A's turn never took the row lock")
+            # the row is locked from the turn's first round trip, before it acts: barging in
+            # then would leave nothing to cancel
+            await until(lambda: input_stored(db_url, sid, "long"), "A's input was never stored")
             rb = await cb.post(f"/api/sessions/{sid}/input", json={"text": "barge"})
             ra = await long
             assert ra.status_code == 200 and rb.status_code == 200, (ra.text, rb.text)
