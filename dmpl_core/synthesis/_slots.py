@@ -28,7 +28,7 @@ from functools import cached_property
 from typing import Any
 
 from dmpl_core.synthesis._model import matches_prefix
-from dmpl_core.synthesis.transcripts import Transcript, Turn
+from dmpl_core.synthesis.transcripts import Transcript
 
 MARK = re.compile(r"\{([a-z0-9_]+)\}")
 MAX_NAME_VALUES = 3  # a slot named by its values lists at most this many
@@ -118,28 +118,33 @@ class SlotScheme:
     # -- learning time ---------------------------------------------------------------------
     def templated(self, t: Transcript) -> Transcript:
         """``t`` with its system labels (and their words) templated."""
-        said: set[str] = set()
-        users: set[str] = set()
-        turns: list[Turn] = []
-        changed = False
-        for turn in t.turns:
-            label = turn.intent
-            if turn.speaker == "user" and turn.labelled and label:
-                users.add(label)
-                said.update(named(label))
-            elif turn.speaker == "system" and turn.labelled and label and label not in users:
-                slotted = _slotted(label, said, self)
-                if slotted is not None:
-                    intent, filled = slotted
-                    text = turn.text
-                    if text:
-                        for value, name in filled:
-                            text = re.sub(rf"\b{re.escape(value)}\b", f"{{{name}}}", text,
-                                          flags=re.IGNORECASE)
-                    turn = replace(turn, intent=intent, text=text)
-                    changed = True
-            turns.append(turn)
-        return replace(t, turns=tuple(turns)) if changed else t
+        turns = list(t.turns)
+        for i, label, said in _system_labels(t):
+            slotted = _slotted(label, said, self)
+            if slotted is None:
+                continue
+            intent, filled = slotted
+            text = turns[i].text
+            if text:
+                for value, name in filled:
+                    text = re.sub(rf"\b{re.escape(value)}\b", f"{{{name}}}", text,
+                                  flags=re.IGNORECASE)
+            turns[i] = replace(turns[i], intent=intent, text=text)
+        return replace(t, turns=tuple(turns)) if turns != list(t.turns) else t
+
+
+def _system_labels(t: Transcript) -> Iterator[tuple[int, str, set[str]]]:
+    """Each labelled system turn of ``t`` whose label is not one a user said: its index,
+    its label and the tokens the user's labels named before it (``named``)."""
+    said: set[str] = set()
+    users: set[str] = set()
+    for i, turn in enumerate(t.turns):
+        label = turn.intent
+        if turn.speaker == "user" and turn.labelled and label:
+            users.add(label)
+            said.update(named(label))
+        elif turn.speaker == "system" and turn.labelled and label and label not in users:
+            yield i, label, said
 
 
 def _slotted(label: str, said: set[str], scheme: SlotScheme | None
@@ -200,26 +205,20 @@ class SlotLearner:
         self.used: Counter[str] = Counter()  # how often each value filled a system label
 
     def add(self, t: Transcript) -> None:
-        said: set[str] = set()
-        users: set[str] = set()
         for turn in t.turns:
-            label = turn.intent
-            if turn.speaker == "user" and turn.labelled and label:
-                users.add(label)
-                parts = label.split(".")
-                for token in named(label):
+            if turn.speaker == "user" and turn.labelled and turn.intent:
+                parts = turn.intent.split(".")
+                for token in named(turn.intent):
                     where = tuple("*" if p == token else p for p in parts)
                     self.near.setdefault(where, set()).add(token)
-                said.update(named(label))
-            elif turn.speaker == "system" and turn.labelled and label and label not in users:
-                slotted = _slotted(label, said, None)
-                if slotted is None:
-                    continue
-                template, filled = slotted
-                values = [v for v in label.split(".")[1:] if v in said]
-                for k, v in enumerate(values):
-                    self.at.setdefault((template, k), set()).add(v)
-                self.used.update(v for v, _ in filled)
+        for _, label, said in _system_labels(t):
+            slotted = _slotted(label, said, None)
+            if slotted is None:
+                continue
+            template, filled = slotted
+            for k, (v, _) in enumerate(filled):
+                self.at.setdefault((template, k), set()).add(v)
+            self.used.update(v for v, _ in filled)
 
     def scheme(self) -> SlotScheme | None:
         return _scheme(self.at, self.near, self.used)
