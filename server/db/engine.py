@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.exc import DisconnectionError
 from sqlalchemy.orm import sessionmaker
 
+from server.db._writer_lock import WriterLock
 from server.db.hot import HotSql
 from server.db.inline import SQLITE_PRAGMAS, WAL_LIMIT_BYTES, InlineConnection
 
@@ -29,7 +29,7 @@ def is_postgres(engine: Engine) -> bool:
     return engine.dialect.name == "postgresql"
 
 
-def make_engine(url: str, writer_lock: threading.Lock | None = None) -> Engine:
+def make_engine(url: str, writer_lock: WriterLock | None = None) -> Engine:
     """An engine for ``url``; a SQLite file and its folder are created when missing.
 
     SQLite writers of this process take ``writer_lock`` (a new one when not given)."""
@@ -42,7 +42,7 @@ def make_engine(url: str, writer_lock: threading.Lock | None = None) -> Engine:
             url, connect_args={"check_same_thread": False, "timeout": 30}, pool_size=20
         )
         event.listen(engine, "connect", _sqlite_pragmas)
-        _serialise_sqlite_writers(engine, writer_lock or threading.Lock())
+        _serialise_sqlite_writers(engine, writer_lock or WriterLock())
         return engine
     engine = create_engine(url, pool_size=10, max_overflow=40)
     _ping_when_idle(engine)
@@ -93,7 +93,7 @@ BUSY_TIMEOUT_MS = 30_000
 """How long a SQLite writer waits for another process's write transaction."""
 
 
-def _serialise_sqlite_writers(engine: Engine, lock: threading.Lock) -> None:
+def _serialise_sqlite_writers(engine: Engine, lock: WriterLock) -> None:
     """Writers begin IMMEDIATE, one at a time per process.
 
     A deferred transaction that reads and then writes can fail with SQLITE_BUSY when
@@ -132,7 +132,7 @@ class Database:
     event loop's own connection (``inline``)."""
 
     def __init__(self, url: str) -> None:
-        self._writer_lock = threading.Lock()
+        self._writer_lock = WriterLock()
         self.engine = make_engine(url, self._writer_lock)
         self.postgres = is_postgres(self.engine)
         self.hot = HotSql(self.postgres)
@@ -169,7 +169,7 @@ class Database:
             driver: Any = c.connection.driver_connection
             busy, frames, copied = driver.execute("PRAGMA wal_checkpoint(PASSIVE)").fetchone()
             page = int(driver.execute("PRAGMA page_size").fetchone()[0])
-            if frames * page > WAL_LIMIT_BYTES and self._writer_lock.acquire(timeout=1.0):
+            if frames * page > WAL_LIMIT_BYTES and self._writer_lock.first(timeout=1.0):
                 try:
                     busy, frames, copied = driver.execute(
                         "PRAGMA wal_checkpoint(PASSIVE)").fetchone()

@@ -16,8 +16,9 @@ every ``CHECKPOINT_EVERY`` commits of this connection.
 from __future__ import annotations
 
 import sqlite3
-import threading
 from typing import Any
+
+from server.db._writer_lock import WriterLock
 
 INLINE_LOCK_WAIT_MS = 5
 """How long an inline write waits for SQLite's write lock (this process's or another's)
@@ -45,7 +46,7 @@ class InlineConnection:
     """Reads run without a transaction (each statement on its own, as the engine's
     readers do on the hot path); a write is one ``BEGIN IMMEDIATE`` … ``commit``."""
 
-    def __init__(self, path: str, writer_lock: threading.Lock,
+    def __init__(self, path: str, writer_lock: WriterLock,
                  wait_ms: int = INLINE_LOCK_WAIT_MS) -> None:
         # Made on whichever thread first needs it, used by the loop's thread only.
         self._raw = sqlite3.connect(path, isolation_level=None, check_same_thread=False)

@@ -164,3 +164,52 @@ def test_a_log_past_its_bound_is_started_over_while_turns_commit(
         thread.join()
     assert before > 300  # the log held the commits so far
     assert later < before  # ... and was started over after the bounded checkpoint
+
+
+def test_the_checkpoint_gets_the_writer_lock_before_writers_that_come_after_it() -> None:
+    """``threading.Lock`` is not fair: a writer that comes later, or takes the lock again
+    at once, can win it over a thread already waiting. The checkpoint's bounded pass waits
+    behind the writer that holds the lock, and no other."""
+    from server.db._writer_lock import WriterLock
+
+    lock = WriterLock()
+    order: list[str] = []
+    assert lock.acquire()  # a turn is committing
+
+    def checkpoint() -> None:
+        assert lock.first(timeout=5.0)
+        order.append("checkpoint")
+        lock.release()
+
+    def later_writer() -> None:
+        assert lock.acquire(timeout=5.0)
+        order.append("writer")
+        lock.release()
+
+    first = threading.Thread(target=checkpoint)
+    first.start()
+    while first.is_alive() and not lock._turnstile.locked():
+        threading.Event().wait(0.001)
+    later = threading.Thread(target=later_writer)
+    later.start()
+    threading.Event().wait(0.05)  # the later writer is waiting too
+    lock.release()
+    first.join()
+    later.join()
+    assert order == ["checkpoint", "writer"]
+
+
+def test_a_writer_that_cannot_pass_the_turnstile_in_time_gives_up() -> None:
+    from server.db._writer_lock import WriterLock
+
+    lock = WriterLock()
+    assert lock.acquire()
+    waiting = threading.Thread(target=lambda: lock.first(timeout=5.0))
+    waiting.start()
+    while not lock._turnstile.locked():
+        threading.Event().wait(0.001)
+    assert not lock.acquire(timeout=0.02)  # the event loop's turn goes to the pool
+    lock.release()
+    waiting.join()
+    lock.release()  # the checkpoint's
+    assert lock.acquire(timeout=0.0)
