@@ -90,6 +90,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                 {a: getattr(settings, f"{a}_burst") for a in ACTIONS}),
             live_cap=LiveCap(settings.max_live_sessions_per_policy),
         )
+        runtime.on_forget = app.state.services.live_cap.forget
         await runtime.listen()
         await runtime.recover()
         await run_in_threadpool(_warm_nlu)

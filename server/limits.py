@@ -189,32 +189,50 @@ class Unloadable(Protocol):
 class LiveCap:
     """At most ``cap`` live sessions (loaded in this process) per policy.
 
-    The runtime's ``actors`` are the live sessions; this keeps the policy of each one the
-    API started, in start order. At the cap, a start first unloads the policy's oldest idle
-    session, as the idle time would later (it is durable: its next input loads it again),
-    so the cap bounds memory, not visitors; only when every one of them is mid-turn is the
-    start refused. Counting runs only when the process as a whole has ``cap`` live sessions
-    or more, so below that a start costs one ``len``. 0 turns the cap off."""
+    The runtime's ``actors`` are the live sessions; this keeps the ones the API started,
+    per policy in start order, and the runtime tells it (``forget``) when one leaves
+    memory. At the cap, a start first unloads the policy's oldest idle session, as the
+    idle time would later (it is durable: its next input loads it again), so the cap
+    bounds memory, not visitors; only when every one of them is mid-turn is the start
+    refused. A start costs a few dictionary operations whatever the number of live
+    sessions (it scanned them all before: 6% of a channel turn's CPU at the cap).
+    0 turns the cap off."""
 
     def __init__(self, cap: int) -> None:
         self.cap = cap
-        self._policy_of: dict[str, int] = {}  # (insertion order: start order)
+        self._policy_of: dict[str, int] = {}
+        self._started: dict[int, dict[str, None]] = {}  # per policy, in start order
 
     def make_room(self, actors: Mapping[str, Unloadable], policy_id: int) -> bool:
         """Room for one more live session of ``policy_id``; ``False``: none can be made."""
         if self.cap <= 0 or len(actors) < self.cap:
             return True
-        for sid in [sid for sid in self._policy_of if sid not in actors]:
-            del self._policy_of[sid]  # unloaded, ended or deleted since
-        mine = [sid for sid, p in self._policy_of.items() if p == policy_id]
+        mine = self._started.get(policy_id, {})
         if len(mine) < self.cap:
             return True
+        stale: list[str] = []
+        unloaded: str | None = None
         for sid in mine:
-            if actors[sid].unload():
-                del self._policy_of[sid]
-                return True
-        return False
+            actor = actors.get(sid)
+            if actor is None:  # (the runtime forgets every session it unloads: defensive)
+                stale.append(sid)
+            elif actor.unload():
+                unloaded = sid
+                break  # the unload forgot ``sid``: ``mine`` changed under the loop
+        for sid in [*stale, *([unloaded] if unloaded else [])]:
+            self.forget(sid)
+        return unloaded is not None or len(self._started.get(policy_id, {})) < self.cap
 
     def started(self, session_id: str, policy_id: int | None) -> None:
         if self.cap > 0 and policy_id is not None:
             self._policy_of[session_id] = policy_id
+            self._started.setdefault(policy_id, {})[session_id] = None
+
+    def forget(self, session_id: str) -> None:
+        """``session_id`` left memory (unloaded, ended or deleted)."""
+        policy_id = self._policy_of.pop(session_id, None)
+        if policy_id is not None:
+            mine = self._started[policy_id]
+            del mine[session_id]
+            if not mine:
+                del self._started[policy_id]

@@ -31,6 +31,7 @@ class SessionManager:
         self.programs = programs
         self.bus = EventBus(self._read_log)
         self.actors: dict[str, Actor] = {}
+        self.on_forget: Callable[[str], None] = lambda session_id: None
         self.refs = ChannelRefs()
         self.recovering: set[int] = set()
         # PostgreSQL turns wait for row locks and the network: never on the event loop.
@@ -124,6 +125,7 @@ class SessionManager:
     def forget(self, actor: Actor) -> None:
         if self.actors.get(actor.session_id) is actor:
             del self.actors[actor.session_id]
+            self.on_forget(actor.session_id)
 
     @property
     def live(self) -> int:

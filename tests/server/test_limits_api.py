@@ -138,6 +138,21 @@ async def test_at_the_cap_the_oldest_idle_session_leaves_memory(running: Running
         assert first in actors
 
 
+async def test_a_session_that_left_memory_on_its_own_frees_its_place(
+        running: Running) -> None:
+    async with running(max_live_sessions_per_policy=2) as (app, client):
+        actors = app.state.services.runtime.actors
+        pid = await make_policy(client, ECHO, public=True)
+        other = await make_policy(client, ECHO, name="other")
+        a, b = [(await client.post("/api/sessions", json={"policy_id": pid})).json()["id"]
+                for _ in range(2)]
+        assert (await client.post("/api/sessions", json={"policy_id": other})).status_code == 201
+        assert actors[a].unload()  # as its idle time does
+        # The policy has one live session now: a start makes no room at ``b``'s cost.
+        assert (await client.post("/api/sessions", json={"policy_id": pid})).status_code == 201
+        assert b in actors and len(actors) == 3
+
+
 async def test_a_start_is_refused_while_every_live_session_is_mid_turn(
         running: Running) -> None:
     async with running(max_live_sessions_per_policy=1) as (app, client):
