@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import asyncio
 import inspect
+import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import Any
@@ -45,12 +47,26 @@ from server.limits import (
 from server.runtime.manager import SessionManager
 from server.settings import Settings
 
+log = logging.getLogger(__name__)
+
 
 def _warm_nlu() -> None:
     """Build a classifier once, so that the first conversation of the process does not
     wait for numpy to load (the classifier no longer needs scikit-learn, which took about
     a second: see ``dmpl_core._nlu_index``)."""
     ExampleClassifier({"warm": ["up"]}).classify("warm up")
+
+
+async def _warm_after_ready() -> None:
+    """The warm-up, once the service answers: importing numpy is ≈ 0.23 s of CPU, a fifth
+    of a start, and neither a health check nor the authoring API needs it. A conversation
+    that comes sooner waits for the import, as it would without the warm-up."""
+    try:
+        await run_in_threadpool(_warm_nlu)
+    except Exception:  # (a warm-up that fails costs the first conversation the import)
+        log.exception("the classifier's warm-up failed")
+        return
+    _gc.settle()  # numpy's objects live as long as the process
 
 
 def _telemetry(settings: Settings) -> dict[str, Any]:
@@ -93,11 +109,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         runtime.on_forget = app.state.services.live_cap.forget
         await runtime.listen()
         await runtime.recover()
-        await run_in_threadpool(_warm_nlu)
         _gc.settle(collect=True)
+        warm = asyncio.create_task(_warm_after_ready())
         try:
             yield
         finally:
+            await warm
             await runtime.shutdown()
             await jobs.shutdown()
             db.dispose()
