@@ -57,10 +57,16 @@ def _warm_nlu() -> None:
     ExampleClassifier({"warm": ["up"]}).classify("warm up")
 
 
+WARM_UP_AFTER_S = 1.0
+"""How long after the start the classifier's warm-up begins: once the service answers, not
+while it binds (an import holds the GIL, so one running beside the start delayed it)."""
+
+
 async def _warm_after_ready() -> None:
     """The warm-up, once the service answers: importing numpy is ≈ 0.23 s of CPU, a fifth
     of a start, and neither a health check nor the authoring API needs it. A conversation
-    that comes sooner waits for the import, as it would without the warm-up."""
+    that comes sooner imports it itself, as it would without the warm-up."""
+    await asyncio.sleep(WARM_UP_AFTER_S)
     try:
         await run_in_threadpool(_warm_nlu)
     except Exception:  # (a warm-up that fails costs the first conversation the import)
@@ -114,7 +120,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         try:
             yield
         finally:
-            await warm
+            warm.cancel()  # (a warm-up already under way is let finish)
+            await asyncio.gather(warm, return_exceptions=True)
             await runtime.shutdown()
             await jobs.shutdown()
             db.dispose()

@@ -50,9 +50,10 @@ async def test_the_service_answers_before_the_classifiers_warm_up_is_done(
         done.set()
 
     monkeypatch.setattr("server.app._warm_nlu", slow_warm_up)
+    monkeypatch.setattr("server.app.WARM_UP_AFTER_S", 0.0)
     async with running() as (_app, client):
         assert (await client.get("/healthz")).status_code == 200
         assert not done.is_set()
         assert await asyncio.to_thread(began.wait, 5)  # ... and it does run
         release.set()
-    assert done.is_set()  # a stop waits for it
+        assert await asyncio.to_thread(done.wait, 5)
