@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 from sqlalchemy import text
 
+from server.db._writer_lock import WriterLock
 from server.db.engine import Database
 
 
@@ -170,8 +171,6 @@ def test_the_checkpoint_gets_the_writer_lock_before_writers_that_come_after_it()
     """``threading.Lock`` is not fair: a writer that comes later, or takes the lock again
     at once, can win it over a thread already waiting. The checkpoint's bounded pass waits
     behind the writer that holds the lock, and no other."""
-    from server.db._writer_lock import WriterLock
-
     lock = WriterLock()
     order: list[str] = []
     assert lock.acquire()  # a turn is committing
@@ -200,8 +199,6 @@ def test_the_checkpoint_gets_the_writer_lock_before_writers_that_come_after_it()
 
 
 def test_a_writer_that_cannot_pass_the_turnstile_in_time_gives_up() -> None:
-    from server.db._writer_lock import WriterLock
-
     lock = WriterLock()
     assert lock.acquire()
     waiting = threading.Thread(target=lambda: lock.first(timeout=5.0))
