@@ -219,9 +219,12 @@ class LiveCap:
             elif actor.unload():
                 unloaded = sid
                 break  # the unload forgot ``sid``: ``mine`` changed under the loop
-        for sid in [*stale, *([unloaded] if unloaded else [])]:
+        for sid in stale:
             self.forget(sid)
-        return unloaded is not None or len(self._started.get(policy_id, {})) < self.cap
+        if unloaded is not None:
+            self.forget(unloaded)  # (already done when the runtime's hook is wired)
+            return True
+        return len(self._started.get(policy_id, {})) < self.cap
 
     def started(self, session_id: str, policy_id: int | None) -> None:
         if self.cap > 0 and policy_id is not None:
