@@ -131,7 +131,11 @@ def test_a_log_past_its_bound_is_started_over_while_turns_commit(
         db: Database, monkeypatch: pytest.MonkeyPatch) -> None:
     """A checkpoint that runs beside committing turns ends behind them, and SQLite starts
     the log over only when a write finds it all copied: past the bound the checkpoint
-    holds the writers back, so the next commit starts the log over."""
+    holds the writers back, so the next commit starts the log over.
+
+    (The log's size after that depends on how many turns committed meanwhile, which a
+    loaded machine does not bound: whether it was started over is read from its header,
+    whose salts SQLite draws anew each time.)"""
     monkeypatch.setattr("server.db.engine.WAL_LIMIT_BYTES", 64 * 1024)
     inline = db.inline()
     assert inline is not None
@@ -153,18 +157,26 @@ def test_a_log_past_its_bound_is_started_over_while_turns_commit(
         while commits[0] < goal:
             threading.Event().wait(0.001)
 
+    wal = Path(f"{db.engine.url.database}-wal")
+
+    def salts() -> bytes:
+        with wal.open("rb") as f:
+            return f.read(24)[16:]
+
     thread = threading.Thread(target=turns)
     thread.start()
     try:
         after(300)
-        _, before, _ = db.checkpoint()
-        after(20)
-        _, later, _ = db.checkpoint()
+        first = salts()
+        busy, frames, copied = db.checkpoint()
+        after(1)
+        restarted = salts() != first
     finally:
         stop.set()
         thread.join()
-    assert before > 300  # the log held the commits so far
-    assert later < before  # ... and was started over after the bounded checkpoint
+    assert frames > 300  # the log held the commits so far
+    assert (busy, copied) == (0, frames)  # ... and all was copied, the writers held back
+    assert restarted  # ... so a commit after it started the log over
 
 
 def test_the_checkpoint_gets_the_writer_lock_before_writers_that_come_after_it() -> None:
