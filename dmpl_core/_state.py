@@ -70,14 +70,14 @@ class MachineState:
                             self.input_norm, self.input_consumed, self.ret_visible,
                             self.ret_value, self.rng)
 
-    def key(self, uses_random: bool) -> tuple[Any, ...]:
-        """Equal for two states from which the machine goes on alike (the transposition
-        table, §6.3). The pending statement is left out: a decision's key names its fork.
-        The random state counts only for a program that draws random numbers."""
+    def key(self, program: Program) -> tuple[Any, ...]:
+        """Equal for two states of ``program`` from which the machine goes on alike (the
+        transposition table, §6.3). The pending statement is left out: a decision's key names
+        its fork. The random state counts only for a program that draws random numbers."""
         frames = tuple(
             (
                 f.component,
-                None if f.saved is None else freeze(f.saved),
+                None if f.saved is None else program.variables_key(f.saved),
                 None if f.saved_once is None else frozenset(f.saved_once),
                 tuple((c[0], c[1].sid, c[2] if len(c) > 2 else -1) for c in f.stack),
                 f.in_pass,
@@ -88,14 +88,14 @@ class MachineState:
         )
         inp = self.inp
         return (
-            freeze(self.vars),
+            program.variables_key(self.vars),
             frames,
             frozenset(self.once),
             None if inp is None else freeze(inp),
             self.input_consumed,
             self.ret_visible,
             freeze(self.ret_value),
-            self.rng if uses_random else 0,
+            self.rng if program.uses_random else 0,
             self.force_pass,
         )
 

@@ -121,12 +121,13 @@ class SimBudgetSpent(Exception):
 class SimBudget:
     """``max_sim_steps`` shared by every path of one real decision, plus its transposition table."""
 
-    __slots__ = ("memo", "remaining", "spent")
+    __slots__ = ("memo", "peak_alloc", "remaining", "spent")
 
     def __init__(self, steps: int) -> None:
         self.remaining = steps
         self.spent = False
         self.memo: dict[Any, Any] = {}
+        self.peak_alloc = 0  # the fullest allocation meter any of its paths ended with
 
 
 class Machine:
@@ -171,8 +172,10 @@ class Machine:
         # simulation (§6.3)
         self.sim = False
         self.sim_budget: SimBudget | None = None
-        # Merge identical simulated situations (§6.3); off only to check it changes no choice.
+        # Merge identical simulated situations (§6.3), and take a real planning decision made
+        # before in the same situation (``_decisions``); off only to check it changes nothing.
         self.transpositions = True
+        self.remember_decisions = True
         self.sim_policy: Any = None  # MCTS: who chooses at planning forks inside a rollout
         # A caller's say over real fork choices (teacher forcing replays a transcript with it).
         self.fork_chooser: Callable[[str, list[int], int | None], int | None] | None = None
@@ -912,6 +915,9 @@ class Machine:
     def _sim_finish(self, kind: str) -> None:
         self.sim_kind = kind
         self.status = DONE
+        budget = self.sim_budget
+        if budget is not None and self.alloc > budget.peak_alloc:
+            budget.peak_alloc = self.alloc
 
     def _sim_pop_out(self, s: Stmt, value: Any) -> None:
         """§6.3: a pop out of the deciding frame (or a session end) is valued just before it."""

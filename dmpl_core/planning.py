@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from ._decisions import Decision
 from .errors import DmplRuntimeError
 from .machine import (
     FORK_C,
@@ -179,6 +180,49 @@ def _choose(m: Machine, outcomes: list[Outcome], idle: bool = True) -> Outcome |
 
 def decide(m: Machine, s: Stmt) -> int | None:
     """Choose a branch of a planning fork (a fresh choice, §6.3)."""
+    key = None if m.sim else _decision_key(m, s)
+    if key is not None:
+        known = m.program.decisions.get(key)
+        if known is not None and m.alloc + known.alloc_reached <= m.limits.max_alloc:
+            return _decided_before(m, s, known)
+        return _decide_and_remember(m, s, key)
+    return _decide(m, s)
+
+
+def _decision_key(m: Machine, s: Stmt) -> Any:
+    """The memo's key for a real decision at ``s`` (``_decisions``), or ``None`` when it may
+    depend on more than the state: random draws, an enclosing fork's model, MCTS."""
+    if not m.remember_decisions or m.program.uses_random or m.model_rules is not None:
+        return None
+    if s.scheme == MCTS:
+        return None
+    return (s, m.limits, _state_key(m))
+
+
+def _decided_before(m: Machine, s: Stmt, known: Decision) -> int | None:
+    """The remembered decision, charged to the meters as choosing it was."""
+    if known.alloc_charged:
+        m.charge(known.alloc_charged)
+    if known.work_charged:
+        m.work(known.work_charged)
+    m.cur = s
+    m.trace.append(dict(known.trace))
+    return known.chosen
+
+
+def _decide_and_remember(m: Machine, s: Stmt, key: Any) -> int | None:
+    alloc, worked, traced, warned = m.alloc, m.worked, len(m.trace), bool(m.warned)
+    budget = SimBudget(m.limits.max_sim_steps)
+    chosen = _decide(m, s, budget)
+    reached = max(budget.peak_alloc, m.alloc) - alloc
+    if (not budget.spent and not warned and len(m.trace) == traced + 1
+            and alloc + reached <= m.limits.max_alloc):
+        decision = Decision(chosen, dict(m.trace[-1]), reached, m.alloc - alloc, m.worked - worked)
+        m.program.decisions.add(key, decision, (m.vars, [(f.saved, f.args) for f in m.frames]))
+    return chosen
+
+
+def _decide(m: Machine, s: Stmt, budget: SimBudget | None = None) -> int | None:
     cands = candidates(m, s)
     if not cands:
         return None
@@ -186,7 +230,8 @@ def decide(m: Machine, s: Stmt) -> int | None:
         if m.sim_policy is not None:
             return int(m.sim_policy.choose(m, s, cands))
         return _decide_in_simulation(m, s, cands)
-    budget = SimBudget(m.limits.max_sim_steps)
+    if budget is None:
+        budget = SimBudget(m.limits.max_sim_steps)
     once_marked = s.once and s.ident in m.once
     outer_model = m.model_rules
     if s.model is not None:
@@ -216,7 +261,7 @@ def decide(m: Machine, s: Stmt) -> int | None:
 
 
 def _state_key(m: Machine) -> Any:
-    return m.snapshot().key(m.program.uses_random)
+    return m.snapshot().key(m.program)
 
 
 def _decide_in_simulation(m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool]]) -> int | None:

@@ -6,12 +6,13 @@ import copy
 from typing import Any
 
 from ._compile import Compiled, Expr, compile_expr, is_literal
+from ._decisions import DecisionMemo
 from ._metered import written_size
 from ._scheme import NOT_CONSTANT, SchemeProblems, constant_value, is_expression, model_preferences
 from ._validation_names import EFFECT_ORDER
 from .errors import DmplError, DmplRuntimeError, Issue, ValidationError
 from .nlu import DEFAULT_THRESHOLD, ExampleClassifier, embeddings_allowed
-from .values import encode
+from .values import encode, freeze
 
 EFFECTS = EFFECT_ORDER
 ACT, SET, DEF, RUN, USE, POP, HOP, DO, FORK = range(9)
@@ -167,11 +168,13 @@ class Program:
         self.fluents: dict[str, Any] = dict(document.get("fluents") or {})
         self._fluents_json: dict[str, Any] = {}
         self._fluent_sizes: dict[str, int] = {}
+        self._fluent_keys: dict[str, Any] = {}
         self.intents: dict[str, list[str]] = dict(document.get("intents") or {})
         self.nlu_threshold: float = nlu_threshold(document)
         self.components: dict[str, Stmt] = {}
         self._models: dict[Any, list[UtilityRule]] = {}
         self._variants: dict[Any, Stmt] = {}
+        self.decisions = DecisionMemo()  # real planning decisions, shared by its sessions
         for name, body in (document.get("components") or {}).items():
             self.components[name] = self._stmt(body, "/components/" + escape_pointer_token(name))
         self.main = self._stmt(document["main"], "" if bare else "/main")
@@ -370,6 +373,24 @@ class Program:
             written_size(self.fluents[name], add, closures=True, depth=2)
             found = self._fluent_sizes[name] = total
         return found
+
+    def variables_key(self, variables: dict[str, Any]) -> Any:
+        """``values.freeze(variables)``, with each fluent still holding its initial table frozen
+        once for the program: planning keys every decision by the state, and freezing the
+        cake vendor's menu and meanings again each time was most of a remembered decision."""
+        initial = self.fluents
+        known = self._fluent_keys
+        parts = []
+        for name, value in variables.items():
+            if initial.get(name) is value and type(value) in (list, dict):
+                frozen = known.get(name)
+                if frozen is None:
+                    frozen = known[name] = freeze(value)
+            else:
+                frozen = freeze(value)
+            parts.append((name, frozen))
+        parts.sort()
+        return ("d", *parts)
 
     def stmt_at(self, pointer: str) -> Stmt:
         try:

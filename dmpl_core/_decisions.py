@@ -1,0 +1,86 @@
+"""Real planning decisions remembered across turns and sessions of one program.
+
+Every session of a policy meets the same few situations at its planning forks (the greeting,
+the first question), and each meeting re-ran the whole lookahead: for the cake vendor it was
+about a third of a turn. A decision is a function of the fork, the machine's state (the
+transposition key of §6.3), the limits and the program, except for what a turn carries
+beside the state: the allocation meter (a simulation that would pass ``max_alloc`` from a
+fuller meter ends in an error), the random state, the warnings already given this turn, and
+the deadline and barge-in (which end the decision rather than change it). So a decision is
+remembered only when it did not depend on those: the program draws no random numbers, no
+warning was given, the simulation budget was not spent and nothing raised; and it is used
+again only when the meter leaves room for the allocation its lookahead reached. A hit then
+charges the machine what the decision itself charged it, so what follows in the turn is as
+it would have been.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from typing import Any
+
+from ._metered import written_size
+
+# A remembered decision holds its state's key and its plan trace (the branches' first acts
+# among it), so both the count and each one's written size are bounded: a program's memo
+# stays within a few MiB.
+MAX_DECISIONS = 256
+MAX_DECISION_CHARS = 16_384
+
+
+@dataclass(frozen=True, slots=True)
+class Decision:
+    """What a real planning fork chose, and what choosing it cost the turn's meters."""
+
+    chosen: int | None
+    trace: dict[str, Any]
+    alloc_reached: int  # the most any path of the lookahead had built, past the meter at start
+    alloc_charged: int  # what the choosing charged the machine itself (conditions, utility)
+    work_charged: int
+
+
+class _TooBig(Exception):
+    pass
+
+
+class DecisionMemo:
+    """A bounded map from (fork, state key, limits) to a :class:`Decision`; the oldest goes
+    first when it is full. Lookups take no lock; a turn in another thread may add meanwhile."""
+
+    __slots__ = ("_entries", "_lock")
+
+    def __init__(self) -> None:
+        self._entries: dict[Any, Decision] = {}
+        self._lock = threading.Lock()
+
+    def get(self, key: Any) -> Decision | None:
+        return self._entries.get(key)
+
+    def add(self, key: Any, decision: Decision, state: Any) -> None:
+        """Remember ``decision`` unless it and ``state`` (the values its key was made of)
+        would pass ``MAX_DECISION_CHARS`` written out."""
+        left = MAX_DECISION_CHARS
+
+        def count(n: int) -> None:
+            nonlocal left
+            left -= n
+            if left < 0:
+                raise _TooBig
+
+        try:
+            written_size(state, count, closures=True)
+            written_size(decision.trace, count)
+        except _TooBig:
+            return
+        with self._lock:
+            entries = self._entries
+            if len(entries) >= MAX_DECISIONS:
+                del entries[next(iter(entries))]
+            entries[key] = decision
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+
+__all__ = ["MAX_DECISIONS", "MAX_DECISION_CHARS", "Decision", "DecisionMemo"]

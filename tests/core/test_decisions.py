@@ -1,0 +1,148 @@
+"""Real planning decisions remembered across sessions of one program change nothing a session
+does: its acts, its trace and its state are those of deciding afresh."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from dmpl_core import Limits, Session, load_program
+from dmpl_core._decisions import MAX_DECISIONS, Decision, DecisionMemo
+from dmpl_core.program import Program
+from tests.core._helpers import acts_of
+
+CASES = sorted(Path(__file__).with_name("conformance").glob("*.json"))
+EXAMPLES = Path(__file__).parents[2] / "dmpl_core" / "examples"
+DIALOGUES = {
+    "cake_vendor.json": ["hi", "I'd like a cake", "no", "no", "sponge", "chocolate", "bye"],
+    "planet_trivia.json": ["mars", "is it saturn?", "jupiter"],
+}
+
+
+def _conversation(program: Program, steps: list[dict[str, Any]], limits: Limits,
+                  remember: bool) -> list[Any]:
+    """Each step's events, trace and state, as a session of ``program`` sees them."""
+    s = Session(program, seed=0, limits=limits)
+    s.remember_decisions = remember
+    seen = []
+    for step in steps:
+        if step.get("start"):
+            turn = s.start()
+        else:
+            inp = step["input"]
+            turn = s.input(text=inp.get("text"), intent=inp.get("intent"),
+                           entities=inp.get("entities"))
+        seen.append((turn.events, turn.trace, s.to_state()))
+        if turn.status == "ended":
+            break
+    return json.loads(json.dumps(seen, default=str))
+
+
+def _planning_cases() -> list[tuple[str, Any, list[dict[str, Any]], Limits]]:
+    found = []
+    for path in CASES:
+        case = json.loads(path.read_text())
+        if "steps" in case and "scheme" in json.dumps(case["program"]):
+            found.append((path.stem, case["program"], case["steps"],
+                          Limits.from_json(case.get("limits"))))
+    for name, lines in DIALOGUES.items():
+        steps = [{"start": True}, *({"input": {"text": t}} for t in lines)]
+        found.append((name, json.loads((EXAMPLES / name).read_text()), steps, Limits()))
+    return found
+
+
+PLANNING = _planning_cases()
+
+
+def test_there_are_planning_cases_to_compare() -> None:
+    assert len(PLANNING) >= 8
+
+
+@pytest.mark.parametrize(("document", "steps", "limits"), [p[1:] for p in PLANNING],
+                         ids=[p[0] for p in PLANNING])
+def test_a_remembered_decision_is_the_decision(document: Any, steps: list[dict[str, Any]],
+                                                limits: Limits) -> None:
+    fresh = _conversation(load_program(document), steps, limits, remember=False)
+    program = load_program(document)
+    first = _conversation(program, steps, limits, remember=True)
+    again = _conversation(program, steps, limits, remember=True)  # (from the memo)
+    assert first == fresh
+    assert again == fresh
+
+
+def test_the_cake_vendor_decides_each_situation_once() -> None:
+    program = load_program(json.loads((EXAMPLES / "cake_vendor.json").read_text()))
+    for _ in range(3):
+        s = Session(program)
+        s.start()
+        for text in DIALOGUES["cake_vendor.json"]:
+            if s.input(text=text).status == "ended":
+                break
+    assert 0 < len(program.decisions) <= 8
+
+
+# A fork whose first branch builds 3 000 elements in its lookahead; ``big`` makes the turn
+# build 6 000 elements first, in a pass before the fork, from which the fork stands in the
+# same state as without it.
+_METERED = {
+    "dmpl": "1.0",
+    "fluents": {"x": 0, "started": False, "done": False},
+    "utility": [{"if": "done", "reward": 10}],
+    "main": {"@do": [
+        {"if": ["!", "started"], "await": ["input"], "@do": [
+            {"@set": "`started`", "val": True},
+            {"if": ["input", "`big`"], "@set": "`x`", "val": 1}]},
+        {"if": ["==", "x", 1], "@do": [
+            {"@act": ["len", ["range", 0, 6000]]}, {"@set": "`x`", "val": 0}]},
+        {"if": ["&&", "started", ["!", ["input"]]], "scheme": {"depth": 2}, "@fork": [
+            {"if": ["!", "done"], "@do": [
+                {"@act": ["len", ["range", 0, 3000]]}, {"@set": "`done`", "val": True}]},
+            {"if": ["!", "done"], "@do": [
+                {"@act": "`cheap`"}, {"@set": "`done`", "val": True}]}]},
+    ]},
+}
+
+
+def test_a_decision_is_not_taken_again_when_the_meter_has_no_room_for_its_lookahead() -> None:
+    limits = Limits(max_alloc=8000)
+    program = load_program(_METERED)
+
+    def acts(text: str, remember: bool, prog: Program) -> list[Any]:
+        s = Session(prog, limits=limits)
+        s.remember_decisions = remember
+        s.start()
+        return acts_of(s.input(text=text).events)
+
+    assert acts("small", True, program) == [3000]  # the first branch, now remembered
+    assert len(program.decisions) == 1
+    # From a fuller meter the first branch's lookahead passes max_alloc: the cheap one wins,
+    # as it does deciding afresh.
+    assert acts("big", True, program) == [6000, "cheap"]
+    assert acts("big", False, load_program(_METERED)) == [6000, "cheap"]
+    assert acts("small", True, program) == [3000]
+
+
+def test_a_random_program_is_never_remembered() -> None:
+    doc = {"dmpl": "1.0", "fluents": {"done": False},
+           "utility": [{"if": "done", "reward": 1}],
+           "main": {"@do": [{"@act": ["pick", ["range", 0, 9]]}, {"if": ["!", "done"], "scheme": {"depth": 1},
+                                                        "@fork": [{"@set": "`done`", "val": True}]}]}}
+    program = load_program(doc)
+    assert program.uses_random
+    Session(program).start()
+    assert len(program.decisions) == 0
+
+
+def test_the_memo_is_bounded_in_count_and_size() -> None:
+    memo = DecisionMemo()
+    small = Decision(0, {"type": "plan"}, 0, 0, 0)
+    for i in range(MAX_DECISIONS + 10):
+        memo.add(i, small, {})
+    assert len(memo) == MAX_DECISIONS
+    assert memo.get(0) is None and memo.get(MAX_DECISIONS + 9) is small  # the oldest went
+    memo.add("huge state", small, {"table": "x" * 100_000})
+    memo.add("huge trace", Decision(0, {"acts": ["x" * 100_000]}, 0, 0, 0), {})
+    assert memo.get("huge state") is None and memo.get("huge trace") is None
