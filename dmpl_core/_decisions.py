@@ -23,10 +23,11 @@ from typing import Any
 from ._metered import written_size
 
 # A remembered decision holds its state's key and its plan trace (the branches' first acts
-# among it), so both the count and each one's written size are bounded: a program's memo
-# stays within a few MiB.
+# among it), so its written size is bounded, and so are the decisions a program keeps and
+# those all the programs of a process keep together (a server holds hundreds of programs).
 MAX_DECISIONS = 256
 MAX_DECISION_CHARS = 16_384
+MAX_TOTAL_CHARS = 2_000_000
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,22 +45,40 @@ class _TooBig(Exception):
     pass
 
 
+_total_lock = threading.RLock()  # (re-entered when a memo is collected while one adds)
+_total = 0  # the written size of every memo's decisions, in this process
+
+
+def total_chars() -> int:
+    """What all the memos of this process hold, written out."""
+    return _total
+
+
+def _count(n: int) -> None:
+    global _total
+    with _total_lock:
+        _total += n
+
+
 class DecisionMemo:
     """A bounded map from (fork, state key, limits) to a :class:`Decision`; the oldest goes
     first when it is full. Lookups take no lock; a turn in another thread may add meanwhile."""
 
-    __slots__ = ("_entries", "_lock")
+    __slots__ = ("__weakref__", "_entries", "_lock", "_size")
 
     def __init__(self) -> None:
-        self._entries: dict[Any, Decision] = {}
+        self._entries: dict[Any, tuple[Decision, int]] = {}
         self._lock = threading.Lock()
+        self._size = 0
 
     def get(self, key: Any) -> Decision | None:
-        return self._entries.get(key)
+        found = self._entries.get(key)
+        return None if found is None else found[0]
 
     def add(self, key: Any, decision: Decision, state: Any) -> None:
-        """Remember ``decision`` unless it and ``state`` (the values its key was made of)
-        would pass ``MAX_DECISION_CHARS`` written out."""
+        """Remember ``decision`` unless it and ``state`` (the values its key holds that the
+        program does not) would pass ``MAX_DECISION_CHARS`` written out, or the process's
+        memos ``MAX_TOTAL_CHARS``."""
         left = MAX_DECISION_CHARS
 
         def count(n: int) -> None:
@@ -73,14 +92,29 @@ class DecisionMemo:
             written_size(decision.trace, count)
         except _TooBig:
             return
+        size = MAX_DECISION_CHARS - left
         with self._lock:
             entries = self._entries
+            if key in entries:
+                return
+            freed = 0
             if len(entries) >= MAX_DECISIONS:
-                del entries[next(iter(entries))]
-            entries[key] = decision
+                freed = entries.pop(next(iter(entries)))[1]
+            if _total - freed + size > MAX_TOTAL_CHARS:
+                if freed:
+                    self._size -= freed
+                    _count(-freed)
+                return
+            entries[key] = (decision, size)
+            self._size += size - freed
+            _count(size - freed)
 
     def __len__(self) -> int:
         return len(self._entries)
 
+    def __del__(self) -> None:
+        _count(-self._size)
 
-__all__ = ["MAX_DECISIONS", "MAX_DECISION_CHARS", "Decision", "DecisionMemo"]
+
+__all__ = ["MAX_DECISIONS", "MAX_DECISION_CHARS", "MAX_TOTAL_CHARS", "Decision", "DecisionMemo",
+           "total_chars"]

@@ -218,8 +218,19 @@ def _decide_and_remember(m: Machine, s: Stmt, key: Any) -> int | None:
     if (not budget.spent and not warned and len(m.trace) == traced + 1
             and alloc + reached <= m.limits.max_alloc):
         decision = Decision(chosen, dict(m.trace[-1]), reached, m.alloc - alloc, m.worked - worked)
-        m.program.decisions.add(key, decision, (m.vars, [(f.saved, f.args) for f in m.frames]))
+        m.program.decisions.add(key, decision, _own_values(m))
     return chosen
+
+
+def _own_values(m: Machine) -> list[Any]:
+    """The values a decision's key holds that its program does not already (a fluent's
+    initial table is frozen once for the program)."""
+    initial = m.program.fluents
+    found: list[Any] = [m.inp, m.ret_value]
+    for variables in [m.vars, *(f.saved for f in m.frames if f.saved is not None)]:
+        found.extend(v for n, v in variables.items() if initial.get(n) is not v)
+    found.extend(f.args for f in m.frames)
+    return found
 
 
 def _decide(m: Machine, s: Stmt, budget: SimBudget | None = None) -> int | None:

@@ -3,14 +3,15 @@ does: its acts, its trace and its state are those of deciding afresh."""
 
 from __future__ import annotations
 
+import gc
 import json
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-from dmpl_core import Limits, Session, load_program
-from dmpl_core._decisions import MAX_DECISIONS, Decision, DecisionMemo
+from dmpl_core import Limits, Session, _decisions, load_program
+from dmpl_core._decisions import MAX_DECISIONS, Decision, DecisionMemo, total_chars
 from dmpl_core.program import Program
 from tests.core._helpers import acts_of
 
@@ -146,3 +147,20 @@ def test_the_memo_is_bounded_in_count_and_size() -> None:
     memo.add("huge state", small, {"table": "x" * 100_000})
     memo.add("huge trace", Decision(0, {"acts": ["x" * 100_000]}, 0, 0, 0), {})
     assert memo.get("huge state") is None and memo.get("huge trace") is None
+
+
+def test_the_memos_of_a_process_are_bounded_together(monkeypatch: pytest.MonkeyPatch) -> None:
+    before = total_chars()
+    monkeypatch.setattr(_decisions, "MAX_TOTAL_CHARS", before + 25_000)
+    decision = Decision(0, {"reason": "x" * 10_000}, 0, 0, 0)
+    a, b = DecisionMemo(), DecisionMemo()
+    a.add("k", decision, [])
+    b.add("k", decision, [])
+    assert total_chars() > before + 20_000
+    c = DecisionMemo()
+    c.add("k", decision, [])  # past the process's bound: not kept
+    assert c.get("k") is None and b.get("k") is decision
+    del a  # a program's memo goes with it, and so does what it held
+    gc.collect()
+    c.add("k", decision, [])
+    assert c.get("k") is decision
