@@ -20,7 +20,7 @@ import threading
 from dataclasses import dataclass
 from typing import Any
 
-from ._metered import written_size
+from ._metered import Allowance, Overflow, written_size
 
 # A remembered decision holds its state's key and its plan trace (the branches' first acts
 # among it), so its written size is bounded, and so are the decisions a program keeps and
@@ -39,10 +39,6 @@ class Decision:
     alloc_reached: int  # the most any path of the lookahead had built, past the meter at start
     alloc_charged: int  # what the choosing charged the machine itself (conditions, utility)
     work_charged: int
-
-
-class _TooBig(Exception):
-    pass
 
 
 _total_lock = threading.RLock()  # (re-entered when a memo is collected while one adds)
@@ -79,20 +75,13 @@ class DecisionMemo:
         """Remember ``decision`` unless it and ``state`` (the values its key holds that the
         program does not) would pass ``MAX_DECISION_CHARS`` written out, or the process's
         memos ``MAX_TOTAL_CHARS``."""
-        left = MAX_DECISION_CHARS
-
-        def count(n: int) -> None:
-            nonlocal left
-            left -= n
-            if left < 0:
-                raise _TooBig
-
+        measured = Allowance(MAX_DECISION_CHARS)
         try:
-            written_size(state, count, closures=True)
-            written_size(decision.trace, count)
-        except _TooBig:
+            written_size(state, measured, closures=True)
+            written_size(decision.trace, measured)
+        except Overflow:
             return
-        size = MAX_DECISION_CHARS - left
+        size = measured.spent
         with self._lock:
             entries = self._entries
             if key in entries:

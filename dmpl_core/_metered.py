@@ -50,6 +50,31 @@ def deep_equal(a: Any, b: Any, work: Meter) -> bool:
     return True
 
 
+class Overflow(Exception):
+    """An :class:`Allowance` was passed: the walk it paid for stops."""
+
+
+class Allowance:
+    """A meter with ``limit`` to spend, for a walk that should stop as soon as it passes
+    (``Overflow``), so that what it measures is never expanded further than that."""
+
+    __slots__ = ("left", "limit")
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.left = limit
+
+    def __call__(self, n: int) -> None:
+        left = self.left - n
+        self.left = left
+        if left < 0:
+            raise Overflow
+
+    @property
+    def spent(self) -> int:
+        return self.limit - self.left
+
+
 def written_size(v: Any, charge: Meter, closures: bool = False, depth: int = 0) -> bool:
     """Pay for every element of ``v`` as it would be written out; True if it holds an operator.
 
@@ -89,4 +114,4 @@ def written_size(v: Any, charge: Meter, closures: bool = False, depth: int = 0) 
     return has_op
 
 
-__all__ = ["MAX_VALUE_DEPTH", "Meter", "deep_equal", "written_size"]
+__all__ = ["MAX_VALUE_DEPTH", "Allowance", "Meter", "Overflow", "deep_equal", "written_size"]

@@ -8,7 +8,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ._metered import written_size
+from ._metered import Allowance, Overflow, written_size
 from ._state import MachineState
 from .errors import DmplError, DmplRuntimeError
 from .limits import Limits
@@ -31,10 +31,6 @@ from .program import Program
 from .values import BuiltinOp, Closure, decode, encode, public_json
 
 STATE_FORMAT = "dmpl-session/1"
-
-
-class _TooLarge(Exception):
-    pass
 
 
 class SessionEnded(DmplError):
@@ -235,14 +231,7 @@ class Session(Machine):
         that stops as soon as it passes (a value shared many times over is written in full each
         time, so this is checked before ``to_state`` expands it), or at a value nested more
         than 100 levels deep (§2.8)."""
-        left = limit
-
-        def count(n: int) -> None:
-            nonlocal left
-            left -= n
-            if left < 0:
-                raise _TooLarge
-
+        count = Allowance(limit)
         rest = [self.inp, self.ret_value, self.result, sorted(self.once)]
         rest += [[f.saved, f.args] for f in self.frames]
         try:
@@ -252,7 +241,7 @@ class Session(Machine):
                 written_size(self.vars, count, closures=True, depth=1)
             for value in rest:
                 written_size(value, count, closures=True, depth=1)
-        except _TooLarge:
+        except Overflow:
             return f"it would pass {limit} characters of JSON"
         except DmplRuntimeError as e:
             return f"it holds {e.message}"
@@ -283,17 +272,10 @@ class Session(Machine):
             elif initial.get(name) is value:
                 size = self.program.fluent_size(name)  # (a document's value holds no operator)
             else:
-                measured = 0
-
-                def add(n: int) -> None:
-                    nonlocal measured
-                    measured += n
-                    if measured > limit:  # (one value alone past the cap: the walk stops)
-                        raise _TooLarge
-
-                if written_size(value, add, closures=True, depth=2):
+                measured = Allowance(limit)  # (one value alone past the cap: the walk stops)
+                if written_size(value, measured, closures=True, depth=2):
                     return False
-                size = measured
+                size = measured.spent
             sizes[id(value)] = (value, size)
             total += size
         self._sizes = sizes  # (only values still held: nothing else is kept alive)

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dmpl_core.session as session_module
-from dmpl_core._metered import written_size
+from dmpl_core._metered import Allowance, Overflow, written_size
 from dmpl_core.errors import DmplRuntimeError
 from dmpl_core.program import load_program
 from dmpl_core.session import Session
@@ -28,19 +28,12 @@ _values = st.recursive(
 
 
 def _one_walk(s: Session, limit: int) -> str | None:
-    left = limit
-
-    def count(n: int) -> None:
-        nonlocal left
-        left -= n
-        if left < 0:
-            raise OverflowError
-
+    count = Allowance(limit)
     values = [s.vars, s.inp, s.ret_value, s.result, sorted(s.once)]
     values += [[f.saved, f.args] for f in s.frames]
     try:
         written_size(values, count, closures=True)
-    except OverflowError:
+    except Overflow:
         return f"it would pass {limit} characters of JSON"
     except DmplRuntimeError as e:
         return f"it holds {e.message}"
