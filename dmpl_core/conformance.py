@@ -10,7 +10,7 @@ from typing import Any
 from .errors import DmplError, ValidationError
 from .limits import Limits
 from .program import load_program
-from .session import Session
+from .session import Session, Turn
 from .validation import validate
 from .values import equal
 
@@ -35,6 +35,15 @@ def _expect(failures: list[str], where: str, what: str, want: Any, got: Any) -> 
         failures.append(f"{where}: {what}\n    expected {_show(want)}\n    got      {_show(got)}")
 
 
+def play_step(session: Session, step: dict[str, Any]) -> Turn:
+    """Do what a case's step says: start ``session``, or deliver the step's input."""
+    if step.get("start"):
+        return session.start()
+    inp = step["input"]
+    return session.input(text=inp.get("text"), intent=inp.get("intent"),
+                         entities=inp.get("entities"))
+
+
 def run_case(case: dict[str, Any], source: str = "<case>") -> CaseResult:
     """Run one executable case; a failure lists each difference in words."""
     name = str(case.get("name", source))
@@ -47,12 +56,7 @@ def run_case(case: dict[str, Any], source: str = "<case>") -> CaseResult:
     for n, step in enumerate(case.get("steps", []), 1):
         where = f"step {n}"
         try:
-            if step.get("start"):
-                turn = session.start()
-            else:
-                inp = step["input"]
-                turn = session.input(text=inp.get("text"), intent=inp.get("intent"),
-                                     entities=inp.get("entities"))
+            turn = play_step(session, step)
         except DmplError as e:
             failures.append(f"{where}: raised {type(e).__name__}: {e}")
             break

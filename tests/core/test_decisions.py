@@ -12,6 +12,7 @@ import pytest
 
 from dmpl_core import Limits, Session, _decisions, load_program
 from dmpl_core._decisions import MAX_DECISIONS, Decision, DecisionMemo, total_chars
+from dmpl_core.conformance import play_step
 from dmpl_core.program import Program
 from tests.core._helpers import acts_of
 
@@ -30,12 +31,7 @@ def _conversation(program: Program, steps: list[dict[str, Any]], limits: Limits,
     s.remember_decisions = remember
     seen = []
     for step in steps:
-        if step.get("start"):
-            turn = s.start()
-        else:
-            inp = step["input"]
-            turn = s.input(text=inp.get("text"), intent=inp.get("intent"),
-                           entities=inp.get("entities"))
+        turn = play_step(s, step)
         seen.append((turn.events, turn.trace, s.to_state()))
         if turn.status == "ended":
             break
