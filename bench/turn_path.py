@@ -132,7 +132,8 @@ async def long_sessions(post: Send, turns: int, sids: list[str]) -> int:
 
 
 async def measure(path: str, turns: int, repeat: int, db: str | None = None,
-                  senders: int = 1) -> list[float]:
+                  senders: int = 1) -> tuple[list[float], int]:
+    """Each round's CPU ms per turn (the warm-up left out), and the turns of all rounds."""
     with tempfile.TemporaryDirectory(prefix="dmpl-turn-path-") as tmp:
         greeter = Path(tmp) / "greeter.json"
         greeter.write_text(json.dumps(GREETER))
@@ -158,6 +159,7 @@ async def measure(path: str, turns: int, repeat: int, db: str | None = None,
                         {"policy_id": policies["anchor-greeter"]}).encode())
                     sids.append(json.loads(body)["id"])
             out = []
+            done = 0
             for _ in range(repeat + 1):  # the first round warms up
                 t = time.process_time()
                 if path == "long":
@@ -168,7 +170,8 @@ async def measure(path: str, turns: int, repeat: int, db: str | None = None,
                         channel(post, share, k) if path == "channel"
                         else inputs(post, share, policies) for k in range(senders))))
                 out.append((time.process_time() - t) / n * 1000)
-            return out[1:]
+                done += n
+            return out[1:], done
 
 
 def main() -> int:
@@ -185,9 +188,10 @@ def main() -> int:
     print(f"app CPU per turn, in process (no HTTP server), {a.turns} turns a round, "
           f"{a.repeat} rounds after a warm-up, {a.senders} sender(s) at once")
     for path in a.paths.split(","):
-        rounds = asyncio.run(measure(path, a.turns, a.repeat, a.db, a.senders))
+        rounds, done = asyncio.run(measure(path, a.turns, a.repeat, a.db, a.senders))
         print(f"{path:8s} median {statistics.median(rounds):.3f} min {min(rounds):.3f} ms/turn  "
-              f"(rounds: {', '.join(f'{r:.3f}' for r in rounds)})", flush=True)
+              f"(rounds: {', '.join(f'{r:.3f}' for r in rounds)}; {done} turns in all)",
+              flush=True)
     return 0
 
 
