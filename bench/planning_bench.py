@@ -21,12 +21,14 @@ def case(name: str) -> Any:
     return json.loads((CASES / f"{name}.json").read_text())["program"]
 
 
-def per_decision(doc: Any, inputs: list[str]) -> float:
-    """Median time of one real planning decision over a replayed conversation."""
+def per_decision(doc: Any, inputs: list[str], remember: bool = False) -> float:
+    """Median time of one real planning decision over a replayed conversation: its lookahead,
+    or with ``remember`` the decision as a later session of the program takes it again."""
     program = load_program(doc)
     times = []
     for _ in range(30):
         s = Session(program)
+        s.remember_decisions = remember
         for text in [None, *inputs]:
             t0 = time.perf_counter()
             turn = s.start() if text is None else s.input(text=text)
@@ -44,12 +46,15 @@ def main() -> None:
     cake3["main"]["scheme"] = {"depth": 3}
     print(f"cake vendor, lookahead depth 3: {fmt_ms(per_decision(cake3, ['sponge', 'chocolate']))} per decision"
           " (target < 5 ms)")
+    print(f"  the same decisions remembered, in later sessions: "
+          f"{fmt_ms(per_decision(cake3, ['sponge', 'chocolate'], remember=True))} per decision")
 
     lcm = load_program(case("utility-lcm"))
 
     def solve(merge: bool) -> None:
         s = Session(lcm)
         s.transpositions = merge
+        s.remember_decisions = False  # (the lookahead, not a decision taken again)
         s.start()
         assert s.result == 24
 

@@ -71,17 +71,16 @@ class DecisionMemo:
         found = self._entries.get(key)
         return None if found is None else found[0]
 
-    def add(self, key: Any, decision: Decision, state: Any) -> None:
-        """Remember ``decision`` unless it and ``state`` (the values its key holds that the
-        program does not) would pass ``MAX_DECISION_CHARS`` written out, or the process's
-        memos ``MAX_TOTAL_CHARS``."""
-        measured = Allowance(MAX_DECISION_CHARS)
+    def add(self, key: Any, decision: Decision, key_size: int) -> None:
+        """Remember ``decision`` unless its trace and its key (``key_size``: what the key holds
+        that the program does not, written out) would pass ``MAX_DECISION_CHARS``, or the
+        process's memos ``MAX_TOTAL_CHARS``."""
+        measured = Allowance(MAX_DECISION_CHARS - key_size)
         try:
-            written_size(state, measured, closures=True)
             written_size(decision.trace, measured)
         except Overflow:
             return
-        size = measured.spent
+        size = key_size + measured.spent
         with self._lock:
             entries = self._entries
             if key in entries:

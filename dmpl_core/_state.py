@@ -18,9 +18,10 @@ from typing import TYPE_CHECKING, Any
 
 from .nlu import normalize_text
 from .operators import BUILTINS
-from .values import decode, encode, freeze
+from .values import decode, encode
 
 if TYPE_CHECKING:
+    from ._frozen import FrozenTables
     from .machine import Frame
     from .program import Program
 
@@ -70,34 +71,40 @@ class MachineState:
                             self.input_norm, self.input_consumed, self.ret_visible,
                             self.ret_value, self.rng)
 
-    def key(self, program: Program) -> tuple[Any, ...]:
-        """Equal for two states of ``program`` from which the machine goes on alike (the
-        transposition table, §6.3). The pending statement is left out: a decision's key names
-        its fork. The random state counts only for a program that draws random numbers."""
-        frames = tuple(
-            (
-                f.component,
-                None if f.saved is None else program.variables_key(f.saved),
-                None if f.saved_once is None else frozenset(f.saved_once),
-                tuple((c[0], c[1].sid, c[2] if len(c) > 2 else -1) for c in f.stack),
-                f.in_pass,
-                f.progress,
-                freeze(f.args),
+    def key(self, tables: FrozenTables, measure: bool = False) -> tuple[Any, ...]:
+        """Equal for two states of ``tables.program`` from which the machine goes on alike
+        (the transposition table, §6.3); with ``measure``, ``tables.size`` then says what the
+        key holds beyond the program's own tables. The pending statement is left out: a
+        decision's key names its fork. The random state counts only for a program that draws
+        random numbers."""
+        tables.begin(measure)
+        try:
+            frames = tuple(
+                (
+                    f.component,
+                    None if f.saved is None else tables.variables(f.saved),
+                    None if f.saved_once is None else frozenset(f.saved_once),
+                    tuple((c[0], c[1].sid, c[2] if len(c) > 2 else -1) for c in f.stack),
+                    f.in_pass,
+                    f.progress,
+                    tables.value(f.args),
+                )
+                for f in self.frames
             )
-            for f in self.frames
-        )
-        inp = self.inp
-        return (
-            program.variables_key(self.vars),
-            frames,
-            frozenset(self.once),
-            None if inp is None else freeze(inp),
-            self.input_consumed,
-            self.ret_visible,
-            freeze(self.ret_value),
-            self.rng if program.uses_random else 0,
-            self.force_pass,
-        )
+            inp = self.inp
+            return (
+                tables.variables(self.vars),
+                frames,
+                frozenset(self.once),
+                None if inp is None else tables.value(inp),
+                self.input_consumed,
+                self.ret_visible,
+                tables.value(self.ret_value),
+                self.rng if tables.program.uses_random else 0,
+                self.force_pass,
+            )
+        finally:
+            tables.end()
 
     def to_json(self, vars_json: Any = None) -> dict[str, Any]:
         """Plain JSON, in the fields of the persisted session format (``dmpl-session/1``);

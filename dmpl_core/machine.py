@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from ._frozen import FrozenTables
 from ._metered import deep_equal, written_size
 from ._state import MachineState
 from .errors import DmplRuntimeError
@@ -176,6 +177,7 @@ class Machine:
         # before in the same situation (``_decisions``); off only to check it changes nothing.
         self.transpositions = True
         self.remember_decisions = True
+        self.tables = FrozenTables(program)  # the situation keys' frozen tables (``_frozen``)
         self.sim_policy: Any = None  # MCTS: who chooses at planning forks inside a rollout
         # A caller's say over real fork choices (teacher forcing replays a transcript with it).
         self.fork_chooser: Callable[[str, list[int], int | None], int | None] | None = None

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from ._decisions import Decision
+from ._decisions import MAX_DECISION_CHARS, Decision
 from .errors import DmplRuntimeError
 from .machine import (
     FORK_C,
@@ -20,7 +20,7 @@ from .machine import (
     Situation,
 )
 from .program import GREEDY, MCTS, RANDOM, Stmt
-from .values import truthy
+from .values import BuiltinOp, Closure, truthy
 
 HANDLED = -1  # a nested decision already settled the simulated path
 
@@ -194,9 +194,21 @@ def _decision_key(m: Machine, s: Stmt) -> Any:
     depend on more than the state: random draws, an enclosing fork's model, MCTS."""
     if not m.remember_decisions or m.program.uses_random or m.model_rules is not None:
         return None
-    if s.scheme == MCTS:
+    if s.scheme == MCTS or _holds_operator(m):
         return None
-    return (s, m.limits, _state_key(m))
+    key = (s, m.limits, m.snapshot().key(m.tables, measure=True))
+    return key if m.tables.size <= MAX_DECISION_CHARS else None
+
+
+def _holds_operator(m: Machine) -> bool:
+    """Whether a variable holds an operator: its key would freeze the closure's whole scope
+    at every decision, which nothing bounds (and no such decision is remembered)."""
+    for variables in [m.vars, *(f.saved for f in m.frames if f.saved is not None)]:
+        for v in variables.values():
+            t = type(v)
+            if t is Closure or t is BuiltinOp:
+                return True
+    return False
 
 
 def _decided_before(m: Machine, s: Stmt, known: Decision) -> int | None:
@@ -218,19 +230,8 @@ def _decide_and_remember(m: Machine, s: Stmt, key: Any) -> int | None:
     if (not budget.spent and not warned and len(m.trace) == traced + 1
             and alloc + reached <= m.limits.max_alloc):
         decision = Decision(chosen, dict(m.trace[-1]), reached, m.alloc - alloc, m.worked - worked)
-        m.program.decisions.add(key, decision, _own_values(m))
+        m.program.decisions.add(key, decision, m.tables.size)
     return chosen
-
-
-def _own_values(m: Machine) -> list[Any]:
-    """The values a decision's key holds that its program does not already (a fluent's
-    initial table is frozen once for the program)."""
-    initial = m.program.fluents
-    found: list[Any] = [m.inp, m.ret_value]
-    for variables in [m.vars, *(f.saved for f in m.frames if f.saved is not None)]:
-        found.extend(v for n, v in variables.items() if initial.get(n) is not v)
-    found.extend(f.args for f in m.frames)
-    return found
 
 
 def _decide(m: Machine, s: Stmt, budget: SimBudget | None = None) -> int | None:
@@ -272,7 +273,7 @@ def _decide(m: Machine, s: Stmt, budget: SimBudget | None = None) -> int | None:
 
 
 def _state_key(m: Machine) -> Any:
-    return m.snapshot().key(m.program)
+    return m.snapshot().key(m.tables)
 
 
 def _decide_in_simulation(m: Machine, s: Stmt, cands: list[tuple[int, Stmt, bool]]) -> int | None:

@@ -374,23 +374,13 @@ class Program:
             found = self._fluent_sizes[name] = total
         return found
 
-    def variables_key(self, variables: dict[str, Any]) -> Any:
-        """``values.freeze(variables)``, with each fluent still holding its initial table frozen
-        once for the program: planning keys every decision by the state, and freezing the
-        cake vendor's menu and meanings again each time was most of a remembered decision."""
-        initial = self.fluents
-        known = self._fluent_keys
-        parts = []
-        for name, value in variables.items():
-            if initial.get(name) is value and type(value) in (list, dict):
-                frozen = known.get(name)
-                if frozen is None:
-                    frozen = known[name] = freeze(value)
-            else:
-                frozen = freeze(value)
-            parts.append((name, frozen))
-        parts.sort()
-        return ("d", *parts)
+    def fluent_key(self, name: str) -> Any:
+        """``values.freeze`` of fluent ``name``'s initial value, frozen once for every session
+        of the program that still holds it (``_frozen``)."""
+        found = self._fluent_keys.get(name)
+        if found is None:
+            found = self._fluent_keys[name] = freeze(self.fluents[name])
+        return found
 
     def stmt_at(self, pointer: str) -> Stmt:
         try:

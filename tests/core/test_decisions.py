@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from dmpl_core import Limits, Session, _decisions, load_program
+from dmpl_core import Limits, Session, _decisions, _frozen, load_program
 from dmpl_core._decisions import MAX_DECISIONS, Decision, DecisionMemo, total_chars
 from dmpl_core.conformance import play_step
 from dmpl_core.program import Program
@@ -137,11 +137,11 @@ def test_the_memo_is_bounded_in_count_and_size() -> None:
     memo = DecisionMemo()
     small = Decision(0, {"type": "plan"}, 0, 0, 0)
     for i in range(MAX_DECISIONS + 10):
-        memo.add(i, small, {})
+        memo.add(i, small, 0)
     assert len(memo) == MAX_DECISIONS
     assert memo.get(0) is None and memo.get(MAX_DECISIONS + 9) is small  # the oldest went
-    memo.add("huge state", small, {"table": "x" * 100_000})
-    memo.add("huge trace", Decision(0, {"acts": ["x" * 100_000]}, 0, 0, 0), {})
+    memo.add("huge state", small, 100_000)
+    memo.add("huge trace", Decision(0, {"acts": ["x" * 100_000]}, 0, 0, 0), 0)
     assert memo.get("huge state") is None and memo.get("huge trace") is None
 
 
@@ -150,13 +150,56 @@ def test_the_memos_of_a_process_are_bounded_together(monkeypatch: pytest.MonkeyP
     monkeypatch.setattr(_decisions, "MAX_TOTAL_CHARS", before + 25_000)
     decision = Decision(0, {"reason": "x" * 10_000}, 0, 0, 0)
     a, b = DecisionMemo(), DecisionMemo()
-    a.add("k", decision, [])
-    b.add("k", decision, [])
+    a.add("k", decision, 0)
+    b.add("k", decision, 0)
     assert total_chars() > before + 20_000
     c = DecisionMemo()
-    c.add("k", decision, [])  # past the process's bound: not kept
+    c.add("k", decision, 0)  # past the process's bound: not kept
     assert c.get("k") is None and b.get("k") is decision
     del a  # a program's memo goes with it, and so does what it held
     gc.collect()
-    c.add("k", decision, [])
+    c.add("k", decision, 0)
     assert c.get("k") is decision
+
+
+def test_a_table_the_policy_keeps_is_frozen_once_for_all_its_decisions(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # A 90 000-element table and a planning fork run until max_steps: keying each decision
+    # froze the table again, outside every budget (the turn ran 9 s past a 5 s max_ms).
+    doc = {"dmpl": "1.0", "fluents": {"n": 0, "t": None},
+           "utility": [{"if": ["==", "n", -1], "reward": 1}],
+           "main": {"@do": [
+               {"if": ["==", "t", None], "@set": "`t`", "val": ["range", 0, 90_000]},
+               {"scheme": {"depth": 1, "idle": False},
+                "@fork": [{"@set": "`n`", "val": ["+", "n", 1]}]},
+               {"@set": "`n`", "val": ["+", "n", 1]}]}}
+    frozen_tables = []
+    real_freeze = _frozen.freeze
+
+    def counting(v: Any) -> Any:
+        if type(v) is list and len(v) == 90_000:
+            frozen_tables.append(v)
+        return real_freeze(v)
+
+    monkeypatch.setattr(_frozen, "freeze", counting)
+    program = load_program(doc)
+    s = Session(program)
+    turn = s.start()
+    assert [e["budget"] for e in turn.events if e.get("code") == "budget_exhausted"] == [
+        "max_steps"]
+    assert s.variables["n"] > 1000  # many decisions, each keyed
+    assert len(frozen_tables) == 1
+    assert len(program.decisions) == 0  # (a key that holds the table is too large to keep)
+
+
+def test_a_state_holding_an_operator_is_never_remembered() -> None:
+    doc = {"dmpl": "1.0", "fluents": {"done": False},
+           "utility": [{"if": "done", "reward": 1}],
+           "main": {"@do": [{"@def": ["", "`twice`", "`x`"], "val": {"@pop": ["*", 2, "x"]}},
+                            {"if": ["!", "done"], "scheme": {"depth": 1},
+                             "@fork": [{"@set": "`done`", "val": True}]}]}}
+    program = load_program(doc)
+    s = Session(program)
+    s.start()
+    assert s.variables["done"] is True  # (it decided)
+    assert len(program.decisions) == 0
