@@ -100,6 +100,14 @@ class DecisionMemo:
     def __len__(self) -> int:
         return len(self._entries)
 
+    def decisions(self) -> list[Decision]:
+        return [found[0] for found in list(self._entries.values())]
+
+    @property
+    def chars(self) -> int:
+        """What its decisions hold, written out: their traces and their keys."""
+        return self._size
+
     def __del__(self) -> None:
         _count(-self._size)
 

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 
 __all__ = ["FrozenTables"]
 
+
 class FrozenTables:
     """``freeze`` for the variables of one machine's states (its simulations share it)."""
 

@@ -180,24 +180,26 @@ def _choose(m: Machine, outcomes: list[Outcome], idle: bool = True) -> Outcome |
 
 def decide(m: Machine, s: Stmt) -> int | None:
     """Choose a branch of a planning fork (a fresh choice, §6.3)."""
-    key = None if m.sim else _decision_key(m, s)
-    if key is not None:
-        known = m.program.decisions.get(key)
+    keyed = None if m.sim else _decision_key(m, s)
+    if keyed is not None:
+        known = m.program.decisions.get(keyed[0])
         if known is not None and m.alloc + known.alloc_reached <= m.limits.max_alloc:
             return _decided_before(m, s, known)
-        return _decide_and_remember(m, s, key)
+        return _decide_and_remember(m, s, *keyed)
     return _decide(m, s)
 
 
-def _decision_key(m: Machine, s: Stmt) -> Any:
-    """The memo's key for a real decision at ``s`` (``_decisions``), or ``None`` when it may
-    depend on more than the state: random draws, an enclosing fork's model, MCTS."""
+def _decision_key(m: Machine, s: Stmt) -> tuple[Any, int] | None:
+    """The memo's key for a real decision at ``s`` (``_decisions``) and what it holds written
+    out, or ``None`` when the decision may depend on more than the state (random draws, an
+    enclosing fork's model, MCTS) or its key would be too large to keep."""
     if not m.remember_decisions or m.program.uses_random or m.model_rules is not None:
         return None
     if s.scheme == MCTS or _holds_operator(m):
         return None
     key = (s, m.limits, m.snapshot().key(m.tables, measure=True))
-    return key if m.tables.size <= MAX_DECISION_CHARS else None
+    size = m.tables.size  # (read now: the lookahead's own keys start it over)
+    return (key, size) if size <= MAX_DECISION_CHARS else None
 
 
 def _holds_operator(m: Machine) -> bool:
@@ -222,7 +224,7 @@ def _decided_before(m: Machine, s: Stmt, known: Decision) -> int | None:
     return known.chosen
 
 
-def _decide_and_remember(m: Machine, s: Stmt, key: Any) -> int | None:
+def _decide_and_remember(m: Machine, s: Stmt, key: Any, key_size: int) -> int | None:
     alloc, worked, traced, warned = m.alloc, m.worked, len(m.trace), bool(m.warned)
     budget = SimBudget(m.limits.max_sim_steps)
     chosen = _decide(m, s, budget)
@@ -230,7 +232,7 @@ def _decide_and_remember(m: Machine, s: Stmt, key: Any) -> int | None:
     if (not budget.spent and not warned and len(m.trace) == traced + 1
             and alloc + reached <= m.limits.max_alloc):
         decision = Decision(chosen, dict(m.trace[-1]), reached, m.alloc - alloc, m.worked - worked)
-        m.program.decisions.add(key, decision, m.tables.size)
+        m.program.decisions.add(key, decision, key_size)
     return chosen
 
 

@@ -12,6 +12,7 @@ import pytest
 
 from dmpl_core import Limits, Session, _decisions, _frozen, load_program
 from dmpl_core._decisions import MAX_DECISIONS, Decision, DecisionMemo, total_chars
+from dmpl_core._metered import written_size
 from dmpl_core.conformance import play_step
 from dmpl_core.program import Program
 from tests.core._helpers import acts_of
@@ -79,6 +80,20 @@ def test_the_cake_vendor_decides_each_situation_once() -> None:
             if s.input(text=text).status == "ended":
                 break
     assert 0 < len(program.decisions) <= 8
+    # What is kept is counted with the keys (the order, the input), not the traces alone.
+    assert program.decisions.chars > _trace_chars(program)
+
+
+def _trace_chars(program: Program) -> int:
+    traces = 0
+
+    def count(n: int) -> None:
+        nonlocal traces
+        traces += n
+
+    for known in program.decisions.decisions():
+        written_size(known.trace, count)
+    return traces
 
 
 # A fork whose first branch builds 3 000 elements in its lookahead; ``big`` makes the turn
@@ -115,6 +130,8 @@ def test_a_decision_is_not_taken_again_when_the_meter_has_no_room_for_its_lookah
 
     assert acts("small", True, program) == [3000]  # the first branch, now remembered
     assert len(program.decisions) == 1
+    # its key counted as it was before the lookahead's own keys (nested decisions) ran
+    assert program.decisions.chars > _trace_chars(program)
     # From a fuller meter the first branch's lookahead passes max_alloc: the cheap one wins,
     # as it does deciding afresh.
     assert acts("big", True, program) == [6000, "cheap"]
@@ -203,3 +220,14 @@ def test_a_state_holding_an_operator_is_never_remembered() -> None:
     s.start()
     assert s.variables["done"] is True  # (it decided)
     assert len(program.decisions) == 0
+
+
+def test_a_decision_is_counted_with_its_key_though_its_lookahead_decides_again() -> None:
+    doc = {"dmpl": "1.0", "fluents": {"n": 0, "note": "x" * 200},
+           "utility": [{"if": [">=", "n", 2], "reward": 1}],
+           "main": {"if": ["<", "n", 2], "scheme": {"depth": 3},
+                    "@fork": [{"@set": "`n`", "val": ["+", "n", 1]}, {"@act": "`wait`"}]}}
+    program = load_program(doc)
+    Session(program).start()
+    assert len(program.decisions) >= 1
+    assert program.decisions.chars >= _trace_chars(program) + 200 * len(program.decisions)
