@@ -12,7 +12,7 @@ per core; a run takes a few minutes.
 
     python bench/turn_instructions.py [CHECKOUT ...] [--path input] [--turns 150,450]
 
-With no checkout it measures this one; give two (``git worktree add /tmp/base main``, say)
+With no checkout it measures this one; give two (``git worktree add ../base main``, say)
 to compare them, the first as the baseline.
 """
 
